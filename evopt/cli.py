@@ -1,0 +1,99 @@
+"""The ``evopt`` command line. Exit codes: 0 success, 2 bad input, 3 the solver did not succeed."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from tabulate import tabulate
+
+from .cycles import load_shipped, shipped_cycles
+from .errors import InputError
+from .model import Simulator
+from .problem import load_problem
+
+EXIT_OK, EXIT_INPUT, EXIT_SOLVER = 0, 2, 3
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors: one line, exit 2
+        raise InputError("command line", None, message)
+
+
+def _problem_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("problem", help="problem file (TOML), e.g. problems/renault_zoe.toml")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a problem key (repeatable)")
+    p.add_argument("--cycle", help="shipped cycle name (same as --set cycle.name=NAME)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def _load(args) -> "Problem":  # noqa: F821
+    overrides = list(args.overrides)
+    if args.cycle:
+        overrides.append(f"cycle.name={args.cycle}")
+    return load_problem(args.problem, overrides)
+
+
+def cmd_cycles(args) -> int:
+    rows = []
+    for name in shipped_cycles():
+        c = load_shipped(name)
+        rows.append({"cycle": name, "samples": c.n_samples, "duration_s": c.duration_s,
+                     "distance_km": round(c.distance_km, 3), "max_speed_kmh": round(c.max_speed_kmh, 1)})
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    else:
+        print(tabulate(rows, headers="keys"))
+    return EXIT_OK
+
+
+def cmd_simulate(args) -> int:
+    problem = _load(args)
+    sim = Simulator(problem).simulate(args.e_bat_kwh, args.p_max_kw, args.m_load_kg)
+    if args.plot:
+        from .figures import cycle_profile
+
+        cycle_profile(sim, problem.spec.name, args.plot)
+    if args.json:
+        print(json.dumps({"design": sim.design, **sim.metrics}, indent=2))
+    else:
+        print(f"{problem.spec.name} on {problem.cycle.name}")
+        rows = [(k, v) for k, v in {**sim.design, **sim.metrics}.items()]
+        print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="evopt", description="Size battery-electric vehicles: battery, motor and payload at least cost.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("cycles", help="list the shipped drive cycles")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_cycles)
+
+    p = sub.add_parser("simulate", help="drive one design over the cycle")
+    _problem_args(p)
+    p.add_argument("--e-bat-kwh", type=float, required=True, help="battery capacity [kWh]")
+    p.add_argument("--p-max-kw", type=float, required=True, help="peak motor power [kW]")
+    p.add_argument("--m-load-kg", type=float, required=True, help="payload [kg]")
+    p.add_argument("--plot", metavar="FILE.png", help="write speed, output power and SoC over time")
+    p.set_defaults(run=cmd_simulate)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.run(args)
+    except InputError as err:
+        print(f"evopt: error: {err}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("evopt: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
