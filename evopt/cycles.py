@@ -6,6 +6,7 @@ import csv
 import io
 import math
 from dataclasses import dataclass
+from difflib import get_close_matches
 from importlib import resources
 from pathlib import Path
 
@@ -61,9 +62,7 @@ def shipped_cycles() -> list[str]:
 def load_shipped(name: str) -> Cycle:
     names = shipped_cycles()
     if name not in names:
-        from difflib import get_close_matches
-
-        near = get_close_matches(name, names, n=1)
+        near = get_close_matches(name, names, n=1, cutoff=0.5)
         hint = f" (did you mean '{near[0]}'?)" if near else f" (shipped: {', '.join(names)})"
         raise InputError("cycle", "name", f"unknown shipped cycle '{name}'{hint}")
     text = resources.files(_DATA).joinpath(f"{name}.csv").read_text()
@@ -73,55 +72,99 @@ def load_shipped(name: str) -> Cycle:
 def load_cycle_file(path: str | Path) -> Cycle:
     path = Path(path)
     if not path.is_file():
-        raise InputError(str(path), None, "cycle file not found")
+        raise InputError(str(path), None, "is a directory, not a cycle file" if path.is_dir() else "cycle file not found")
     try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(str(path), None, f"cannot read cycle file ({err})") from None
+        text = path.read_text(encoding="utf-8-sig")  # tolerate the byte-order mark spreadsheets write
+    except UnicodeDecodeError:
+        raise InputError(str(path), None, "not a UTF-8 text file (expected a CSV: time_s,speed_kmh[,grade])") from None
+    except OSError as err:
+        raise InputError(str(path), None, f"cannot read cycle file ({err.strerror})") from None
     return parse_cycle_csv(text, source_name=str(path), name=path.stem)
 
 
+COLUMNS = ("time_s", "speed_kmh", "grade")
+_EXPECTED = "expected the header time_s,speed_kmh[,grade]"
+
+
 def parse_cycle_csv(text: str, source_name: str, name: str) -> Cycle:
-    """Parse ``time_s,speed_kmh[,grade]`` rows after optional ``#`` comment lines."""
-    comments = [ln[1:].strip() for ln in text.splitlines() if ln.startswith("#")]
-    body = [(i + 1, ln) for i, ln in enumerate(text.splitlines()) if ln.strip() and not ln.startswith("#")]
+    """Parse ``time_s,speed_kmh[,grade]`` rows after optional ``#`` comment lines.
+
+    Checked: the header (a misspelt column gets a did-you-mean), every cell a finite number,
+    at least 2 samples, time strictly increasing, speed non-negative and not all zero (the
+    consumption per km needs a distance), grade (rise over run) within [-1, 1].
+    Errors name the file and line: ``file.csv:LINE: column: what is wrong``.
+    """
+    lines = text.removeprefix("\ufeff").splitlines()
+    comments = [ln[1:].strip() for ln in lines if ln.startswith("#")]
+    body = [(i + 1, ln) for i, ln in enumerate(lines) if ln.strip() and not ln.lstrip().startswith("#")]
     if not body:
-        raise InputError(source_name, None, "empty cycle file: expected a header 'time_s,speed_kmh'")
+        raise InputError(source_name, None, f"empty cycle file: {_EXPECTED} and one row per sample")
     header_line, header = body[0]
     columns = [c.strip() for c in next(csv.reader(io.StringIO(header)))]
+    where = f"{source_name}:{header_line}"
+    if len(columns) == 1:
+        for sep, name in ((";", "semicolons"), ("\t", "tabs"), (" ", "spaces")):
+            if sep in header.strip():
+                raise InputError(where, None, f"columns must be separated by commas, not {name}; {_EXPECTED}")
+    unknown = [c for c in columns if c not in COLUMNS]
     for required in ("time_s", "speed_kmh"):
         if required not in columns:
-            raise InputError(
-                f"{source_name}:{header_line}", required,
-                f"missing column (header is '{header.strip()}'; expected time_s,speed_kmh[,grade])",
-            )
-    unknown = [c for c in columns if c not in ("time_s", "speed_kmh", "grade")]
+            near = get_close_matches(required, unknown, n=1, cutoff=0.5)
+            if near:
+                raise InputError(where, required, f"missing column: the header has '{near[0]}' (did you mean '{required}'?)")
+            raise InputError(where, required, f"missing column: the header is '{header.strip()}'; {_EXPECTED}")
     if unknown:
-        raise InputError(f"{source_name}:{header_line}", unknown[0], "unknown column (allowed: time_s, speed_kmh, grade)")
+        near = get_close_matches(unknown[0], COLUMNS, n=1)
+        hint = f"did you mean '{near[0]}'? " if near else ""
+        raise InputError(where, unknown[0], f"unknown column ({hint}allowed: {', '.join(COLUMNS)})")
+    duplicated = [c for c in COLUMNS if columns.count(c) > 1]
+    if duplicated:
+        raise InputError(where, duplicated[0], "column given twice")
     idx = {c: columns.index(c) for c in columns}
     rows: dict[str, list[float]] = {c: [] for c in columns}
     for line_no, line in body[1:]:
         cells = [c.strip() for c in line.split(",")]
         if len(cells) != len(columns):
-            raise InputError(f"{source_name}:{line_no}", None, f"expected {len(columns)} values, found {len(cells)}")
+            raise InputError(
+                f"{source_name}:{line_no}", None,
+                f"expected {len(columns)} values ({','.join(columns)}), found {len(cells)}: '{_short(line.strip())}'",
+            )
         for col, i in idx.items():
+            if not cells[i]:
+                raise InputError(f"{source_name}:{line_no}", col, "missing value")
             try:
                 value = float(cells[i])
             except ValueError:
-                raise InputError(f"{source_name}:{line_no}", col, f"not a number: '{cells[i]}'") from None
+                raise InputError(f"{source_name}:{line_no}", col, f"not a number: '{_short(cells[i])}'") from None
             if not math.isfinite(value):
-                raise InputError(f"{source_name}:{line_no}", col, f"non-finite value: '{cells[i]}'")
+                raise InputError(f"{source_name}:{line_no}", col, f"must be finite, got '{cells[i]}'")
             rows[col].append(value)
     time_s = np.asarray(rows["time_s"])
     speed_kmh = np.asarray(rows["speed_kmh"])
     if time_s.size < 2:
         raise InputError(source_name, None, f"a cycle needs at least 2 samples, found {time_s.size}")
-    if np.any(speed_kmh < 0):
-        k = int(np.argmax(speed_kmh < 0))
-        raise InputError(f"{source_name}:{body[k + 1][0]}", "speed_kmh", f"negative speed {speed_kmh[k]}")
+    line_of = [line_no for line_no, _ in body[1:]]
     if np.any(np.diff(time_s) <= 0):
         k = int(np.argmax(np.diff(time_s) <= 0)) + 1
-        raise InputError(f"{source_name}:{body[k + 1][0]}", "time_s", "time is not strictly increasing")
+        raise InputError(
+            f"{source_name}:{line_of[k]}", "time_s",
+            f"time must strictly increase: {time_s[k]:g} s follows {time_s[k - 1]:g} s",
+        )
+    if np.any(speed_kmh < 0):
+        k = int(np.argmax(speed_kmh < 0))
+        raise InputError(f"{source_name}:{line_of[k]}", "speed_kmh", f"negative speed {speed_kmh[k]:g} km/h")
+    if not np.any(speed_kmh > 0):
+        raise InputError(source_name, "speed_kmh", "every speed is zero: the cycle covers no distance")
     grade = np.asarray(rows["grade"]) if "grade" in rows else np.zeros_like(time_s)
+    if np.any(np.abs(grade) > 1):
+        k = int(np.argmax(np.abs(grade) > 1))
+        raise InputError(
+            f"{source_name}:{line_of[k]}", "grade",
+            f"must be within [-1, 1] (rise over run: 0.05 for 5 %), got {grade[k]:g}",
+        )
     source = comments[0] if comments else source_name
     return Cycle(name, time_s, speed_kmh * KMH_TO_MS, grade, source)
+
+
+def _short(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -11,4 +11,4 @@ class InputError(ValueError):
     def __init__(self, source: str, key: str | None, problem: str):
         self.source, self.key, self.problem = source, key, problem
         where = f"{source}: {key}" if key else source
-        super().__init__(f"{where}: {problem}")
+        super().__init__(" ".join(f"{where}: {problem}".splitlines()))  # one line, whatever was echoed

@@ -45,9 +45,9 @@ BAD = {
     "missing_column": ("time_s,speed\n0,0\n1,1\n", "speed_kmh"),
     "misnamed_column": ("time,speed_kmh\n0,0\n1,1\n", "time_s"),
     "one_sample": ("time_s,speed_kmh\n0,0\n", "at least 2 samples"),
-    "nan": ("time_s,speed_kmh\n0,0\n1,nan\n", "non-finite"),
+    "nan": ("time_s,speed_kmh\n0,0\n1,nan\n", "must be finite"),
     "negative_speed": ("time_s,speed_kmh\n0,0\n1,-3\n", "negative speed"),
-    "time_not_increasing": ("time_s,speed_kmh\n0,0\n1,1\n1,2\n", "strictly increasing"),
+    "time_not_increasing": ("time_s,speed_kmh\n0,0\n1,1\n1,2\n", "strictly increase"),
     "unparseable": ("time_s,speed_kmh\n0,0\n1,fast\n", "not a number"),
     "empty": ("", "empty"),
 }

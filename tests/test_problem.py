@@ -45,19 +45,19 @@ def _set(data, key, value):
 
 # (key, value or None to delete, expected words in the message)
 BAD = [
-    ("vehicle.curb_mass_kg", -5.0, "greater than 0"),
-    ("vehicle.frontal_area_m2", 0.0, "greater than 0"),
-    ("battery.nominal_voltage_v", -350.0, "greater than 0"),
-    ("powertrain.inverter_efficiency", 1.2, "less than or equal to 1"),
-    ("powertrain.inverter_efficiency", 0.0, "greater than 0"),
-    ("battery.usable_fraction", 1.5, "less than or equal to 1"),
-    ("vehicle.curb_mass_kg", "heavy", "valid number"),
+    ("vehicle.curb_mass_kg", -5.0, "must be positive (> 0), got -5.0"),
+    ("vehicle.frontal_area_m2", 0.0, "must be positive (> 0), got 0.0"),
+    ("battery.nominal_voltage_v", -350.0, "must be positive (> 0)"),
+    ("powertrain.inverter_efficiency", 1.2, "must be in (0, 1], got 1.2"),
+    ("powertrain.inverter_efficiency", 0.0, "must be in (0, 1], got 0.0"),
+    ("battery.usable_fraction", 1.5, "must be in (0, 1]"),
+    ("vehicle.curb_mass_kg", "heavy", "must be a number, got the string 'heavy'"),
     ("vehicle.curb_mass_kg", None, "missing key"),
     ("vehicle.curb_mas_kg", 1.0, "did you mean 'curb_mass_kg'"),
     ("variables.payload_kg", [600.0, 100.0], "not below upper bound"),
     ("variables.battery_capacity_kwh", [50.0, 50.0], "not below upper bound"),
     ("variables.peak_power_kw", -10.0, "must be positive"),
-    ("requirements.soc_min", 1.5, "less than or equal to 1"),
+    ("requirements.soc_min", 1.5, "must be in [0, 1]"),
 ]
 
 
@@ -82,5 +82,5 @@ def test_bad_set_rejected():
 def test_toml_syntax_error(tmp_path):
     f = tmp_path / "broken.toml"
     f.write_text('name = "x"\n[vehicle\n')
-    with pytest.raises(InputError, match=r"broken.toml: TOML syntax error: .*line 2"):
+    with pytest.raises(InputError, match=r"broken.toml:2: TOML syntax error: .*column 9"):
         load_problem(f)

@@ -1,0 +1,522 @@
+"""Exact cycle results of many designs at once: :class:`BatchModel` (issue 5).
+
+``BatchModel(problem).metrics(X)`` returns, for an (n, 3) array of designs
+``[E_bat_kWh, P_max_kW, m_load_kg]``, the same keys and values as
+``Simulator(problem).metrics(E, P, m)`` (``model.METRIC_KEYS``), to about 1e-12 relative,
+at a cost per design that does not grow with the cycle's length.
+
+How (the physics stays in :func:`evopt.model.expressions`):
+
+* Each step's traction force is affine in the total mass m, so its demand is a quadratic
+  ``d_k(m) = A_k t^2 + B_k t + C_k`` in ``t = m - m_ref``. The coefficients are read off the
+  CasADi model itself (its demand trace and first and second derivatives with respect to the
+  mass at ``m_ref``), and construction checks that they reproduce the model's demand trace.
+* While the motor clip of eq. 9 does not act (1000 P_max >= the cycle's peak demand, which holds
+  everywhere inside the shipped problems' bounds), each step's battery power is a continuous
+  piecewise-linear function of its demand alone (eqs. 10-14: ``max(d, 0) / eta_inv``; with
+  regeneration also the charge branch and its charge-power limit). The sums over the cycle are
+  then piecewise-quadratic in m: they change form only where some ``d_k(m)`` crosses a threshold
+  of that function (a root of a quadratic). The roots are sorted once, the per-piece sums are
+  accumulated once (in extended precision), and a design needs one table look-up.
+* The peak demand ``max_k d_k(m)`` is the upper envelope of convex quadratics; it is computed
+  exactly, once, over the mass range that the problem's bounds allow (candidate pruning on
+  intervals, then the pairwise crossings of the few survivors), and merged into the same table.
+* Designs outside that mass range, designs where the clip acts, and (with regeneration) designs
+  whose motor limits the braking power below the charge limit go through an exact vectorised
+  per-step evaluation (the same equations, in numpy, in chunks of bounded memory).
+* Construction checks the numpy power chain against the CasADi traces and the whole evaluator
+  against ``Simulator``-equivalent CasADi results at a handful of designs (including clipped
+  ones). Should either check fail (the model in ``model.py`` was changed in a way this module
+  does not know), it warns and evaluates every design with the CasADi function instead: slower,
+  never wrong.
+
+Memory: the outputs (10 float arrays of n) plus bounded per-chunk work space; the call for one
+million designs allocates about 80 MB at its peak (benchmarks/bench_evaluation.py measures it). Ties (a design exactly at a root) need no care: the battery power is
+continuous in the demand, so both sides of a breakpoint give the same value.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import casadi as ca
+import numpy as np
+
+from .model import METRIC_KEYS, Exact, Vehicle, expressions
+from .problem import VARIABLE_NAMES, Problem
+
+__all__ = ["BatchModel"]
+
+_LD = np.longdouble  # extended precision for the once-only prefix sums (float64 where unsupported)
+_SELF_CHECK_RTOL = 1e-10
+
+
+class BatchModel:
+    """Exact batch evaluation of the cycle results (``METRIC_KEYS``) for one problem.
+
+    Parameters
+    ----------
+    problem:
+        The sizing problem (vehicle, powertrain, battery, regen settings and cycle).
+    chunk_size:
+        Designs evaluated together on the table path (bounds the work space; 16384 keeps it in
+        cache).
+    fallback_elements:
+        Designs x cycle steps held at once on the per-step path (bounds its memory; the default
+        2**16 keeps each work array (0.5 MB) in cache).
+    mass_range_kg:
+        ``(lower, upper)`` total vehicle masses for which the peak-demand envelope is
+        precomputed. Default: the masses that the problem's bounds on battery capacity and
+        payload allow, widened by 5 % of the span and 1 kg on each side. Designs outside it are
+        still evaluated exactly, on the per-step path.
+    method:
+        ``"auto"`` (the table path where it applies, else the per-step path) or ``"casadi"``
+        (every design through the CasADi model, mapped; the slow reference).
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        *,
+        chunk_size: int = 16384,
+        fallback_elements: int = 2**16,
+        mass_range_kg: tuple[float, float] | None = None,
+        method: str = "auto",
+    ):
+        if method not in ("auto", "casadi"):
+            raise ValueError(f"method must be 'auto' or 'casadi', got {method!r}")
+        if int(chunk_size) < 1 or int(fallback_elements) < 1:
+            raise ValueError("chunk_size and fallback_elements must be positive")
+        self.problem = problem
+        self.vehicle = Vehicle(problem)
+        self.chunk_size = int(chunk_size)
+        self.fallback_elements = int(fallback_elements)
+        spec = problem.spec
+        self._eta = spec.powertrain.inverter_efficiency
+        self._aux_w = spec.powertrain.aux_power_w
+        self._regen = spec.regen.enabled
+        self._regen_eff = spec.regen.efficiency
+        self._charge_w = 1000 * spec.regen.max_charge_power_kw
+        self._distance_km = problem.cycle.distance_km
+        self._dt = np.asarray(self.vehicle.steps["dt_s"], dtype=float)
+        self.mass_range_kg = self._mass_range(mass_range_kg)
+        self._build_casadi()
+        self.method = method
+        if method == "auto":
+            self._fit_demand()
+            self._build_table()
+            failure = self._self_check()
+            if failure:
+                warnings.warn(
+                    f"BatchModel: {failure}; evaluating every design with the CasADi model instead",
+                    RuntimeWarning, stacklevel=2,
+                )
+                self.method = "casadi"
+
+    # ------------------------------------------------------------------ public
+
+    def metrics(self, X) -> dict[str, np.ndarray]:
+        """Cycle results of the (n, 3) designs ``[E_bat_kWh, P_max_kW, m_load_kg]``.
+
+        Returns a dict with one float array of length n per key of ``model.METRIC_KEYS``.
+        """
+        X = self._check(X)
+        n = X.shape[0]
+        out = {k: np.empty(n) for k in METRIC_KEYS}
+        if self.method == "casadi":
+            self._casadi_rows(X, np.arange(n), out)
+            return out
+        if not self._fast_ok:
+            self._per_step_rows(X, np.arange(n), out)
+            return out
+        slow = []
+        for lo in range(0, n, self.chunk_size):
+            hi = min(lo + self.chunk_size, n)
+            ok = self._table_chunk(X[lo:hi], out, lo, hi)
+            if not ok.all():
+                slow.append(lo + np.flatnonzero(~ok))
+        if slow:
+            self._per_step_rows(X, np.concatenate(slow), out)
+        return out
+
+    def table_mask(self, X) -> np.ndarray:
+        """True for the designs that the table path evaluates (the rest go per step)."""
+        X = self._check(X)
+        mask = np.zeros(X.shape[0], dtype=bool)
+        if self.method == "casadi" or not self._fast_ok:
+            return mask
+        for lo in range(0, X.shape[0], self.chunk_size):
+            x = X[lo:lo + self.chunk_size]
+            t = self.vehicle.mass_kg(x[:, 0], x[:, 2]) - self._m_ref
+            _, peak, _ = self._lookup(t)
+            mask[lo:lo + len(x)] = self._eligible(t, peak, x[:, 1])
+        return mask
+
+    @property
+    def demand_coefficients(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """``(m_ref, A, B, C)`` with demand_k = A_k (m - m_ref)^2 + B_k (m - m_ref) + C_k [W]."""
+        return self._m_ref, self._A.copy(), self._B.copy(), self._C.copy()
+
+    # ------------------------------------------------------------------ set-up
+
+    def _mass_range(self, given):
+        if given is not None:
+            lo, hi = map(float, given)
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                raise ValueError(f"mass_range_kg must be finite (lower, upper), got {given!r}")
+            return lo, hi
+        v = self.problem.spec.variables
+        bounds = {}
+        for name in VARIABLE_NAMES:
+            b = getattr(v, name)
+            bounds[name] = (float(b[0]), float(b[1])) if isinstance(b, tuple) else (float(b), float(b))
+        e, load = bounds["battery_capacity_kwh"], bounds["payload_kg"]
+        lo = self.vehicle.mass_kg(e[0], load[0])
+        hi = self.vehicle.mass_kg(e[1], load[1])
+        pad = 0.05 * (hi - lo) + 1.0
+        return lo - pad, hi + pad
+
+    def _build_casadi(self):
+        e, p, load = ca.SX.sym("e"), ca.SX.sym("p"), ca.SX.sym("m_load")
+        ex = expressions(self.vehicle, e, p, load, Exact)
+        tr, me = ex["traces"], ex["metrics"]
+        d = tr["demand_w"]
+        dd = ca.jacobian(d, load)  # d mass / d m_load = 1: derivatives with respect to the mass
+        self._coef_fn = ca.Function("demand_coefficients", [e, p, load], [d, dd, ca.jacobian(dd, load)])
+        self._trace_fn = ca.Function("chain", [e, p, load], [d, tr["p_out_w"], tr["p_batt_w"]])
+        x = ca.vertcat(e, p, load)
+        self._metrics_fn = ca.Function("metrics", [x], [ca.vertcat(*[me[k] for k in METRIC_KEYS])])
+
+    def _fit_demand(self):
+        """Quadratic coefficients of every step's demand in t = m - m_ref, from the CasADi model."""
+        lo, hi = self.mass_range_kg
+        e0 = self.problem.spec.vehicle.battery_capacity_kwh
+        load0 = 0.5 * (lo + hi) - self.vehicle.mass_kg(e0, 0.0)
+        self._m_ref = float(self.vehicle.mass_kg(e0, load0))  # the mass CasADi sees at (e0, load0)
+        d, dd, ddd = (np.asarray(v, dtype=float).ravel() for v in self._coef_fn(e0, 1.0, load0))
+        self._A, self._B, self._C = 0.5 * ddd, dd, d
+        self._t_lo, self._t_hi = lo - self._m_ref, hi - self._m_ref
+
+    def _regimes(self):
+        """The battery power as a continuous piecewise-linear function of the step's demand d.
+
+        Returns thresholds (ascending) and, per regime (between consecutive thresholds), the
+        slope and offset of the battery power and of the regenerated power: p = s d + c.
+        Valid while the clip does not act and, with regeneration, while eff * eta * P_max >= the
+        charge limit (then the charge limit, not the motor, caps the braking power).
+        """
+        eta = self._eta
+        if not self._regen:
+            # d <= 0: no battery power (eq. 14); d > 0: d / eta (eq. 10)
+            return np.array([0.0]), [(0.0, 0.0, 0.0, 0.0), (1.0 / eta, 0.0, 0.0, 0.0)]
+        k = self._regen_eff * eta
+        limit = self._charge_w
+        return np.array([-limit / k, 0.0]), [
+            (0.0, -limit, 0.0, limit),  # braking beyond the charge limit: charge at the limit
+            (k, 0.0, -k, 0.0),  # braking: eff * eta * d flows back
+            (1.0 / eta, 0.0, 0.0, 0.0),  # driving
+        ]
+
+    def _build_table(self):
+        A, B, C, dt = self._A, self._B, self._C, self._dt
+        self._fast_ok = bool(np.all(A >= 0) and np.all(np.isfinite(A + B + C)))
+        if not self._fast_ok:  # not convex in the mass: only the per-step path is exact
+            self._bp = np.empty(0)
+            return
+        thresholds, regimes = self._regimes()
+        # per-step channel vectors per regime: energy (a, b, c) and regen (a, b, c) sums, in W s
+        ch = []
+        for s, c, rs, rc in regimes:
+            ch.append(np.stack([s * A * dt, s * B * dt, (s * C + c) * dt,
+                                rs * A * dt, rs * B * dt, (rs * C + rc) * dt], axis=1).astype(_LD))
+        top = len(thresholds)
+        # regime of each step as t -> -inf
+        quad = A > 0
+        start = np.where(quad, top, np.where(B > 0, 0, np.where(B < 0, top, np.searchsorted(thresholds, C, "left"))))
+        state0 = np.zeros(6, dtype=_LD)
+        for r in range(top + 1):
+            state0 += ch[r][start == r].sum(axis=0)
+        locs, deltas = [], []
+        steps = np.arange(A.size)
+        for j, thr in enumerate(thresholds):  # threshold j separates regimes j (below) and j + 1
+            down = ch[j] - ch[j + 1]  # d falls through the threshold
+            c = C - thr
+            disc = B * B - 4 * A * c
+            two = quad & (disc > 0)
+            sq = np.sqrt(disc[two])
+            b2 = B[two]
+            q = -0.5 * (b2 + np.copysign(sq, b2))
+            ra, rb = q / A[two], c[two] / q
+            k2 = steps[two]
+            locs += [np.minimum(ra, rb), np.maximum(ra, rb)]
+            deltas += [down[k2], -down[k2]]
+            lin = ~quad & (B != 0)
+            k1 = steps[lin]
+            locs.append(-c[lin] / B[lin])
+            deltas.append(np.where((B[lin] < 0)[:, None], down[k1], -down[k1]))
+        locs = np.concatenate(locs)
+        deltas = np.concatenate(deltas) if locs.size else np.zeros((0, 6), dtype=_LD)
+        order = np.argsort(locs, kind="stable")
+        locs, deltas = locs[order], deltas[order]
+        t_lo, t_hi = self._t_lo, self._t_hi
+        before = locs <= t_lo
+        state_lo = state0 + deltas[before].sum(axis=0)
+        inside = ~before & (locs <= t_hi)
+        in_locs = locs[inside]
+        e_locs = np.unique(in_locs)
+        last = np.searchsorted(in_locs, e_locs, side="right") - 1  # the state after every event there
+        e_states = np.vstack([state_lo[None, :], state_lo + np.cumsum(deltas[inside], axis=0)[last]])
+        const = _LD(self._aux_w) * np.sum(dt.astype(_LD))
+        e_states[:, 2] += const
+        e_states /= _LD(3600.0)  # W s -> Wh
+        # peak demand: exact upper envelope on [t_lo, t_hi]
+        p_locs, p_coef = _upper_envelope(A, B, C, t_lo, t_hi)
+        bp = np.union1d(e_locs, p_locs)
+        left = np.concatenate([[t_lo], bp])
+        ei = np.searchsorted(e_locs, left, side="right")
+        pi = np.searchsorted(p_locs, left, side="right")
+        tab = e_states[ei].astype(float)
+        self._ea, self._eb, self._ec = (np.ascontiguousarray(tab[:, i]) for i in range(3))
+        self._ra, self._rb, self._rc = (np.ascontiguousarray(tab[:, i]) for i in range(3, 6))
+        self._pa, self._pb, self._pc = (np.ascontiguousarray(p_coef[pi, i]) for i in range(3))
+        self._bp = bp
+        # uniform buckets over [t_lo, t_hi] -> first piece; a few compare-and-step passes finish
+        n_bp = bp.size
+        g = 256
+        while g < 4 * (n_bp + 1) and g < 2**18:
+            g *= 2
+        while True:
+            inv_h = g / (t_hi - t_lo)
+            jb = np.floor((bp - t_lo) * inv_h).astype(np.intp)
+            passes = int(np.bincount(np.clip(jb, 0, g), minlength=g + 1).max()) if n_bp else 0
+            if passes <= 1 or g >= 2**20:
+                break
+            g *= 2
+        self._inv_h, self._g, self._passes = inv_h, g, passes
+        self._bucket_start = np.searchsorted(np.clip(jb, 0, g), np.arange(g + 1), side="left").astype(np.intp)
+        self._bp_pad = np.append(bp, np.inf)
+
+    def _self_check(self) -> str:
+        """Compare the numpy paths with CasADi at a few designs; an empty string when they agree."""
+        lo, hi = self.mass_range_kg
+        capacity = self.problem.spec.vehicle.battery_capacity_kwh
+        e_lo, e_hi = 0.5 * capacity, 2 * capacity
+        m_mid = 0.5 * (lo + hi)
+        peak_kw = float(np.max(self._C)) / 1000
+        rng = np.random.default_rng(20240605)
+        designs = [
+            (e_hi, 5 * peak_kw + 100, m_mid - self.vehicle.mass_kg(e_hi, 0.0)),
+            (e_lo, 0.5 * peak_kw, hi - self.vehicle.mass_kg(e_lo, 0.0)),  # the clip acts
+            (e_lo, 0.2 * peak_kw, lo - self.vehicle.mass_kg(e_lo, 0.0)),  # clip; regen limited by the motor
+        ]
+        for _ in range(5):
+            e = rng.uniform(e_lo, e_hi)
+            designs.append((e, rng.uniform(0.3, 6) * peak_kw + 20, rng.uniform(lo, hi) - self.vehicle.mass_kg(e, 0.0)))
+        X = np.array(designs)
+        for e, p, load in X[:3]:
+            d_ref, out_ref, batt_ref = (np.asarray(v).ravel() for v in self._trace_fn(e, p, load))
+            t = self.vehicle.mass_kg(e, load) - self._m_ref
+            d = (self._A * t + self._B) * t + self._C
+            scale = max(float(np.max(np.abs(d_ref))), 1.0)
+            if np.max(np.abs(d - d_ref)) > 1e-12 * scale:
+                return "the model's demand is not quadratic in the vehicle mass"
+            p_out, p_batt = self._chain(d[None, :], np.array([[1000.0 * p]]))
+            worst = max(np.max(np.abs(p_out[0] - out_ref)), np.max(np.abs(p_batt[0] - batt_ref)))
+            if worst > 1e-12 * scale:
+                return "the model's power chain (eqs. 9-14) differs from the batch evaluator's"
+        got = self.metrics(X)
+        want = {k: np.empty(len(X)) for k in METRIC_KEYS}
+        self._casadi_rows(X, np.arange(len(X)), want)
+        for k in METRIC_KEYS:
+            err = np.abs(got[k] - want[k])
+            if np.any(err > _SELF_CHECK_RTOL * np.maximum(np.abs(want[k]), 1e-9)):
+                return f"the batch result '{k}' differs from the CasADi model's"
+        return ""
+
+    # ------------------------------------------------------------------ evaluation
+
+    @staticmethod
+    def _check(X) -> np.ndarray:
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != 3:
+            raise ValueError(f"X must have shape (n, 3) = [E_bat_kWh, P_max_kW, m_load_kg] per row, got {X.shape}")
+        if not np.all(np.isfinite(X)):
+            raise ValueError("X must be finite")
+        return X
+
+    def _lookup(self, t):
+        """Piece index of each t; energy and peak demand from the table (valid inside the range)."""
+        j = (t - self._t_lo) * self._inv_h
+        np.clip(j, 0, self._g, out=j)
+        seg = self._bucket_start[j.astype(np.intp)]
+        bp = self._bp_pad
+        for _ in range(self._passes):
+            seg += t >= bp[seg]
+        energy = (self._ea[seg] * t + self._eb[seg]) * t + self._ec[seg]
+        peak = (self._pa[seg] * t + self._pb[seg]) * t + self._pc[seg]
+        return seg, peak, energy
+
+    def _eligible(self, t, peak_w, p_max_kw):
+        if not self._fast_ok:
+            return np.zeros(t.shape, dtype=bool)
+        p_w = 1000 * p_max_kw
+        ok = (t >= self._t_lo) & (t <= self._t_hi) & (peak_w <= p_w)  # inside the envelope; no clip
+        if self._regen:
+            ok &= self._regen_eff * (self._eta * p_w) >= self._charge_w
+        return ok
+
+    def _table_chunk(self, X, out, lo, hi):
+        e, p, load = np.array(X.T, order="C")  # contiguous columns (a copy: X is never written)
+        m = out["mass_kg"][lo:hi]
+        m[:] = self.vehicle.mass_kg(e, load)
+        t = m - self._m_ref
+        seg, peak, energy = self._lookup(t)
+        ok = self._eligible(t, peak, p)
+        battery = self.problem.spec.battery
+        usable_wh = e * battery.usable_fraction * 1000
+        spec_wh_km = np.divide(energy, self._distance_km, out=out["spec_wh_per_km"][lo:hi])
+        out["distance_km"][lo:hi] = self._distance_km
+        out["energy_wh"][lo:hi] = energy
+        np.divide(usable_wh, spec_wh_km, out=out["range_km"][lo:hi])
+        np.divide(peak, 1000, out=out["peak_power_kw"][lo:hi])
+        p_w = p * 1000
+        np.divide(np.minimum(peak, p_w, out=p_w), 1000, out=out["peak_out_kw"][lo:hi])
+        np.subtract(battery.soc_initial, np.divide(energy, usable_wh, out=energy), out=out["soc_end"][lo:hi])
+        np.divide(self.vehicle.perf_power_w(m), 1000, out=out["perf_power_kw"][lo:hi])
+        if self._regen:
+            out["regen_wh"][lo:hi] = (self._ra[seg] * t + self._rb[seg]) * t + self._rc[seg]
+        else:
+            out["regen_wh"][lo:hi] = 0.0
+        return ok
+
+    def _chain(self, demand_w, p_max_w):
+        """Eqs. 9-14 step by step (as model.expressions): motor output and battery power [W]."""
+        eta = self._eta
+        p_out = np.minimum(demand_w, p_max_w)  # eq. 9
+        p_out_pos = np.maximum(p_out, 0)
+        p_dc = p_out_pos / eta + eta * (p_out - p_out_pos)  # eq. 10
+        p_batt = np.maximum(p_dc, 0)  # eq. 14
+        if self._regen:
+            generated = np.minimum(np.maximum(-p_dc, 0), eta * p_max_w)
+            p_batt = p_batt - np.minimum(self._regen_eff * generated, self._charge_w)
+        return p_out, p_batt
+
+    def _per_step_rows(self, X, rows, out):
+        """Exact evaluation of the given rows over every step, in memory-bounded chunks."""
+        n_steps = self._dt.size
+        size = max(1, self.fallback_elements // n_steps)
+        spec = self.problem.spec
+        for lo in range(0, rows.size, size):
+            idx = rows[lo:lo + size]
+            e, p, load = X[idx, 0], X[idx, 1], X[idx, 2]
+            m = self.vehicle.mass_kg(e, load)
+            t = (m - self._m_ref)[:, None]
+            d = (self._A * t + self._B) * t + self._C
+            p_w = (1000 * p)[:, None]
+            p_out, p_batt = self._chain(d, p_w)
+            energy = (p_batt + self._aux_w) @ self._dt / 3600  # eq. 15
+            usable_wh = e * spec.battery.usable_fraction * 1000
+            spec_wh_km = energy / self._distance_km
+            out["distance_km"][idx] = self._distance_km
+            out["energy_wh"][idx] = energy
+            out["spec_wh_per_km"][idx] = spec_wh_km
+            out["range_km"][idx] = usable_wh / spec_wh_km
+            out["peak_power_kw"][idx] = d.max(axis=1) / 1000
+            out["peak_out_kw"][idx] = p_out.max(axis=1) / 1000
+            out["soc_end"][idx] = spec.battery.soc_initial - energy / usable_wh
+            out["mass_kg"][idx] = m
+            out["perf_power_kw"][idx] = self.vehicle.perf_power_w(m) / 1000
+            out["regen_wh"][idx] = np.maximum(-p_batt, 0) @ self._dt / 3600 if self._regen else 0.0
+
+    def _casadi_rows(self, X, rows, out, size: int = 256):
+        size = max(1, min(size, rows.size))
+        fn = self._metrics_fn.map(size)
+        for lo in range(0, rows.size, size):
+            idx = rows[lo:lo + size]
+            block = np.zeros((3, size))
+            block[:, : idx.size] = X[idx].T
+            block[:, idx.size:] = block[:, :1] if idx.size else 1.0
+            res = np.asarray(fn(block))
+            for i, k in enumerate(METRIC_KEYS):
+                out[k][idx] = res[i, : idx.size]
+
+
+def _roots(a, b, c):
+    """Real roots of a t^2 + b t + c, elementwise (a == 0: the linear root): two arrays, nan where none."""
+    a, b, c = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, b, c)))
+    r1 = np.full(a.shape, np.nan)
+    r2 = np.full(a.shape, np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        quad = a != 0
+        disc = b * b - 4 * a * c
+        ok = quad & (disc >= 0)
+        q = -0.5 * (b[ok] + np.copysign(np.sqrt(disc[ok]), b[ok]))
+        r1[ok] = q / a[ok]
+        r2[ok] = np.where(q != 0, c[ok] / q, np.nan)
+        lin = ~quad & (b != 0)
+        r1[lin] = -c[lin] / b[lin]
+    return r1, r2
+
+
+def _upper_envelope(A, B, C, lo, hi, n_intervals: int = 64, max_pairwise: int = 16, max_depth: int = 12):
+    """Exact upper envelope of the quadratics A_k t^2 + B_k t + C_k (A_k >= 0) on [lo, hi].
+
+    Returns the breakpoints (ascending, inside (lo, hi)) and the (A, B, C) of the largest
+    quadratic on each of the len(breakpoints) + 1 pieces. On each of ``n_intervals`` intervals
+    the quadratics that cannot reach the envelope are pruned (a convex quadratic's largest value
+    on an interval is at an end; the envelope is at least the largest of the minima); intervals
+    with more than ``max_pairwise`` survivors are bisected; on the rest the survivors' pairwise
+    crossings cut the interval into pieces on which one quadratic is the largest throughout. A
+    piece that still has too many survivors after ``max_depth`` bisections (near-identical
+    steps) gets NaN coefficients, which sends its designs to the per-step path.
+    """
+    Q = np.unique(np.stack([A, B, C], axis=1), axis=0)  # identical steps (repeated cycles) once
+    Q = np.vstack([Q, np.full((1, 3), np.nan)])
+    invalid = len(Q) - 1
+
+    def value(idx, t):
+        return (Q[idx, 0] * t + Q[idx, 1]) * t + Q[idx, 2]
+
+    pieces: list[tuple[float, int]] = []
+
+    def solve(a, b, cand, depth):
+        va, vb = value(cand, a), value(cand, b)
+        upper = np.maximum(va, vb)  # convex: the largest value on [a, b] is at an end
+        lower = np.minimum(va, vb)
+        qa, qb = Q[cand, 0], Q[cand, 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            vertex = np.where(qa > 0, -qb / (2 * qa), np.nan)
+        inside = (vertex > a) & (vertex < b)
+        lower[inside] = value(cand[inside], vertex[inside])
+        floor = lower.max()  # the envelope is at least this everywhere on [a, b]
+        tol = 1e-12 * max(float(np.max(np.abs(upper))), 1.0)  # far above rounding: prunes safely
+        cand = cand[upper >= floor - tol]
+        if cand.size == 1:
+            pieces.append((a, int(cand[0])))
+            return
+        if cand.size > max_pairwise:
+            if depth < max_depth:
+                mid = 0.5 * (a + b)
+                solve(a, mid, cand, depth + 1)
+                solve(mid, b, cand, depth + 1)
+            else:
+                pieces.append((a, invalid))
+            return
+        i, j = np.triu_indices(cand.size, 1)
+        d = Q[cand[i]] - Q[cand[j]]
+        r1, r2 = _roots(d[:, 0], d[:, 1], d[:, 2])
+        cuts = np.concatenate([r1, r2])
+        cuts = np.unique(np.concatenate([[a, b], cuts[(cuts > a) & (cuts < b)]]))
+        mids = 0.5 * (cuts[:-1] + cuts[1:])
+        best = cand[np.argmax(value(cand[None, :], mids[:, None]), axis=1)]
+        pieces.extend(zip(cuts[:-1].tolist(), best.tolist()))
+
+    edges = np.linspace(lo, hi, n_intervals + 1)
+    for a, b in zip(edges[:-1], edges[1:]):
+        solve(float(a), float(b), np.arange(len(Q) - 1), 0)
+    starts, which = [], []
+    for s, k in pieces:
+        if not which or which[-1] != k:
+            starts.append(s)
+            which.append(k)
+    return np.array(starts[1:], dtype=float), Q[which]

@@ -1,0 +1,129 @@
+"""Objective and requirements (eqs. 19-23, design.md section 1) over the model's cycle results.
+
+The same functions serve the exact numpy evaluation (DIRECT, grids, every reported number) and
+the CasADi formulations: ``ops`` supplies (.)_+, and the parameters ``prm`` are floats or
+CasADi symbols (so an NLP is built once and re-solved for other prices and limits).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .problem import Problem
+
+REQUIREMENTS = ("range", "power", "perf", "c_rate", "soc")
+REQUIREMENT_UNITS = {"range": "km", "power": "kW", "perf": "kW", "c_rate": "kW", "soc": "-"}
+PENALTY_KEYS = {"range": "range_eur_per_km2", "power": "power_eur_per_kw", "perf": "perf_eur_per_kw",
+                "c_rate": "c_rate_eur_per_kw", "soc": "soc_eur"}
+
+# Parameters of every formulation (re-solves change them without rebuilding the NLP).
+# delta_*: a tightening of a requirement in its own units; its multiplier is the shadow price.
+PARAM_NAMES = (
+    "battery_capacity_kwh", "peak_power_kw", "payload_kg",  # values of the fixed variables
+    "battery_eur_per_kwh", "motor_eur_per_kw", "electricity_eur_per_kwh", "distance_km",
+    "range_min_km", "c_rate_max_per_h", "soc_min",
+    "range_eur_per_km2", "power_eur_per_kw", "perf_eur_per_kw", "c_rate_eur_per_kw", "soc_eur",
+    "delta_power_kw", "delta_perf_kw", "delta_c_rate_kw",
+)
+
+
+def param_values(problem: Problem, **changes: float) -> dict[str, float]:
+    """The parameter values a problem file gives, with ``changes`` applied."""
+    s = problem.spec
+    values: dict[str, float] = {}
+    for name in PARAM_NAMES[:3]:
+        v = getattr(s.variables, name)
+        values[name] = float(v[0]) if isinstance(v, tuple) else float(v)
+    for section in (s.costs, s.requirements, s.penalties):
+        values.update({k: float(v) for k, v in section.model_dump().items() if k in PARAM_NAMES})
+    values.update(delta_power_kw=0.0, delta_perf_kw=0.0, delta_c_rate_kw=0.0)
+    unknown = set(changes) - set(PARAM_NAMES)
+    if unknown:
+        raise KeyError(f"unknown parameters {sorted(unknown)}")
+    values.update({k: float(v) for k, v in changes.items()})
+    return values
+
+
+def violations(problem: Problem, x: dict, metrics: dict, prm: dict) -> dict:
+    """Each requirement's violation in its own unit (positive = not met)."""
+    eta = problem.spec.powertrain.inverter_efficiency
+    p_kw, e_kwh = x["peak_power_kw"], x["battery_capacity_kwh"]
+    return {
+        "range": prm["range_min_km"] - metrics["range_km"],
+        "power": metrics["peak_power_kw"] + prm["delta_power_kw"] - p_kw,
+        "perf": metrics["perf_power_kw"] + prm["delta_perf_kw"] - p_kw,
+        "c_rate": p_kw / eta + prm["delta_c_rate_kw"] - prm["c_rate_max_per_h"] * e_kwh,
+        "soc": prm["soc_min"] - metrics["soc_end"],
+    }
+
+
+def cost_terms(x: dict, metrics: dict, prm: dict) -> dict:
+    capex = prm["battery_eur_per_kwh"] * x["battery_capacity_kwh"] + prm["motor_eur_per_kw"] * x["peak_power_kw"]  # eq. 21
+    opex = prm["electricity_eur_per_kwh"] * metrics["spec_wh_per_km"] / 1000 * prm["distance_km"]  # eq. 22
+    return {"capex_eur": capex, "opex_eur": opex}
+
+
+def penalty_terms(viol: dict, prm: dict, pos) -> dict:
+    """The five penalties of Table 1: quadratic in range, linear in the rest.
+
+    ``pos(name, violation)`` is (.)_+ for that requirement (exact, or smoothed in the NLPs).
+    """
+    pen = {"range": prm["range_eur_per_km2"] * pos("range", viol["range"]) ** 2}
+    for name in ("power", "perf", "c_rate", "soc"):
+        pen[name] = prm[PENALTY_KEYS[name]] * pos(name, viol[name])
+    return pen
+
+
+def exact_pos(name: str, value):
+    return np.maximum(value, 0.0)
+
+
+def requirement_values(problem: Problem, x: dict, metrics: dict, prm: dict) -> dict[str, tuple]:
+    """(value, limit) of each requirement, in its own unit, with the sense value >= limit."""
+    eta = problem.spec.powertrain.inverter_efficiency
+    return {
+        "range": (metrics["range_km"], prm["range_min_km"]),
+        "power": (x["peak_power_kw"], metrics["peak_power_kw"] + prm["delta_power_kw"]),
+        "perf": (x["peak_power_kw"], metrics["perf_power_kw"] + prm["delta_perf_kw"]),
+        "c_rate": (prm["c_rate_max_per_h"] * x["battery_capacity_kwh"], x["peak_power_kw"] / eta + prm["delta_c_rate_kw"]),
+        "soc": (metrics["soc_end"], prm["soc_min"]),
+    }
+
+
+class Evaluator:
+    """Exact cycle results and objective for arrays of designs of one problem."""
+
+    def __init__(self, problem: Problem):
+        from .batch import BatchModel
+
+        self.problem = problem
+        self.model = BatchModel(problem)
+
+    def full(self, X) -> np.ndarray:
+        """(n, k) decision values -> (n, 3) designs, the fixed variables filled in."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        names = self.problem.decision_names
+        if X.shape[1] != len(names):
+            raise ValueError(f"expected {len(names)} columns ({', '.join(names)}), got {X.shape[1]}")
+        prm = param_values(self.problem)
+        cols = [X[:, names.index(n)] if n in names else np.full(X.shape[0], prm[n]) for n in PARAM_NAMES[:3]]
+        return np.column_stack(cols)
+
+    def evaluate(self, X, prm: dict | None = None, full: bool = False) -> dict:
+        """Exact metrics, costs, penalties, violations and J (``objective_eur``) as arrays."""
+        prm = prm or param_values(self.problem)
+        X3 = np.atleast_2d(np.asarray(X, dtype=float)) if full else self.full(X)
+        x = dict(zip(PARAM_NAMES[:3], X3.T))
+        metrics = self.model.metrics(X3)
+        viol = violations(self.problem, x, metrics, prm)
+        pen = penalty_terms(viol, prm, exact_pos)
+        costs = cost_terms(x, metrics, prm)
+        penalty = sum(pen.values())
+        return {
+            "x": x, "metrics": metrics, "violations": viol, "penalties": pen, **costs,
+            "penalty_eur": penalty, "objective_eur": costs["capex_eur"] + costs["opex_eur"] + penalty,
+        }
+
+    def objective(self, X, prm: dict | None = None) -> np.ndarray:
+        """The exact J (eq. 23) of each row of X."""
+        return self.evaluate(X, prm)["objective_eur"]

@@ -1,0 +1,75 @@
+"""Solver configurations (solvers/*.toml): one validated, frozen object per strategy."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from .errors import InputError
+from .problem import _validate, read_toml
+
+STRATEGIES = ("direct", "ipopt", "direct_ipopt", "grid")
+SOLVER_DIR = Path(__file__).resolve().parent.parent / "solvers"
+PosInt = Annotated[int, Field(gt=0, strict=True)]
+PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class DirectOptions(_Section):
+    algorithm: Literal["GN_DIRECT", "GN_DIRECT_L"] = "GN_DIRECT"
+    max_evaluations: PosInt = 2000
+    # DIRECT for the constrained formulation minimises CAPEX + OPEX plus this many EUR per
+    # scaled unit of violation (100 km, 100 kW, 0.1 SoC): an exact L1 penalty
+    violation_eur: PosFloat = 1e6
+
+
+class IpoptOptions(_Section):
+    tol: PosFloat = 1e-9
+    max_iter: PosInt = 500
+    starts: PosInt = 1  # 1: from the given start (or the box centre); more: that many Sobol points too
+    widths_w: tuple[PosFloat, ...] = (1000.0, 100.0, 10.0, 1.0)  # smoothing continuation [W]
+    print_level: Annotated[int, Field(ge=0, le=12, strict=True)] = 0
+
+
+class GridOptions(_Section):
+    points_per_axis: Annotated[int, Field(ge=3, strict=True)] = 21
+    zoom_levels: Annotated[int, Field(ge=0, strict=True)] = 12
+
+
+class SolverConfig(_Section):
+    strategy: Literal["direct", "ipopt", "direct_ipopt", "grid"]
+    direct: DirectOptions = DirectOptions()
+    ipopt: IpoptOptions = IpoptOptions()
+    grid: GridOptions = GridOptions()
+    name: str = ""
+
+    @property
+    def label(self) -> str:
+        return self.name or self.strategy
+
+
+def load_solver(solver: str | Path | SolverConfig | None = None) -> SolverConfig:
+    """A configuration: an object, a file path, or a shipped strategy name (default direct_ipopt)."""
+    if isinstance(solver, SolverConfig):
+        return solver
+    solver = solver or "direct_ipopt"
+    path = Path(solver)
+    if not path.suffix and str(solver) in STRATEGIES:
+        shipped = SOLVER_DIR / f"{solver}.toml"
+        if not shipped.is_file():  # installed without the repository's solvers/: the defaults
+            return SolverConfig(strategy=str(solver), name=str(solver))
+        path = shipped
+    data = read_toml(path)
+    data.setdefault("name", path.stem)
+    cfg = _validate(SolverConfig, data, str(path))
+    return cfg
+
+
+def check_strategy(name: str) -> None:
+    if name not in STRATEGIES:
+        raise InputError("solver", "strategy", f"unknown strategy '{name}' (choose from {', '.join(STRATEGIES)})")

@@ -1,0 +1,149 @@
+"""evopt.batch.BatchModel against the CasADi model (Simulator), design by design.
+
+Expected values come from ``Simulator(problem).metrics`` (the model of design.md section 1, in
+CasADi); the batch evaluator must agree to 1e-9 relative on every key of METRIC_KEYS, on both of
+its paths (the table path and the per-step path) and on any mix of them. Speed is measured in
+benchmarks/bench_evaluation.py, not here.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from evopt import Cycle, Simulator, shipped_cycles
+from evopt.batch import BatchModel
+from evopt.model import METRIC_KEYS
+
+RTOL = 1e-9
+
+
+def random_designs(n, seed, e=(50.0, 150.0), p=(100.0, 500.0), load=(100.0, 600.0)):
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(*e, n), rng.uniform(*p, n), rng.uniform(*load, n)])
+
+
+def assert_matches(problem, X, got, sim=None):
+    sim = sim or Simulator(problem)
+    assert set(got) == set(METRIC_KEYS)
+    for k in METRIC_KEYS:
+        assert got[k].shape == (len(X),), k
+    for i, x in enumerate(X):
+        ref = sim.metrics(*x)
+        for k in METRIC_KEYS:
+            np.testing.assert_allclose(got[k][i], ref[k], rtol=RTOL, atol=0, err_msg=f"{k} at design {x}")
+
+
+@pytest.fixture(scope="module")
+def zoe_sim(zoe):
+    return Simulator(zoe)
+
+
+@pytest.fixture(scope="module")
+def zoe_batch(zoe):
+    return BatchModel(zoe)
+
+
+@pytest.mark.parametrize("car", ["zoe", "tesla"])
+def test_matches_simulator_inside_bounds(car, request):
+    problem = request.getfixturevalue(car)
+    X = random_designs(40, seed=1)
+    model = BatchModel(problem)
+    assert model.table_mask(X).all()  # inside the paper's bounds the clip never acts
+    assert_matches(problem, X, model.metrics(X))
+
+
+def test_demand_fit_reproduces_the_casadi_trace(zoe, zoe_sim, zoe_batch):
+    m_ref, A, B, C = zoe_batch.demand_coefficients
+    assert np.all(A >= 0)  # convex in the mass: k_Cu (r dF/dm)^2
+    for e, p, load in [(52.0, 110.0, 114.0), (150.0, 100.0, 600.0), (50.0, 30.0, 0.0)]:
+        sim = zoe_sim.simulate(e, p, load)
+        t = sim.metrics["mass_kg"] - m_ref
+        demand = sim.traces["demand_w"]
+        fit = (A * t + B) * t + C
+        assert np.max(np.abs(fit - demand)) <= 1e-12 * np.max(np.abs(demand))
+
+
+def test_clipped_designs_go_per_step(zoe, zoe_sim, zoe_batch):
+    X = random_designs(25, seed=2, p=(5.0, 45.0))  # below the cycle's peak demand (about 50 kW)
+    assert not zoe_batch.table_mask(X).any()
+    got = zoe_batch.metrics(X)
+    assert np.all(got["peak_out_kw"] < got["peak_power_kw"])  # the clip acts
+    assert_matches(zoe, X, got, zoe_sim)
+
+
+def test_outside_the_precomputed_mass_range(zoe, zoe_sim, zoe_batch):
+    X = np.array([[150.0, 300.0, 2500.0], [20.0, 300.0, 0.0], [400.0, 450.0, 100.0], [10.0, 150.0, -300.0]])
+    m = zoe_batch.vehicle.mass_kg(X[:, 0], X[:, 2])
+    lo, hi = zoe_batch.mass_range_kg
+    assert np.all((m < lo) | (m > hi))
+    assert not zoe_batch.table_mask(X).any()
+    assert_matches(zoe, X, zoe_batch.metrics(X), zoe_sim)
+
+
+def test_regen_enabled(zoe):
+    problem = zoe.with_overrides({"regen.enabled": True})
+    model = BatchModel(problem)
+    X = np.vstack([random_designs(20, seed=3), random_designs(10, seed=4, p=(20.0, 90.0))])
+    mask = model.table_mask(X)
+    assert mask[:20].all() and not mask[20:].all()  # a motor below 73.6 kW limits braking: per step
+    got = model.metrics(X)
+    assert np.all(got["regen_wh"] > 0)
+    assert_matches(problem, X, got)
+
+
+def test_mixed_batch_with_a_small_chunk(zoe, zoe_sim, zoe_batch):
+    X = np.vstack([random_designs(20, seed=5), random_designs(10, seed=6, p=(5.0, 45.0)),
+                   random_designs(5, seed=7, load=(1500.0, 3000.0))])
+    X = X[np.random.default_rng(8).permutation(len(X))]
+    X_before = X.copy()
+    small = BatchModel(zoe, chunk_size=7, fallback_elements=3 * zoe.cycle.n_samples)
+    got = small.metrics(X)
+    np.testing.assert_array_equal(X, X_before)  # the input is not written
+    assert_matches(zoe, X, got, zoe_sim)
+    full = zoe_batch.metrics(X)
+    for k in METRIC_KEYS:
+        np.testing.assert_allclose(got[k], full[k], rtol=1e-14, atol=0, err_msg=k)
+
+
+def test_empty_and_single(zoe, zoe_sim, zoe_batch):
+    none = zoe_batch.metrics(np.empty((0, 3)))
+    assert set(none) == set(METRIC_KEYS) and all(v.shape == (0,) for v in none.values())
+    assert zoe_batch.table_mask(np.empty((0, 3))).shape == (0,)
+    one = [[52.0, 110.0, 114.0]]  # the paper's Zoe optimum (Section 3.1)
+    assert_matches(zoe, one, zoe_batch.metrics(one), zoe_sim)
+
+
+@pytest.mark.parametrize("X", [np.ones(3), np.ones((4, 2)), [[52.0, np.nan, 114.0]], [[np.inf, 100.0, 1.0]]])
+def test_rejects_bad_designs(zoe_batch, X):
+    with pytest.raises(ValueError):
+        zoe_batch.metrics(X)
+
+
+def test_other_cycles_grades_and_repeats(zoe):
+    X = np.vstack([random_designs(6, seed=9), random_designs(2, seed=10, p=(5.0, 45.0))])
+    for name in shipped_cycles():
+        problem = zoe.with_overrides({"cycle.name": name})
+        assert_matches(problem, X, BatchModel(problem).metrics(X))
+    c = zoe.cycle
+    hilly = Cycle("hilly", c.time_s, c.speed_ms, 0.06 * np.sin(np.linspace(0.0, 25.0, c.n_samples)))
+    for cycle in (hilly, c.repeated(2)):  # a graded cycle; identical steps repeated
+        problem = dataclasses.replace(zoe, cycle=cycle)
+        assert_matches(problem, X, BatchModel(problem).metrics(X))
+
+
+def test_casadi_method_and_the_self_check(zoe, zoe_sim):
+    X = np.vstack([random_designs(3, seed=11), random_designs(2, seed=12, p=(5.0, 45.0))])
+    assert_matches(zoe, X, BatchModel(zoe, method="casadi").metrics(X), zoe_sim)
+
+    class WrongChain(BatchModel):  # a table that disagrees with the model: caught at construction
+        def _regimes(self):
+            thresholds, regimes = super()._regimes()
+            return thresholds, [(1.01 * s, c, rs, rc) for s, c, rs, rc in regimes]
+
+    with pytest.warns(RuntimeWarning, match="CasADi"):
+        wrong = WrongChain(zoe)
+    assert wrong.method == "casadi"
+    assert_matches(zoe, X, wrong.metrics(X), zoe_sim)
+    with pytest.raises(ValueError):
+        BatchModel(zoe, method="fast")
