@@ -10,8 +10,11 @@ from tabulate import tabulate
 
 from .cycles import load_shipped, shipped_cycles
 from .errors import InputError
+from .formulation import FORMULATIONS
 from .model import Simulator
 from .problem import load_problem
+from .report import dumps
+from .solvers import load_solver
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER = 0, 2, 3
 
@@ -65,6 +68,48 @@ def cmd_simulate(args) -> int:
     return EXIT_OK
 
 
+def _solve_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--solver", default="direct_ipopt",
+                   help="solver configuration: a file (solvers/*.toml) or a strategy name (direct, ipopt, direct_ipopt, grid)")
+
+
+def cmd_solve(args) -> int:
+    from .strategies import solve
+
+    problem = _load(args)
+    result = solve(problem, load_solver(args.solver), args.formulation)
+    if args.json:
+        print(dumps(result.to_dict()))
+    else:
+        print(format_result(problem, result))
+    return EXIT_OK if result.success else EXIT_SOLVER
+
+
+def format_result(problem, r) -> str:
+    lines = [f"{problem.spec.name}: {r.formulation} formulation, {r.solver} -> {r.status} ({'success' if r.success else 'FAILED'})"]
+    if r.message:
+        lines.append(r.message)
+    lines.append(tabulate([(k, v) for k, v in r.x.items()], headers=("variable", "optimum"), floatfmt=".4f"))
+    costs = [("objective J (exact)", r.objective_eur), ("CAPEX", r.capex_eur), ("OPEX", r.opex_eur), ("penalties", r.penalty_eur)]
+    lines.append(tabulate(costs, headers=("cost", "EUR"), floatfmt=",.2f"))
+    req = [(n, c.value, c.limit, c.unit, c.margin, "yes" if c.active else "", "" if c.multiplier is None else c.multiplier)
+           for n, c in r.constraints.items()]
+    lines.append(tabulate(req, headers=("requirement", "value", "limit", "unit", "margin", "active", "EUR per unit"), floatfmt=".4g"))
+    stages = [(s.name, s.status, s.objective_eur, s.evaluations, s.iterations, s.wall_s) for s in r.stages]
+    lines.append(tabulate(stages, headers=("stage", "status", "J [EUR]", "evaluations", "iterations", "wall [s]"), floatfmt=",.3f"))
+    return "\n\n".join(lines)
+
+
+def cmd_compare(args) -> int:
+    from .comparison_report import write_comparison
+
+    problem = _load(args)
+    paths = write_comparison(problem, args.out, progress=not args.json)
+    if args.json:
+        print(dumps({"written": [str(p) for p in paths]}))
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="evopt", description="Size battery-electric vehicles: battery, motor and payload at least cost.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -80,6 +125,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--m-load-kg", type=float, required=True, help="payload [kg]")
     p.add_argument("--plot", metavar="FILE.png", help="write speed, output power and SoC over time")
     p.set_defaults(run=cmd_simulate)
+
+    p = sub.add_parser("solve", help="find the least-cost design")
+    _problem_args(p)
+    _solve_args(p)
+    p.add_argument("--formulation", default="penalty", choices=FORMULATIONS)
+    p.set_defaults(run=cmd_solve)
+
+    p = sub.add_parser("compare", help="every formulation with every solver strategy, and the penalty-weight study")
+    _problem_args(p)
+    p.add_argument("--out", default="results", help="folder for the Markdown and CSV files (default results/)")
+    p.set_defaults(run=cmd_compare)
     return parser
 
 

@@ -1,7 +1,7 @@
 """Solver strategies over any problem and formulation, all returning one :class:`SizingResult`.
 
 ``direct`` (NLopt DIRECT on the exact objective), ``ipopt`` (CasADi/IPOPT from one or several
-starts), ``direct_ipopt`` (DIRECT's best point seeds IPOPT), ``grid`` (brute force with zoomed
+starts, Halton points), ``direct_ipopt`` (DIRECT's best point seeds IPOPT), ``grid`` (brute force with zoomed
 grids, for verification). A :class:`Sizer` builds each formulation's NLP once and re-solves it
 for other parameters (prices, limits, fixed variable values), warm-started.
 """
@@ -12,6 +12,7 @@ import time
 
 import nlopt
 import numpy as np
+from scipy.optimize import minimize
 from scipy.stats import qmc
 
 from .formulation import FORMULATIONS, NLP
@@ -116,8 +117,14 @@ class Sizer:
             cell = (hi - lo) / (g.points_per_axis - 1)
             lo = np.maximum(best_x - 2 * cell, bounds[:, 0])
             hi = np.minimum(best_x + 2 * cell, bounds[:, 1])
-        success = bool(np.isfinite(best_f))
-        return self._stage("grid", best_x, formulation, prm, count, 0, "grid_converged" if success else "no_finite_point", success, t0)
+        if not np.isfinite(best_f):
+            return self._stage("grid", best_x, formulation, prm, count, 0, "no_finite_point", False, t0)
+        # local polishing, derivative-free on the same exact objective (independent of IPOPT)
+        polish = minimize(lambda x: float(self.exact(x[None, :], formulation, prm)[0]), best_x, method="Nelder-Mead",
+                          bounds=bounds, options={"xatol": 1e-7, "fatol": 1e-7, "maxfev": 4000})
+        if polish.fun < best_f:
+            best_x = polish.x
+        return self._stage("grid", best_x, formulation, prm, count + polish.nfev, polish.nit, "grid_polished", True, t0)
 
     def _stage(self, name, x_dec, formulation, prm, evaluations, iterations, status, success, t0) -> Stage:
         value = float(self.exact(np.asarray(x_dec)[None, :], formulation, prm)[0])
@@ -154,7 +161,7 @@ class Sizer:
         starts = [first]
         extra = self.config.ipopt.starts - 1
         if extra > 0:
-            sobol = qmc.Sobol(len(bounds), scramble=True, seed=0).random(extra)
+            sobol = qmc.Halton(len(bounds), scramble=True, seed=0).random(extra)
             starts += list(qmc.scale(sobol, bounds[:, 0], bounds[:, 1]))
         return starts
 

@@ -1,0 +1,60 @@
+"""Result rows -> Markdown and CSV files (written atomically). Report code never runs solvers."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+
+from tabulate import tabulate
+
+from .atomic import write_text
+from .result import SizingResult
+
+
+def result_row(r: SizingResult, **extra) -> dict:
+    """One flat row of a result: the x, costs, metrics, requirement margins and solver facts."""
+    row = dict(extra)
+    row.update({f"x.{k}": v for k, v in r.x.items()})
+    row.update(objective_eur=r.objective_eur, capex_eur=r.capex_eur, opex_eur=r.opex_eur, penalty_eur=r.penalty_eur,
+               cost_eur=r.cost_eur)
+    row.update({f"metrics.{k}": r.metrics[k] for k in ("spec_wh_per_km", "range_km", "peak_power_kw", "perf_power_kw", "soc_end")})
+    for name, c in r.constraints.items():
+        row[f"margin.{name}"] = c.margin
+        row[f"multiplier.{name}"] = c.multiplier
+    row.update(formulation=r.formulation, solver=r.solver, success=r.success, status=r.status,
+               evaluations=r.evaluations, iterations=r.iterations, wall_s=r.wall_s)
+    return row
+
+
+def to_csv(rows: list[dict]) -> str:
+    keys = list(dict.fromkeys(k for row in rows for k in row))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows({k: ("" if row.get(k) is None else row.get(k)) for k in keys} for row in rows)
+    return buf.getvalue()
+
+
+def markdown_table(rows: list[dict], columns: dict[str, str], floatfmt: str = ",.2f") -> str:
+    """``columns`` maps row keys to headers, in order."""
+    body = [[_fmt(row.get(k), floatfmt) for k in columns] for row in rows]
+    return tabulate(body, headers=list(columns.values()), tablefmt="github", disable_numparse=True)
+
+
+def _fmt(value, floatfmt: str) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    if isinstance(value, float):
+        return format(value, floatfmt)
+    return str(value)
+
+
+def write_rows(rows: list[dict], csv_path: str | Path) -> Path:
+    return write_text(csv_path, to_csv(rows))
+
+
+def dumps(obj) -> str:
+    return json.dumps(obj, indent=2, default=float)
