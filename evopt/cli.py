@@ -146,6 +146,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as err:
         print(f"evopt: error: {err}", file=sys.stderr)
         return EXIT_INPUT
+    except BrokenPipeError:  # e.g. piped into head
+        sys.stderr.close()
+        return EXIT_OK
     except KeyboardInterrupt:
         print("evopt: interrupted", file=sys.stderr)
         return 130

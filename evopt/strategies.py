@@ -24,6 +24,7 @@ from .solvers import SolverConfig, load_solver
 # scales that make requirement violations comparable (DIRECT's L1 penalty, feasibility checks)
 VIOLATION_SCALE = {"range": 100.0, "power": 100.0, "perf": 100.0, "c_rate": 100.0, "soc": 0.1}
 FEASIBILITY_TOL = 1e-6  # relative, on each requirement (issue 3)
+ACTIVE_TOL = 1e-4  # relative: a requirement met with less margin than this is active (or unmet)
 # shadow price of each requirement: minus the derivative of the optimum w.r.t. this parameter
 SHADOW_PARAM = {"range": ("range_min_km", 1.0), "power": ("delta_power_kw", 1.0), "perf": ("delta_perf_kw", 1.0),
                 "c_rate": ("delta_c_rate_kw", 1.0), "soc": ("soc_min", 1.0)}
@@ -181,12 +182,11 @@ class Sizer:
         for name, (value, limit) in requirement_values(self.problem, x, metrics, prm).items():
             value, limit = scalar(value), scalar(limit)
             margin = value - limit
-            tol = FEASIBILITY_TOL * max(1.0, abs(limit))
             mult = None
             if lam is not None:
                 pname, sign = SHADOW_PARAM[name]
                 mult = -sign * float(lam[pname]) if name in ("range", "soc") else -float(lam[pname])
-            active = margin <= tol if mult is None else (abs(margin) <= 1e3 * tol or mult > 1e-6)
+            active = margin <= ACTIVE_TOL * max(1.0, abs(limit))
             constraints[name] = Requirement(value, limit, REQUIREMENT_UNITS[name], margin, bool(active), mult)
         if formulation == "constrained" and success:
             unmet = [n for n, c in constraints.items() if c.margin < -FEASIBILITY_TOL * max(1.0, abs(c.limit))]
