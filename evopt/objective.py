@@ -99,20 +99,20 @@ class Evaluator:
         self.problem = problem
         self.model = BatchModel(problem)
 
-    def full(self, X) -> np.ndarray:
-        """(n, k) decision values -> (n, 3) designs, the fixed variables filled in."""
+    def full(self, X, prm: dict | None = None) -> np.ndarray:
+        """(n, k) decision values -> (n, 3) designs, the fixed variables filled in from ``prm``."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
         names = self.problem.decision_names
         if X.shape[1] != len(names):
             raise ValueError(f"expected {len(names)} columns ({', '.join(names)}), got {X.shape[1]}")
-        prm = param_values(self.problem)
+        prm = prm or param_values(self.problem)
         cols = [X[:, names.index(n)] if n in names else np.full(X.shape[0], prm[n]) for n in PARAM_NAMES[:3]]
         return np.column_stack(cols)
 
     def evaluate(self, X, prm: dict | None = None, full: bool = False) -> dict:
         """Exact metrics, costs, penalties, violations and J (``objective_eur``) as arrays."""
         prm = prm or param_values(self.problem)
-        X3 = np.atleast_2d(np.asarray(X, dtype=float)) if full else self.full(X)
+        X3 = np.atleast_2d(np.asarray(X, dtype=float)) if full else self.full(X, prm)
         x = dict(zip(PARAM_NAMES[:3], X3.T))
         metrics = self.model.metrics(X3)
         viol = violations(self.problem, x, metrics, prm)

@@ -46,6 +46,10 @@ class Sizer:
             self._nlps[formulation] = NLP(self.problem, formulation, opts)
         return self._nlps[formulation]
 
+    def full_x(self, x_dec, prm: dict) -> dict[str, float]:
+        """Decision values -> all three variables by name, the fixed ones from ``prm``."""
+        return dict(zip(PARAM_NAMES[:3], map(float, self.evaluator.full(np.asarray(x_dec)[None, :], prm)[0])))
+
     # -- the exact objective of each formulation ---------------------------------------------
     def exact(self, X, formulation: str, prm: dict) -> np.ndarray:
         """J for penalty and slack; CAPEX + OPEX + an L1 violation penalty for constrained."""
@@ -129,7 +133,7 @@ class Sizer:
 
     def _stage(self, name, x_dec, formulation, prm, evaluations, iterations, status, success, t0) -> Stage:
         value = float(self.exact(np.asarray(x_dec)[None, :], formulation, prm)[0])
-        return Stage(name, self.problem.full_x(x_dec), value, int(evaluations), int(iterations), status, bool(success),
+        return Stage(name, self.full_x(x_dec, prm), value, int(evaluations), int(iterations), status, bool(success),
                      time.perf_counter() - t0)
 
     # -- the strategy ---------------------------------------------------------------------------
@@ -175,7 +179,7 @@ class Sizer:
         x_dec = np.array([final.x[n] for n in self.problem.decision_names])
         ev = self.evaluator.evaluate(x_dec[None, :], prm)
         scalar = lambda a: float(np.asarray(a).ravel()[0])  # noqa: E731
-        x = self.problem.full_x(x_dec)
+        x = self.full_x(x_dec, prm)
         metrics = {k: scalar(v) for k, v in ev["metrics"].items()}
         lam = self._last_ipopt.lam_p if (self._last_ipopt and final.name == "ipopt" and formulation == "constrained") else None
         constraints = {}
