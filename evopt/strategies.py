@@ -26,8 +26,9 @@ VIOLATION_SCALE = {"range": 100.0, "power": 100.0, "perf": 100.0, "c_rate": 100.
 FEASIBILITY_TOL = 1e-6  # relative, on each requirement (issue 3)
 ACTIVE_TOL = 1e-4  # relative: a requirement met with less margin than this is active (or unmet)
 # shadow price of each requirement: minus the derivative of the optimum w.r.t. this parameter
-SHADOW_PARAM = {"range": ("range_min_km", 1.0), "power": ("delta_power_kw", 1.0), "perf": ("delta_perf_kw", 1.0),
-                "c_rate": ("delta_c_rate_kw", 1.0), "soc": ("soc_min", 1.0)}
+SHADOW_PARAM = {"range": "range_min_km", "power": "delta_power_kw", "perf": "delta_perf_kw",
+                "c_rate": "delta_c_rate_kw", "soc": "soc_min"}
+INFEASIBLE_IPOPT = ("Infeasible_Problem_Detected", "Restoration_Failed")
 
 
 class Sizer:
@@ -85,7 +86,7 @@ class Sizer:
             code = opt.last_optimize_result()
         except (RuntimeError, ValueError) as err:
             code = f"error: {err}"
-        status = _NLOPT_STATUS.get(code, str(code))
+        status = _NLOPT_STATUS.get(code, str(code)) if np.isfinite(best["f"]) else "no_finite_objective"
         # DIRECT has no convergence test of its own: an exhausted budget is not a verified optimum
         success = isinstance(code, int) and 0 < code < 5 and np.isfinite(best["f"])
         return self._stage("direct", best["x"], formulation, prm, count[0], 0, status, success, t0)
@@ -186,17 +187,16 @@ class Sizer:
         for name, (value, limit) in requirement_values(self.problem, x, metrics, prm).items():
             value, limit = scalar(value), scalar(limit)
             margin = value - limit
-            mult = None
-            if lam is not None:
-                pname, sign = SHADOW_PARAM[name]
-                mult = -sign * float(lam[pname]) if name in ("range", "soc") else -float(lam[pname])
+            mult = None if lam is None else -float(lam[SHADOW_PARAM[name]])  # IPOPT's lam_p is -dJ*/dp
             active = margin <= ACTIVE_TOL * max(1.0, abs(limit))
             constraints[name] = Requirement(value, limit, REQUIREMENT_UNITS[name], margin, bool(active), mult)
-        if formulation == "constrained" and success:
-            unmet = [n for n, c in constraints.items() if c.margin < -FEASIBILITY_TOL * max(1.0, abs(c.limit))]
-            if unmet:
-                success, status = False, "infeasible"
-                message = f"requirements not met: {', '.join(unmet)}"
+        unmet = [n for n, c in constraints.items() if c.margin < -FEASIBILITY_TOL * max(1.0, abs(c.limit))]
+        if unmet and formulation == "constrained" and (success or status in INFEASIBLE_IPOPT):
+            success, status = False, "infeasible"
+            message = "; ".join(filter(None, [message, f"no design within the bounds met: {', '.join(unmet)} "
+                                              "(x is the least-violating design found)"]))
+        elif unmet:
+            message = "; ".join(filter(None, [message, f"requirements not met (penalised): {', '.join(unmet)}"]))
         return SizingResult(
             x=x, objective_eur=scalar(ev["objective_eur"]), capex_eur=scalar(ev["capex_eur"]),
             opex_eur=scalar(ev["opex_eur"]), penalty_eur=scalar(ev["penalty_eur"]),

@@ -1,0 +1,57 @@
+"""Solver faults and impossible problems end in honest results (issue 6)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from evopt.cli import main
+from evopt.solvers import DirectOptions, IpoptOptions, SolverConfig
+from evopt.strategies import Sizer
+
+from .conftest import ZOE
+
+
+def test_infeasible_range_constrained(zoe, capsys):
+    assert main(["solve", str(ZOE), "--formulation", "constrained", "--set", "requirements.range_min_km=2000", "--json"]) == 3
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] is False and out["status"] == "infeasible"
+    assert "range" in out["message"]
+    # the least-violating design: the largest battery the bounds allow (150 kWh), within DIRECT's resolution
+    assert out["x"]["battery_capacity_kwh"] == pytest.approx(150.0, abs=0.5)
+    assert out["constraints"]["range"]["margin"] < -1000
+
+
+def test_infeasible_range_penalty_reports_unmet(zoe):
+    r = Sizer(zoe.with_overrides(["requirements.range_min_km=2000"])).solve("penalty")
+    assert r.success  # the penalty problem itself is solved
+    assert "range" in r.message and r.constraints["range"].margin < 0
+
+
+def test_ipopt_iteration_limit_falls_back_to_direct(zoe):
+    cfg = SolverConfig(strategy="direct_ipopt", ipopt=IpoptOptions(max_iter=1))
+    r = Sizer(zoe, cfg).solve("penalty")
+    assert not r.success
+    assert r.status == "Maximum_Iterations_Exceeded"
+    assert "DIRECT point" in r.message
+    assert r.x == r.stages[0].x  # the verified DIRECT point, not IPOPT's unfinished iterate
+    assert r.objective_eur == pytest.approx(r.stages[0].objective_eur, rel=1e-12)
+
+
+def test_direct_budget_exhausted_is_not_success(zoe):
+    r = Sizer(zoe, SolverConfig(strategy="direct", direct=DirectOptions(max_evaluations=50))).solve("penalty")
+    assert not r.success and r.status == "maxeval_reached"
+    assert np.isfinite(r.objective_eur)
+
+
+def test_nan_during_evaluation(zoe, monkeypatch):
+    sizer = Sizer(zoe, "direct")
+    monkeypatch.setattr(sizer, "exact", lambda X, f, prm: np.full(len(np.atleast_2d(X)), np.nan))
+    r = sizer.solve("penalty")
+    assert not r.success and r.status == "no_finite_objective"
+
+
+def test_nan_parameter_in_ipopt(zoe):
+    r = Sizer(zoe, "ipopt").solve("penalty", electricity_eur_per_kwh=float("nan"))
+    assert not r.success
+    assert r.status == "Invalid_Number_Detected"
