@@ -31,6 +31,7 @@ from collections.abc import Iterable
 from types import UnionType
 from typing import Annotated, Any, Union, get_args, get_origin
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .cycles import Cycle, load_cycle_file, load_shipped, shipped_cycles
@@ -99,19 +100,89 @@ class Regen(_Section):
     max_charge_power_kw: Positive = 50.0
 
 
-class CycleRef(_Section):
+class MixEntry(_Section):
+    """One cycle of a ``[cycle] mix``: a shipped ``name`` or a CSV ``file``, and its ``weight``."""
+
     name: Text | None = None
     file: Text | None = None
+    weight: Positive  # a share of the distance driven (normalised over the mix)
 
     @model_validator(mode="after")
     def _exactly_one(self):
         if self.name is not None and self.file is not None:
-            raise _KeyedError("cycle", "gives both 'name' and 'file': keep one, name (a shipped cycle) or file (a CSV path)")
+            raise ValueError("gives both 'name' and 'file': keep one, name (a shipped cycle) or file (a CSV path)")
         if self.name is None and self.file is None:
+            raise ValueError("needs 'name' (a shipped cycle) or 'file' (a CSV path), and 'weight'")
+        return self
+
+    @property
+    def label(self) -> str:
+        """The cycle's name in results: the shipped name, or the file's stem (as its Cycle.name)."""
+        return self.name if self.name is not None else Path(self.file).stem
+
+
+class CycleRef(_Section):
+    """One cycle (``name`` or ``file``), or several with weights (``mix``, and ``range_on``).
+
+    A mix is an array of tables ``{name = "udds", weight = 0.25}`` (or ``file = ...``); the
+    weights are shares of the distance driven and are normalised to sum to 1. ``range_on`` is
+    ``"all"`` (the default: the range requirement holds on every cycle of the mix) or the name
+    of one cycle of the mix. Entries are numbered from 0 in messages: ``cycle.mix[1].weight``.
+    """
+
+    name: Text | None = None
+    file: Text | None = None
+    mix: tuple[MixEntry, ...] | None = None
+    range_on: Text | None = None
+
+    @field_validator("mix", mode="before")
+    @classmethod
+    def _mix_array(cls, value: Any):
+        if value is None:
+            return value
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"must be an array of tables like {{name = \"udds\", weight = 0.5}}, got {_describe(value)}")
+        for i, entry in enumerate(value):
+            if not isinstance(entry, dict):
+                raise _KeyedError(f"cycle.mix[{i}]", f"must be a table like {{name = \"udds\", weight = 0.5}}, got {_describe(entry)}")
+        return tuple(value)
+
+    @model_validator(mode="after")
+    def _exactly_one(self):
+        given = [k for k in ("name", "file", "mix") if getattr(self, k) is not None]
+        if len(given) > 1:
+            if given[:2] == ["name", "file"]:
+                problem = "gives both 'name' and 'file': keep one, name (a shipped cycle) or file (a CSV path)"
+            else:
+                problem = f"gives both '{given[0]}' and 'mix': keep one, {given[0]} (one cycle) or mix (several, with weights)"
+            raise _KeyedError("cycle", problem)
+        if not given:
             raise _KeyedError(
                 "cycle", f"needs 'name' (a shipped cycle: {', '.join(shipped_cycles())}) or 'file' (a CSV path)"
+                " or 'mix' (several cycles with weights)"
+            )
+        if self.mix is None:
+            if self.range_on is not None:
+                raise _KeyedError("cycle.range_on", "applies to a cycle.mix only (one cycle carries the range requirement itself)")
+            return self
+        if not self.mix:
+            raise _KeyedError("cycle.mix", "must name at least one cycle, e.g. mix = [{name = \"wltc_class3b\", weight = 1.0}]")
+        labels = [e.label for e in self.mix]
+        for i, label in enumerate(labels):
+            if label in labels[:i]:
+                raise _KeyedError(f"cycle.mix[{i}]", f"cycle '{label}' is already in the mix (each cycle once; weights add up)")
+        if self.range_on is not None and self.range_on != "all" and self.range_on not in labels:
+            near = get_close_matches(self.range_on, labels + ["all"], n=1, cutoff=0.5)
+            hint = f" (did you mean '{near[0]}'?)" if near else ""
+            raise _KeyedError(
+                "cycle.range_on",
+                f"must be 'all' or a cycle of the mix ({', '.join(labels)}), got '{self.range_on}'{hint}",
             )
         return self
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return tuple(e.label for e in self.mix) if self.mix is not None else ()
 
 
 class Costs(_Section):
@@ -207,11 +278,57 @@ VARIABLE_NAMES = ("battery_capacity_kwh", "peak_power_kw", "payload_kg")
 
 @dataclass(frozen=True, eq=False)
 class Problem:
-    """A validated sizing problem: the spec, its loaded cycle and where it came from."""
+    """A validated sizing problem: the spec, its loaded cycle(s) and where it came from.
+
+    A multi-cycle problem (``[cycle] mix``) keeps its cycles in ``mix`` (in the file's order);
+    its ``cycle`` is then the cycles back to back (for plots and names only: the physics runs on
+    each cycle of ``per_cycle()`` separately, each from ``battery.soc_initial``).
+    """
 
     spec: ProblemSpec
     cycle: Cycle
     source: str = "<dict>"
+    mix: tuple[Cycle, ...] = ()
+
+    @property
+    def is_mix(self) -> bool:
+        """True for a ``[cycle] mix`` (even of one cycle)."""
+        return bool(self.mix)
+
+    @property
+    def cycles(self) -> tuple[Cycle, ...]:
+        return self.mix or (self.cycle,)
+
+    @property
+    def cycle_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.cycles)
+
+    @property
+    def cycle_weights(self) -> tuple[float, ...]:
+        """Each cycle's share of the distance driven (normalised: they sum to 1)."""
+        if not self.mix:
+            return (1.0,)
+        w = [e.weight for e in self.spec.cycle.mix]
+        total = math.fsum(w)
+        return tuple(v / total for v in w)
+
+    @property
+    def range_cycles(self) -> tuple[int, ...]:
+        """Indices (into ``cycles``) of the cycles on which the range requirement holds."""
+        on = self.spec.cycle.range_on
+        if not self.mix or on is None or on == "all":
+            return tuple(range(len(self.cycles)))
+        return (self.cycle_names.index(on),)
+
+    def per_cycle(self) -> tuple["Problem", ...]:
+        """One single-cycle problem per cycle of the mix (``(self,)`` for a single cycle)."""
+        if not self.mix:
+            return (self,)
+        out = []
+        for entry, cycle in zip(self.spec.cycle.mix, self.mix):
+            ref = CycleRef(name=entry.name) if entry.name is not None else CycleRef(file=entry.file)
+            out.append(Problem(self.spec.model_copy(update={"cycle": ref}), cycle, self.source))
+        return tuple(out)
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>", base_dir: Path | None = None) -> "Problem":
@@ -367,11 +484,15 @@ def _apply_overrides(data: dict, overrides, source: str = "--set") -> tuple[dict
                     node[part] = {}
                 node, model = node[part], annotation
         keys.append(dotted)
-    # name and file are alternatives: setting one replaces the other (setting both is an error)
-    chosen = {k for k in keys if k in ("cycle.name", "cycle.file")}
+    # name, file and mix are alternatives: setting one replaces the others (setting two is an
+    # error); leaving a mix also drops its range_on
+    alternatives = ("cycle.name", "cycle.file", "cycle.mix")
+    chosen = {k for k in keys if k in alternatives}
     if len(chosen) == 1 and isinstance(data.get("cycle"), dict):
-        other = "file" if chosen == {"cycle.name"} else "name"
-        data["cycle"].pop(other, None)
+        for other in set(alternatives) - chosen:
+            data["cycle"].pop(other.split(".")[1], None)
+        if chosen != {"cycle.mix"} and "cycle.range_on" not in keys:
+            data["cycle"].pop("range_on", None)
     return data, keys
 
 
@@ -379,22 +500,41 @@ def _build(data: dict, source: str, base_dir: Path, text: str | None = None, ove
     overridden = list(overridden)
     try:
         spec = _validate(ProblemSpec, data, source, prefer=overridden)
+        if spec.cycle.mix is not None:
+            mix = tuple(_load_cycle(entry, source, base_dir, f"cycle.mix[{i}]") for i, entry in enumerate(spec.cycle.mix))
+            return Problem(spec, _back_to_back(mix), source, mix)
         cycle = _load_cycle(spec.cycle, source, base_dir)
     except InputError as err:
         raise _relocate(err, source, text, overridden) from None
     return Problem(spec, cycle, source)
 
 
+def _back_to_back(cycles: tuple[Cycle, ...]) -> Cycle:
+    """The cycles of a mix one after the other (each shifted to start one step after the last)."""
+    times, t_end = [], None
+    for c in cycles:
+        first_step = c.time_s[1] - c.time_s[0]
+        shift = 0.0 if t_end is None else t_end + first_step - c.time_s[0]
+        times.append(c.time_s + shift)
+        t_end = times[-1][-1]
+    return Cycle(
+        "+".join(c.name for c in cycles), np.concatenate(times), np.concatenate([c.speed_ms for c in cycles]),
+        np.concatenate([c.grade for c in cycles]), "mix of " + ", ".join(c.name for c in cycles),
+    )
+
+
 def _relocate(err: InputError, source: str, text: str | None, overridden: list[str]) -> InputError:
     """Blame --set for a value it gave; otherwise add the file's line number where it is found."""
     if err.source != source or not err.key:
         return err
-    if any(err.key == k or err.key.startswith(k + ".") or k.startswith(err.key + ".") for k in overridden):
+    plain = _INDEX.sub("", err.key)  # cycle.mix[1].weight -> cycle.mix.weight
+    if any(plain == k or plain.startswith(k + ".") or k.startswith(plain + ".") for k in overridden):
         return InputError("--set", err.key, err.problem)
-    line = _locate(text, err.key.split(".")) if text is not None else None
+    line = _locate(text, plain.split(".")) if text is not None else None
     return InputError(f"{source}:{line}", err.key, err.problem) if line else err
 
 
+_INDEX = re.compile(r"\[\d+\]")
 _HEADER = re.compile(r"^\s*\[\s*([^\[\]]+?)\s*\]\s*(#.*)?$")
 _KEY = re.compile(r"^\s*([A-Za-z0-9_\-.\s\"']+?)\s*=")
 
@@ -425,16 +565,37 @@ def _locate(text: str, path: list[str]) -> int | None:
 
 
 def _field(path: list[str]):
-    """The pydantic FieldInfo at ``path`` in ProblemSpec, or None."""
+    """The pydantic FieldInfo at ``path`` in ProblemSpec, or None (array indices are skipped)."""
     model: Any = ProblemSpec
     info = None
     for part in path:
+        if str(part).isdigit():
+            continue
         fields = getattr(model, "model_fields", None) if _is_section(model) else None
         if not fields or part not in fields:
             return None
         info = fields[part]
-        model = info.annotation
+        model = _inner_model(info.annotation)
     return info
+
+
+def _inner_model(annotation: Any) -> Any:
+    """The section model in an annotation (also inside Optional and tuple[Model, ...]), else itself."""
+    if _is_section(annotation):
+        return annotation
+    for arg in get_args(annotation):
+        inner = _inner_model(arg)
+        if _is_section(inner):
+            return inner
+    return annotation
+
+
+def _dotted(loc: list[str]) -> str:
+    """('cycle', 'mix', '1', 'weight') -> 'cycle.mix[1].weight'."""
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if part.isdigit() else (f".{part}" if out else part)
+    return out
 
 
 def _is_section(annotation: Any) -> bool:
@@ -499,7 +660,7 @@ def _validate(model: type[BaseModel], data: Any, source: str, prefer: Iterable[s
     errors.sort(key=lambda e: (e["type"] != "extra_forbidden", e["type"] == "missing"))
     e = errors[0]
     loc = [str(p) for p in e["loc"]]
-    key = ".".join(loc) or None
+    key = _dotted(loc) or None
     kind, value = e["type"], e.get("input")
     info = _field(loc) if model is ProblemSpec else None
     error = e.get("ctx", {}).get("error")
@@ -510,8 +671,9 @@ def _validate(model: type[BaseModel], data: Any, source: str, prefer: Iterable[s
     elif kind == "extra_forbidden":
         parent: Any = model
         for part in loc[:-1]:
-            parent = parent.model_fields[part].annotation
-        msg = _unknown(loc[-1], parent, loc[:-1], section=isinstance(value, dict))
+            if not part.isdigit():
+                parent = _inner_model(parent.model_fields[part].annotation)
+        msg = _unknown(loc[-1], parent, [p for p in loc[:-1] if not p.isdigit()], section=isinstance(value, dict))
         msg = msg.replace(f" '{loc[-1]}'", "", 1)  # the key is already named
     elif kind == "missing":
         msg = f"missing section [{loc[-1]}]" if info is not None and _is_section(info.annotation) else "missing key"
@@ -607,15 +769,15 @@ def _describe(value: Any) -> str:
     return f"{kind} {_show(value)}"
 
 
-def _load_cycle(ref: CycleRef, source: str, base_dir: Path) -> Cycle:
+def _load_cycle(ref: CycleRef | MixEntry, source: str, base_dir: Path, key: str = "cycle") -> Cycle:
     if ref.name is not None:
         try:
             return load_shipped(ref.name)
         except InputError as err:
-            raise InputError(source, "cycle.name", err.problem) from None
+            raise InputError(source, f"{key}.name", err.problem) from None
     path = Path(ref.file)
     full = path if path.is_absolute() else base_dir / path
     if not full.is_file():
         what = "is a directory, not a CSV file" if full.is_dir() else "file not found"
-        raise InputError(source, "cycle.file", f"{what}: {full}")
+        raise InputError(source, f"{key}.file", f"{what}: {full}")
     return load_cycle_file(full)

@@ -32,7 +32,7 @@ class IpoptOptions(_Section):
     tol: PosFloat = 1e-9
     max_iter: PosInt = 500
     starts: PosInt = 1  # 1: from the given start (or the box centre); more: Halton points too
-    widths_w: tuple[PosFloat, ...] = (1000.0, 100.0, 10.0, 1.0)  # smoothing continuation [W]
+    widths_w: tuple[PosFloat, ...] = (100.0, 1.0)  # smoothing continuation [W], one IPOPT solve each
     print_level: Annotated[int, Field(ge=0, le=12, strict=True)] = 0
 
 
