@@ -8,6 +8,7 @@ for other parameters (prices, limits, fixed variable values), warm-started.
 
 from __future__ import annotations
 
+import copy
 import time
 
 import nlopt
@@ -17,7 +18,7 @@ from scipy.stats import qmc
 
 from .formulation import FORMULATIONS, NLP
 from .objective import PARAM_NAMES, REQUIREMENT_UNITS, REQUIREMENTS, Evaluator, param_values, requirement_values
-from .problem import Problem
+from .problem import VARIABLE_NAMES, Problem
 from .result import Requirement, SizingResult, Stage
 from .solvers import SolverConfig, load_solver
 
@@ -40,6 +41,28 @@ class Sizer:
         self.evaluator = Evaluator(problem)
         self._nlps: dict[str, NLP] = {}
 
+    def with_config(self, solver: str | SolverConfig) -> "Sizer":
+        """The same problem with another solver configuration, sharing the built NLPs and the
+        evaluator (so a warm re-solve with an IPOPT-only configuration builds nothing); the NLPs
+        are shared only where the IPOPT options they are built with agree."""
+        other = copy.copy(self)
+        other.config = load_solver(solver)
+        ipopt = lambda c: (c.ipopt.tol, c.ipopt.max_iter, c.ipopt.print_level)  # noqa: E731
+        if ipopt(other.config) != ipopt(self.config):
+            other._nlps = {}
+        return other
+
+    def designs(self, X, prm: dict) -> np.ndarray:
+        """(n, k) decision values -> (n, 3) designs, the fixed variables at their values in ``prm``
+        (a re-solve may change them: ``solve(payload_kg=...)``)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        names = self.problem.decision_names
+        return np.column_stack([X[:, names.index(n)] if n in names else np.full(X.shape[0], prm[n])
+                                for n in VARIABLE_NAMES])
+
+    def _full_x(self, x_dec, prm: dict) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(VARIABLE_NAMES, self.designs(np.asarray(x_dec, dtype=float)[None, :], prm)[0])}
+
     def nlp(self, formulation: str) -> NLP:
         if formulation not in self._nlps:
             opts = {"tol": self.config.ipopt.tol, "max_iter": self.config.ipopt.max_iter,
@@ -54,7 +77,7 @@ class Sizer:
     # -- the exact objective of each formulation ---------------------------------------------
     def exact(self, X, formulation: str, prm: dict) -> np.ndarray:
         """J for penalty and slack; CAPEX + OPEX + an L1 violation penalty for constrained."""
-        ev = self.evaluator.evaluate(X, prm)
+        ev = self.evaluator.evaluate(self.designs(X, prm), prm, full=True)
         if formulation == "constrained":
             excess = sum(np.maximum(ev["violations"][r], 0) / VIOLATION_SCALE[r] for r in REQUIREMENTS)
             return ev["capex_eur"] + ev["opex_eur"] + self.config.direct.violation_eur * excess
