@@ -4,8 +4,12 @@ from .cycles import Cycle, load_cycle_file, load_shipped, shipped_cycles
 from .errors import InputError
 from .model import Simulation, Simulator, simulate
 from .problem import Problem, load_problem
+from .result import Requirement, SizingResult, Stage
+from .solvers import SolverConfig, load_solver
+from .strategies import Sizer, solve
 
 __all__ = [
-    "Cycle", "InputError", "Problem", "Simulation", "Simulator", "load_cycle_file",
-    "load_problem", "load_shipped", "shipped_cycles", "simulate",
+    "Cycle", "InputError", "Problem", "Requirement", "Simulation", "Simulator", "Sizer", "SizingResult",
+    "SolverConfig", "Stage", "load_cycle_file", "load_problem", "load_shipped", "load_solver",
+    "shipped_cycles", "simulate", "solve",
 ]

@@ -64,12 +64,10 @@ def load_solver(solver: str | Path | SolverConfig | None = None) -> SolverConfig
         if not shipped.is_file():  # installed without the repository's solvers/: the defaults
             return SolverConfig(strategy=str(solver), name=str(solver))
         path = shipped
+    if not path.is_file():
+        raise InputError(str(solver), None, f"solver file not found (or name a strategy: {', '.join(STRATEGIES)})")
     data = read_toml(path)
     data.setdefault("name", path.stem)
     cfg = _validate(SolverConfig, data, str(path))
     return cfg
 
-
-def check_strategy(name: str) -> None:
-    if name not in STRATEGIES:
-        raise InputError("solver", "strategy", f"unknown strategy '{name}' (choose from {', '.join(STRATEGIES)})")

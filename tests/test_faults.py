@@ -55,3 +55,24 @@ def test_nan_parameter_in_ipopt(zoe):
     r = Sizer(zoe, "ipopt").solve("penalty", electricity_eur_per_kwh=float("nan"))
     assert not r.success
     assert r.status == "Invalid_Number_Detected"
+
+
+@pytest.mark.parametrize("text,key", [
+    ('strategy = "grid"\n[grid]\npoints = 3\n', "grid.points"),
+    ('strategy = "gird"\n', "strategy"),
+    ('strategy = "ipopt"\n[ipopt]\nmax_iter = 0\n', "ipopt.max_iter"),
+    ('strategy = "direct"\n[direct]\nalgorithm = "GN_ORIG"\n', "direct.algorithm"),
+    ('strategy = "ipopt"\n[ipopt]\ntol = nan\n', "ipopt.tol"),
+    ('strategy = "ipopt"\nverbose = true\n', "verbose"),
+])
+def test_bad_solver_file_exits_2(tmp_path, capsys, text, key):
+    f = tmp_path / "solver.toml"
+    f.write_text(text)
+    assert main(["solve", str(ZOE), "--solver", str(f)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{f}" in err[0] and key in err[0], err
+
+
+def test_bad_design_on_command_line_exits_2(capsys):
+    assert main(["simulate", str(ZOE), "--e-bat-kwh", "-5", "--p-max-kw", "110", "--m-load-kg", "114"]) == 2
+    assert "--e-bat-kwh" in capsys.readouterr().err
