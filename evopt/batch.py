@@ -30,6 +30,11 @@ How (the physics stays in :func:`evopt.model.expressions`):
   does not know), it warns and evaluates every design with the CasADi function instead: slower,
   never wrong.
 
+* A multi-cycle problem (``[cycle] mix``) gets one such evaluator per cycle (``parts``); their
+  results are combined by :func:`evopt.model.combine_cycles`, the same function the CasADi
+  model uses, and construction checks the combination against the CasADi mix model too. The
+  keys are then ``model.metric_keys(problem)``: METRIC_KEYS and the per-cycle ``key[cycle]``.
+
 Memory: the outputs (10 float arrays of n) plus bounded per-chunk work space; the call for one
 million designs allocates about 80 MB at its peak (benchmarks/bench_evaluation.py measures it). Ties (a design exactly at a root) need no care: the battery power is
 continuous in the demand, so both sides of a breakpoint give the same value.
@@ -42,7 +47,7 @@ import warnings
 import casadi as ca
 import numpy as np
 
-from .model import METRIC_KEYS, Exact, Vehicle, expressions
+from .model import METRIC_KEYS, Exact, Vehicle, combine_cycles, expressions, metric_keys, mix_expressions
 from .problem import VARIABLE_NAMES, Problem
 
 __all__ = ["BatchModel"]
@@ -88,6 +93,11 @@ class BatchModel:
         if int(chunk_size) < 1 or int(fallback_elements) < 1:
             raise ValueError("chunk_size and fallback_elements must be positive")
         self.problem = problem
+        self.metric_keys = metric_keys(problem)
+        self.parts: tuple[BatchModel, ...] = ()
+        if problem.is_mix:
+            self._init_mix(chunk_size, fallback_elements, mass_range_kg, method)
+            return
         self.vehicle = Vehicle(problem)
         self.chunk_size = int(chunk_size)
         self.fallback_elements = int(fallback_elements)
@@ -113,16 +123,52 @@ class BatchModel:
                 )
                 self.method = "casadi"
 
+    def _init_mix(self, chunk_size, fallback_elements, mass_range_kg, method):
+        """One evaluator per cycle of the mix; the combination checked against the CasADi mix model."""
+        self.parts = tuple(
+            BatchModel(sub, chunk_size=chunk_size, fallback_elements=fallback_elements, mass_range_kg=mass_range_kg,
+                       method=method)
+            for sub in self.problem.per_cycle()
+        )
+        self.vehicle = self.parts[0].vehicle  # mass and performance point: the same on every cycle
+        self.mass_range_kg = self.parts[0].mass_range_kg
+        self.chunk_size, self.fallback_elements = int(chunk_size), int(fallback_elements)
+        x = ca.SX.sym("x", 3)
+        me = mix_expressions(self.problem, x[0], x[1], x[2], Exact)["metrics"]
+        self._metrics_fn = ca.Function("metrics", [x], [ca.vertcat(*[me[k] for k in self.metric_keys])])
+        self.method = method
+        if method == "auto":
+            capacity = self.problem.spec.vehicle.battery_capacity_kwh
+            lo, hi = self.mass_range_kg
+            rng = np.random.default_rng(20240606)
+            e = rng.uniform(0.5 * capacity, 2 * capacity, 6)
+            X = np.column_stack([e, rng.uniform(20.0, 500.0, 6), rng.uniform(lo, hi, 6) - self.vehicle.mass_kg(e, 0.0)])
+            got = self.metrics(X)
+            want = {k: np.empty(len(X)) for k in self.metric_keys}
+            self._casadi_rows(X, np.arange(len(X)), want)
+            bad = [k for k in self.metric_keys
+                   if np.any(np.abs(got[k] - want[k]) > _SELF_CHECK_RTOL * np.maximum(np.abs(want[k]), 1e-9))]
+            if bad:  # (a part that failed its own check already evaluates with CasADi: still exact)
+                warnings.warn(
+                    f"BatchModel: the mix result '{bad[0]}' differs from the CasADi model's;"
+                    " evaluating every design with the CasADi model instead", RuntimeWarning, stacklevel=3,
+                )
+                self.method = "casadi"
+
     # ------------------------------------------------------------------ public
 
     def metrics(self, X) -> dict[str, np.ndarray]:
         """Cycle results of the (n, 3) designs ``[E_bat_kWh, P_max_kW, m_load_kg]``.
 
-        Returns a dict with one float array of length n per key of ``model.METRIC_KEYS``.
+        Returns a dict with one float array of length n per key of ``self.metric_keys``
+        (``model.METRIC_KEYS``; for a mix also each cycle's ``key[cycle]``).
         """
         X = self._check(X)
         n = X.shape[0]
-        out = {k: np.empty(n) for k in METRIC_KEYS}
+        if self.parts and self.method != "casadi":
+            per_cycle = [p.metrics(X) for p in self.parts]
+            return combine_cycles(self.problem, per_cycle, lambda values, unit: np.max(np.stack(values), axis=0))
+        out = {k: np.empty(n) for k in self.metric_keys}
         if self.method == "casadi":
             self._casadi_rows(X, np.arange(n), out)
             return out
@@ -142,6 +188,9 @@ class BatchModel:
     def table_mask(self, X) -> np.ndarray:
         """True for the designs that the table path evaluates (the rest go per step)."""
         X = self._check(X)
+        if self.parts:
+            masks = [p.table_mask(X) for p in self.parts]
+            return np.logical_and.reduce(masks) if self.method != "casadi" else np.zeros(X.shape[0], dtype=bool)
         mask = np.zeros(X.shape[0], dtype=bool)
         if self.method == "casadi" or not self._fast_ok:
             return mask
@@ -155,6 +204,8 @@ class BatchModel:
     @property
     def demand_coefficients(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         """``(m_ref, A, B, C)`` with demand_k = A_k (m - m_ref)^2 + B_k (m - m_ref) + C_k [W]."""
+        if self.parts:
+            raise ValueError("a mix has one demand fit per cycle: see BatchModel.parts[i].demand_coefficients")
         return self._m_ref, self._A.copy(), self._B.copy(), self._C.copy()
 
     # ------------------------------------------------------------------ set-up
@@ -437,7 +488,7 @@ class BatchModel:
             block[:, : idx.size] = X[idx].T
             block[:, idx.size:] = block[:, :1] if idx.size else 1.0
             res = np.asarray(fn(block))
-            for i, k in enumerate(METRIC_KEYS):
+            for i, k in enumerate(self.metric_keys):
                 out[k][idx] = res[i, : idx.size]
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from tabulate import tabulate
@@ -54,6 +55,9 @@ def cmd_cycles(args) -> int:
 
 def cmd_simulate(args) -> int:
     problem = _load(args)
+    for flag, value, least in (("--e-bat-kwh", args.e_bat_kwh, 0.0), ("--p-max-kw", args.p_max_kw, 0.0), ("--m-load-kg", args.m_load_kg, None)):
+        if not math.isfinite(value) or (value <= least if least is not None else value < 0):
+            raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
     sim = Simulator(problem).simulate(args.e_bat_kwh, args.p_max_kw, args.m_load_kg)
     if args.plot:
         from .figures import cycle_profile
@@ -63,7 +67,7 @@ def cmd_simulate(args) -> int:
         print(json.dumps({"design": sim.design, **sim.metrics}, indent=2))
     else:
         print(f"{problem.spec.name} on {problem.cycle.name}")
-        rows = [(k, v) for k, v in {**sim.design, **sim.metrics}.items()]
+        rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
     return EXIT_OK
 
@@ -110,6 +114,45 @@ def cmd_compare(args) -> int:
     return EXIT_OK
 
 
+def cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    if args.jobs is not None and args.jobs < 1:
+        raise InputError("command line", "--jobs", f"must be at least 1, got {args.jobs}")
+    paths = reproduce(args.out, fast=args.fast, jobs=args.jobs, progress=True)
+    if args.json:
+        print(dumps({"written": [str(p) for p in paths]}))
+    return EXIT_OK
+
+
+def cmd_sweep(args) -> int:
+    """Re-solve over a grid of problem keys (evopt.sweep): one CSV row per point and formulation."""
+    from .problem import parse_override
+    from .report import to_csv
+    from .sweep import parse_vary, run_sweep
+
+    vary = {}
+    for spec in args.vary:
+        key, values = parse_vary(spec)
+        if key in vary:
+            raise InputError("--vary", key, "is given twice")
+        vary[key] = values
+    for text in args.overrides:
+        key = ".".join(parse_override(text)[0])
+        if key in vary:
+            raise InputError("--set", key, "is also varied with --vary: give it once")
+    rows = run_sweep(_load(args), vary, args.formulation or ["penalty"], load_solver(args.solver), args.workers,
+                     args.scheduler, args.out, args.resume, progress=True, chain=args.chain)
+    if args.json:
+        print(dumps(rows))
+    elif args.out is None:
+        print(to_csv(rows), end="")
+    else:
+        failed = sum(not r["success"] for r in rows)
+        print(f"{len(rows)} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
+    return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="evopt", description="Size battery-electric vehicles: battery, motor and payload at least cost.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -136,6 +179,29 @@ def build_parser() -> argparse.ArgumentParser:
     _problem_args(p)
     p.add_argument("--out", default="results", help="folder for the Markdown and CSV files (default results/)")
     p.set_defaults(run=cmd_compare)
+
+    p = sub.add_parser("sweep", help="re-solve over a grid of problem keys, one CSV row per point and formulation")
+    _problem_args(p)
+    _solve_args(p)
+    p.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:COUNT",
+                   help="a problem key and numpy.linspace(START, STOP, COUNT) values (repeatable: the full grid)")
+    p.add_argument("--formulation", action="append", choices=FORMULATIONS, help="repeatable (default penalty)")
+    p.add_argument("--out", metavar="FILE.csv", help="the CSV, appended point by point (default: CSV on stdout)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="worker processes on this machine (default 1; with --scheduler local: the cluster's, default 2)")
+    p.add_argument("--scheduler", metavar="ADDRESS|local",
+                   help="run on a Dask cluster: a scheduler address, or local (pip install evopt[dask])")
+    p.add_argument("--resume", action="store_true", help="keep the rows already in --out and solve the rest")
+    p.add_argument("--chain", type=int, default=10, metavar="N",
+                   help="warm-start chains of at most N points, each started cold (default 10; 1: all cold)")
+    p.set_defaults(run=cmd_sweep)
+
+    p = sub.add_parser("reproduce", help="the paper's study for both shipped vehicles, number by number, and its extensions")
+    p.add_argument("--out", default="results", help="folder for the reports, CSVs and figures/ (default results/)")
+    p.add_argument("--fast", action="store_true", help="reduced grids and sweeps (about 20-30 s; for tests)")
+    p.add_argument("--jobs", type=int, default=None, help="processes, one vehicle each (default: up to 2, by the CPU count)")
+    p.add_argument("--json", action="store_true", help="print the written paths as one JSON object")
+    p.set_defaults(run=cmd_reproduce)
     return parser
 
 

@@ -5,11 +5,20 @@
 - ``constrained``: CAPEX + OPEX subject to the five requirements as scaled inequalities
   (range as usable energy >= R_min x consumption, the cycle peak as one constraint per step);
   only the battery's max(P_dc, 0) is smoothed, from above, so a smooth-feasible design is
-  exactly feasible;
+  exactly feasible. With regeneration the recuperated power is smoothed from below (its (.)_+
+  and its two limits), so the battery power stays an upper bound and the property holds;
 - ``slack``: the penalty J reformulated exactly: a slack per step for max(P_dc, 0), one per
   penalty for (.)_+, the cycle peak as one constraint per step. It is exact wherever P_max covers
   the cycle's peak demand (the eq. 9 clip inactive), as it is at every optimum of the shipped
-  problems, and needs regeneration off.
+  problems, and needs regeneration off (its slacks stand for max(P_dc, 0) and cannot carry the
+  recuperated power; it refuses a problem with regen.enabled = true).
+
+Several cycles (``[cycle] mix``, see ``model.combine_cycles``): OPEX uses the weighted mix of the
+cycles' Wh/km in every formulation. ``penalty``: the combined (smooth) results, so the range
+penalty acts on the binding cycle's shortfall, the power penalty on the largest peak, the SoC
+penalty on the smallest end SoC. ``constrained``: one range constraint per cycle it holds on,
+one peak constraint per step of every cycle, one SoC constraint per cycle. ``slack``: the slack
+chains per cycle, each penalty slack bounding the violation on every cycle.
 
 Decision variables enter IPOPT scaled to [0, 1] over their bounds; the objective is in units of
 ``J_SCALE_EUR``; every parameter of ``objective.PARAM_NAMES`` is an NLP parameter.
@@ -23,7 +32,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .model import Exact, Smooth, Vehicle, expressions
+from .errors import InputError
+from .model import Exact, Smooth, Vehicle, mix_expressions
 from .objective import PARAM_NAMES, cost_terms, penalty_terms, violations
 from .problem import VARIABLE_NAMES, Problem
 
@@ -54,12 +64,17 @@ class NLP:
         if formulation not in FORMULATIONS:
             raise ValueError(f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
         if formulation == "slack" and problem.spec.regen.enabled:
-            raise ValueError("the slack formulation needs regen.enabled = false; use penalty or constrained")
+            raise InputError(
+                problem.source, "regen.enabled",
+                "the slack formulation needs regen.enabled = false (its battery-power slacks stand for max(P_dc, 0)"
+                " and cannot carry the recuperated power); use the penalty or constrained formulation",
+            )
         self.problem, self.formulation = problem, formulation
         self.names = problem.decision_names
         bounds = np.array(problem.bounds, dtype=float).reshape(-1, 2)
         self.lb, self.ub = bounds[:, 0], bounds[:, 1]
-        self.vehicle = Vehicle(problem)
+        self.vehicles = tuple(Vehicle(sub) for sub in problem.per_cycle())  # one per cycle
+        self.vehicle = self.vehicles[0]
         t0 = time.perf_counter()
         self._build(ipopt_options or {})
         self.build_s = time.perf_counter() - t0
@@ -99,8 +114,7 @@ class NLP:
         self._extra_guess = ca.Function("guess", [z, p], [self._guess(x, prm)]) if self.n_extra else None
 
     def _penalty(self, x, prm, width):
-        ex = expressions(self.vehicle, *(x[n] for n in VARIABLE_NAMES), Smooth(width))
-        metrics = ex["metrics"]
+        metrics = mix_expressions(self.problem, *(x[n] for n in VARIABLE_NAMES), Smooth(width))["metrics"]
         smooth = {name: Smooth(width * f) for name, f in WIDTH_PER_W.items()}
         pen = penalty_terms(violations(self.problem, x, metrics, prm), prm, lambda n, v: smooth[n].pos(v))
         costs = cost_terms(x, metrics, prm)
@@ -114,67 +128,97 @@ class NLP:
     def _constrained(self, x, prm, width):
         s = self.problem.spec
         ops = _SmoothBattery(width)
-        ex = expressions(self.vehicle, *(x[n] for n in VARIABLE_NAMES), ops)
-        metrics, demand = ex["metrics"], ex["traces"]["demand_w"]
+        ex = mix_expressions(self.problem, *(x[n] for n in VARIABLE_NAMES), ops)
+        metrics, parts = ex["metrics"], ex["parts"]
         viol = violations(self.problem, x, metrics, prm)
         usable_wh = x["battery_capacity_kwh"] * s.battery.usable_fraction * 1000
         u = self._energy_scale_wh()
-        g = ca.vertcat(
-            (prm["range_min_km"] * metrics["spec_wh_per_km"] - usable_wh) / u,  # range >= R_min
-            (demand / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW,  # every step <= P_max
-            viol["perf"] / P_SCALE_KW,
-            viol["c_rate"] / P_SCALE_KW,
-            (metrics["energy_wh"] - (s.battery.soc_initial - prm["soc_min"]) * usable_wh) / u,  # SoC_end >= SoC_min
-        )
-        self.g_index = {"range": [0], "power": list(range(1, 1 + demand.numel())), "perf": [demand.numel() + 1],
-                        "c_rate": [demand.numel() + 2], "soc": [demand.numel() + 3]}
+        ranges = [(prm["range_min_km"] * parts[i]["metrics"]["spec_wh_per_km"] - usable_wh) / u  # range >= R_min
+                  for i in self.problem.range_cycles]
+        demands = [pt["traces"]["demand_w"] for pt in parts]
+        peaks = [(d / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW for d in demands]  # every step <= P_max
+        socs = [(pt["metrics"]["energy_wh"] - (s.battery.soc_initial - prm["soc_min"]) * usable_wh) / u  # SoC_end >= SoC_min
+                for pt in parts]
+        g = ca.vertcat(*ranges, *peaks, viol["perf"] / P_SCALE_KW, viol["c_rate"] / P_SCALE_KW, *socs)
+        n_r, n_p = len(ranges), sum(d.numel() for d in demands)
+        self.g_index = {"range": list(range(n_r)), "power": list(range(n_r, n_r + n_p)), "perf": [n_r + n_p],
+                        "c_rate": [n_r + n_p + 1], "soc": list(range(n_r + n_p + 2, n_r + n_p + 2 + len(socs)))}
         costs = cost_terms(x, metrics, prm)
         return SYM(0, 1), (costs["capex_eur"] + costs["opex_eur"]) / J_SCALE_EUR, g, np.zeros(0), np.zeros(0)
 
     def _slack(self, x, prm, width):
         s = self.problem.spec
-        ex = expressions(self.vehicle, *(x[n] for n in VARIABLE_NAMES), Exact)
-        demand = ex["traces"]["demand_w"]
-        n = demand.numel()
-        b = SYM.sym("b", n)  # battery power / B_SCALE_W >= max(P_dc, 0)
-        c = SYM.sym("c", n)  # cumulative battery energy [kWh]: a chain keeps every row sparse
-        sl = SYM.sym("s", 5)  # range [100 km], power, perf, c_rate [100 kW], soc [-]
+        problem = self.problem
+        ex = mix_expressions(problem, *(x[n] for n in VARIABLE_NAMES), Exact)
+        parts = ex["parts"]
         eta = s.powertrain.inverter_efficiency
-        dt = ca.DM(self.vehicle.steps["dt_s"])
-        step_kwh = (b * B_SCALE_W + s.powertrain.aux_power_w) * dt / 3.6e6
-        energy_wh = 1000 * c[-1]
-        dist = self.problem.cycle.distance_km
         usable_wh = x["battery_capacity_kwh"] * s.battery.usable_fraction * 1000
-        metrics = {"spec_wh_per_km": energy_wh / dist, "range_km": usable_wh * dist / energy_wh,
-                   "soc_end": s.battery.soc_initial - energy_wh / usable_wh,
-                   "peak_power_kw": 0, "perf_power_kw": ex["metrics"]["perf_power_kw"]}
-        viol = violations(self.problem, x, metrics, prm)
+        perf_kw = ex["metrics"]["perf_power_kw"]
+        single = len(parts) == 1
+        sl = SYM.sym("s", 5)  # range [100 km], power, perf, c_rate [100 kW], soc [-]
+        demands, bs, cs, steps_kwh, cycle_metrics = [], [], [], [], []
+        for i, (pt, vehicle, cycle) in enumerate(zip(parts, self.vehicles, problem.cycles)):
+            demand = pt["traces"]["demand_w"]
+            n = demand.numel()
+            tag = "" if single else str(i)
+            b = SYM.sym("b" + tag, n)  # battery power / B_SCALE_W >= max(P_dc, 0)
+            c = SYM.sym("c" + tag, n)  # cumulative battery energy [kWh]: a chain keeps every row sparse
+            dt = ca.DM(vehicle.steps["dt_s"])
+            step_kwh = (b * B_SCALE_W + s.powertrain.aux_power_w) * dt / 3.6e6
+            energy_wh = 1000 * c[-1]
+            dist = cycle.distance_km
+            demands.append(demand)
+            bs.append(b)
+            cs.append(c)
+            steps_kwh.append(step_kwh)
+            cycle_metrics.append({"spec_wh_per_km": energy_wh / dist, "range_km": usable_wh * dist / energy_wh,
+                                  "soc_end": s.battery.soc_initial - energy_wh / usable_wh,
+                                  "peak_power_kw": 0, "perf_power_kw": perf_kw})
+        if single:
+            metrics = cycle_metrics[0]
+        else:
+            w = problem.cycle_weights
+            spec_mix = w[0] * cycle_metrics[0]["spec_wh_per_km"]
+            for wi, m in zip(w[1:], cycle_metrics[1:]):
+                spec_mix = spec_mix + wi * m["spec_wh_per_km"]
+            metrics = {**cycle_metrics[0], "spec_wh_per_km": spec_mix}
+        viols = [violations(problem, x, m, prm) for m in cycle_metrics]
+        viol = viols[0]  # perf and c_rate: the same on every cycle
+        range_viols = [viols[i]["range"] / 100 for i in problem.range_cycles]
+        soc_viols = [v["soc"] for v in viols]
         g = ca.vertcat(
-            c - ca.vertcat(0, c[:-1]) - step_kwh,  # == 0
-            (demand / eta) / B_SCALE_W - b,
-            (demand / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW - sl[1],
-            viol["range"] / 100 - sl[0],
+            *[c - ca.vertcat(0, c[:-1]) - k for c, k in zip(cs, steps_kwh)],  # == 0
+            *[(d / eta) / B_SCALE_W - b for d, b in zip(demands, bs)],
+            *[(d / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW - sl[1] for d in demands],
+            *[r - sl[0] for r in range_viols],
             viol["perf"] / P_SCALE_KW - sl[2],
             viol["c_rate"] / P_SCALE_KW - sl[3],
-            viol["soc"] - sl[4],
+            *[v - sl[4] for v in soc_viols],
         )
         slack_viol = {"range": 100 * sl[0], "power": P_SCALE_KW * sl[1], "perf": P_SCALE_KW * sl[2],
                       "c_rate": P_SCALE_KW * sl[3], "soc": sl[4]}
         pen = penalty_terms(slack_viol, prm, lambda name, v: v)
         costs = cost_terms(x, metrics, prm)
         f = (costs["capex_eur"] + costs["opex_eur"] + sum(pen.values())) / J_SCALE_EUR
-        need = ca.vertcat(viol["range"] / 100, (ca.mmax(demand) / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW,
-                          viol["perf"] / P_SCALE_KW, viol["c_rate"] / P_SCALE_KW, viol["soc"])
-        self._slack_parts = (ca.vertcat(b, c), demand, need, step_kwh, eta)
-        self.lbg = np.concatenate([np.zeros(n), np.full(g.numel() - n, -np.inf)])
-        return ca.vertcat(b, c, sl), f, g, np.zeros(2 * n + 5), np.full(2 * n + 5, np.inf)
+        all_demand = demands[0] if single else ca.vertcat(*demands)
+        need = ca.vertcat(range_viols[0] if len(range_viols) == 1 else ca.mmax(ca.vertcat(*range_viols)),
+                          (ca.mmax(all_demand) / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW,
+                          viol["perf"] / P_SCALE_KW, viol["c_rate"] / P_SCALE_KW,
+                          soc_viols[0] if single else ca.mmax(ca.vertcat(*soc_viols)))
+        bc = ca.vertcat(*[v for b, c in zip(bs, cs) for v in (b, c)])
+        self._slack_parts = (bc, bs, demands, need, steps_kwh, eta)
+        n_all = sum(d.numel() for d in demands)
+        self.lbg = np.concatenate([np.zeros(n_all), np.full(g.numel() - n_all, -np.inf)])
+        return ca.vertcat(bc, sl), f, g, np.zeros(2 * n_all + 5), np.full(2 * n_all + 5, np.inf)
 
     def _guess(self, x, prm):
         """Slack values at z: each slack at the exact value it stands for."""
-        bc, demand, need, step_kwh, eta = self._slack_parts
-        n = demand.numel()
-        b0 = ca.fmax(demand / eta, 0) / B_SCALE_W
-        bc0 = ca.vertcat(b0, ca.cumsum(ca.substitute(step_kwh, bc[:n], b0)))
+        bc, bs, demands, need, steps_kwh, eta = self._slack_parts
+        guesses = []
+        for b, demand, step_kwh in zip(bs, demands, steps_kwh):
+            b0 = ca.fmax(demand / eta, 0) / B_SCALE_W
+            guesses += [b0, ca.cumsum(ca.substitute(step_kwh, b, b0))]
+        bc0 = ca.vertcat(*guesses)
         return ca.vertcat(bc0, ca.fmax(ca.substitute(need, bc, bc0), 0))
 
     # -- solving ------------------------------------------------------------------------------
@@ -209,10 +253,27 @@ class NLP:
 
 class _SmoothBattery:
     """The constrained formulation's operators: max(., 0) smoothed from above; the eq. 9 clip is
-    the identity on the feasible set (every step's demand <= P_max), so it is left out."""
+    the identity on the feasible set (every step's demand <= P_max), so it is left out.
+
+    The regeneration chain (model docstring) is smoothed from below: its (.)_+ as
+    spos(a) - w^2 / (2 sqrt(a^2 + w^2)) (never above (a)_+, as spos(a) - (a)_+ =
+    w^2 / (2 (sqrt(a^2 + w^2) + |a|)); equal to it at a = 0 and within w^2 / (4 |a|) of it far
+    from 0) and its two limits as smin (below min, increasing). So the smooth recuperated power
+    is at most the exact one (P_dc is smoothed from above, spos in eq. 10, and every exact
+    operator on the way is increasing), the battery power max(P_dc, 0) - recuperated is an
+    upper bound on the exact one, within O(w) of it, and a smooth-feasible design stays
+    exactly feasible.
+    """
 
     def __init__(self, width):
-        self.pos = Smooth(width).pos
+        smooth = Smooth(width)
+        self.pos = smooth.pos
+        self.min_regen = smooth.min
+        self._smooth = smooth
+
+    def pos_regen(self, a):
+        w = self._smooth.width_w
+        return self._smooth.pos(a) - w * w / (2 * ca.sqrt(a * a + w * w))
 
     @staticmethod
     def min(demand, p_max):

@@ -102,12 +102,10 @@ class Vehicle:
 
     problem: Problem
 
-    def __post_init__(self):
-        if self.problem.is_mix:
-            raise ValueError("Vehicle takes a single-cycle problem: use problem.per_cycle() for the cycles of a mix")
-
     @cached_property
     def steps(self) -> dict[str, np.ndarray]:
+        if self.problem.is_mix:  # the mass and performance point need no cycle; the steps do
+            raise ValueError("a mix has one set of steps per cycle: use Vehicle(p) for p in problem.per_cycle()")
         c = self.problem.cycle
         return {
             "time_s": c.time_s,

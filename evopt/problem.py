@@ -15,6 +15,15 @@ raw text (so ``cycle.name=udds`` needs no quotes); for a string key the raw text
 from the file (overriding both is an error). A relative ``cycle.file``, also one given with
 ``--set``, is read relative to the problem file's folder; the error for a missing one shows the
 path that was tried.
+
+Several cycles: ``[cycle] mix = [{name = "wltc_class3b", weight = 0.5}, {name = "udds", weight =
+0.25}, {file = "route.csv", weight = 0.25}]`` with an optional ``range_on = "all"`` (the default)
+or the name of one cycle of the mix (a file's cycle is named by its stem). The weights are shares
+of the distance driven: positive, normalised to sum to 1. Each cycle appears once; ``mix`` is an
+alternative to ``name`` and ``file`` (``--set cycle.name=...`` on a mix drops the mix and its
+``range_on``; ``--set 'cycle.mix=[{name="udds", weight=1}]'`` replaces a single cycle). Errors
+name the entry from 0: ``cycle.mix[1].weight``. What the model makes of a mix:
+``evopt.model.combine_cycles``.
 """
 
 from __future__ import annotations

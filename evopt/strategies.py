@@ -18,7 +18,7 @@ from scipy.stats import qmc
 
 from .formulation import FORMULATIONS, NLP
 from .objective import PARAM_NAMES, REQUIREMENT_UNITS, REQUIREMENTS, Evaluator, param_values, requirement_values
-from .problem import VARIABLE_NAMES, Problem
+from .problem import Problem
 from .result import Requirement, SizingResult, Stage
 from .solvers import SolverConfig, load_solver
 
@@ -52,17 +52,6 @@ class Sizer:
             other._nlps = {}
         return other
 
-    def designs(self, X, prm: dict) -> np.ndarray:
-        """(n, k) decision values -> (n, 3) designs, the fixed variables at their values in ``prm``
-        (a re-solve may change them: ``solve(payload_kg=...)``)."""
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        names = self.problem.decision_names
-        return np.column_stack([X[:, names.index(n)] if n in names else np.full(X.shape[0], prm[n])
-                                for n in VARIABLE_NAMES])
-
-    def _full_x(self, x_dec, prm: dict) -> dict[str, float]:
-        return {n: float(v) for n, v in zip(VARIABLE_NAMES, self.designs(np.asarray(x_dec, dtype=float)[None, :], prm)[0])}
-
     def nlp(self, formulation: str) -> NLP:
         if formulation not in self._nlps:
             opts = {"tol": self.config.ipopt.tol, "max_iter": self.config.ipopt.max_iter,
@@ -77,7 +66,7 @@ class Sizer:
     # -- the exact objective of each formulation ---------------------------------------------
     def exact(self, X, formulation: str, prm: dict) -> np.ndarray:
         """J for penalty and slack; CAPEX + OPEX + an L1 violation penalty for constrained."""
-        ev = self.evaluator.evaluate(self.designs(X, prm), prm, full=True)
+        ev = self.evaluator.evaluate(X, prm)
         if formulation == "constrained":
             excess = sum(np.maximum(ev["violations"][r], 0) / VIOLATION_SCALE[r] for r in REQUIREMENTS)
             return ev["capex_eur"] + ev["opex_eur"] + self.config.direct.violation_eur * excess
