@@ -33,6 +33,7 @@ import math
 import re
 import tomllib
 from dataclasses import dataclass
+from functools import cached_property
 from datetime import date, datetime, time
 from difflib import get_close_matches
 from pathlib import Path
@@ -370,6 +371,17 @@ class Problem:
             v = getattr(self.spec.variables, n)
             out[n] = float(next(it)) if isinstance(v, tuple) else float(v)
         return out
+
+    def objective(self, X) -> np.ndarray:
+        """The exact J (eq. 23) of each row of an (n, k) array of decision values, k the number
+        of decision variables (``decision_names``); fast and memory-bounded for any n."""
+        return self._evaluator.objective(X)
+
+    @cached_property
+    def _evaluator(self):
+        from .objective import Evaluator  # objective builds on this module
+
+        return Evaluator(self)
 
     def with_overrides(self, overrides: list[str] | dict) -> "Problem":
         data, keys = _apply_overrides(_lists(self.spec.model_dump(mode="python")), overrides)
