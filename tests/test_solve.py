@@ -48,9 +48,10 @@ def test_multistart_ipopt_matches_grid(car, grids, request):
         assert r.objective_eur == pytest.approx(grids[(car, formulation)].objective_eur, rel=REL)
 
 
-def test_direct_alone_is_near_but_not_at_the_optimum(zoe, grids):
-    r = Sizer(zoe, "direct").solve("penalty")
-    best = grids[("zoe", "penalty")].objective_eur
+@pytest.mark.parametrize("car", ["zoe", "tesla"])
+def test_direct_alone_is_near_but_not_at_the_optimum(car, grids, request):
+    r = Sizer(request.getfixturevalue(car), "direct").solve("penalty")
+    best = grids[(car, "penalty")].objective_eur
     assert r.evaluations == 2000
     assert best < r.objective_eur < 1.05 * best  # DIRECT at the paper's kind of budget: within 5 %, not refined
     assert not r.success and r.status == "maxeval_reached"
