@@ -18,6 +18,7 @@ import numpy as np
 from scipy.optimize import direct, minimize
 
 from evopt import load_problem
+from evopt.objective import param_values
 from evopt.strategies import Sizer
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,13 +35,14 @@ def median_time(fn, repeats):
 
 def scipy_baseline(sizer, target, formulation="penalty"):
     """scipy.optimize.direct then Nelder-Mead on the same exact objective, until within 0.01 % of target."""
-    prm_f = lambda x: float(sizer.exact(np.asarray(x)[None, :], formulation, sizer_prm)[0])  # noqa: E731
-    from evopt.objective import param_values
+    prm = param_values(sizer.problem)
 
-    sizer_prm = param_values(sizer.problem)
+    def f(x):
+        return float(sizer.exact(np.asarray(x)[None, :], formulation, prm)[0])
+
     bounds = sizer.problem.bounds
-    res = direct(prm_f, bounds, maxfun=2000, locally_biased=False)
-    polished = minimize(prm_f, res.x, method="Nelder-Mead", bounds=bounds,
+    res = direct(f, bounds, maxfun=2000, locally_biased=False)
+    polished = minimize(f, res.x, method="Nelder-Mead", bounds=bounds,
                         options={"xatol": 1e-8, "fatol": 1e-6, "maxfev": 20000})
     return polished.fun, abs(polished.fun / target - 1) <= 1e-4
 

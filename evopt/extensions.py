@@ -461,7 +461,7 @@ def _markdown(at_paper, regen, multi, range_rows, payload_rows, van_rows, checks
     # checks
     add("### Checks")
     add("")
-    add(f"Warm-started front points against cold DIRECT -> IPOPT solves" + ("" if fast else " and the grid strategy")
+    add("Warm-started front points against cold DIRECT -> IPOPT solves" + ("" if fast else " and the grid strategy")
         + f", and the multi-cycle optima against the grid (relative difference of the formulation's exact objective; "
         f"tolerance {CHECK_REL:.2%}):")
     add("")

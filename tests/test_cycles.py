@@ -1,4 +1,3 @@
-import numpy as np
 import pytest
 
 from evopt import InputError, load_cycle_file, load_shipped, shipped_cycles
