@@ -48,7 +48,7 @@ import casadi as ca
 import numpy as np
 
 from .model import METRIC_KEYS, Exact, Vehicle, combine_cycles, expressions, metric_keys, mix_expressions
-from .problem import VARIABLE_NAMES, Problem
+from .problem import Problem
 
 __all__ = ["BatchModel"]
 
@@ -216,12 +216,7 @@ class BatchModel:
             if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
                 raise ValueError(f"mass_range_kg must be finite (lower, upper), got {given!r}")
             return lo, hi
-        v = self.problem.spec.variables
-        bounds = {}
-        for name in VARIABLE_NAMES:
-            b = getattr(v, name)
-            bounds[name] = (float(b[0]), float(b[1])) if isinstance(b, tuple) else (float(b), float(b))
-        e, load = bounds["battery_capacity_kwh"], bounds["payload_kg"]
+        e, load = self.problem.span("battery_capacity_kwh"), self.problem.span("payload_kg")
         lo = self.vehicle.mass_kg(e[0], load[0])
         hi = self.vehicle.mass_kg(e[1], load[1])
         pad = 0.05 * (hi - lo) + 1.0

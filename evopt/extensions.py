@@ -33,17 +33,14 @@ from .model import Simulator, cycle_key
 from .problem import Problem, load_problem
 from .report import markdown_table, result_row, write_rows
 from .result import SizingResult
-from .solvers import IpoptOptions, SolverConfig
 from .strategies import Sizer
+from .studies import COLD, WARM, decision  # WARM: IPOPT alone from the previous optimum, final smoothing width only
 
 PROBLEM_DIR = Path(__file__).resolve().parent.parent / "problems"
 CARS = {"zoe": "renault_zoe", "tesla": "tesla_model3"}
 CAR_NAMES = {"zoe": "Renault Zoe", "tesla": "Tesla Model 3", "van": "Light van"}
 # the paper's reported optima (Sections 3.1 and 3.2), where the regen comparison is also shown
 PAPER_DESIGNS = {"zoe": (52.0, 110.0, 114.0), "tesla": (131.9, 128.0, 120.939)}
-COLD = "direct_ipopt"
-# IPOPT alone from the previous optimum of a front, at the final smoothing width only
-WARM = SolverConfig(strategy="ipopt", name="ipopt_warm", ipopt=IpoptOptions(widths_w=(1.0,)))
 CHECK_REL = 5e-4  # a warm point against cold direct_ipopt and grid: the objective within 0.05 %
 FRONT_BATTERY_BOUNDS_KWH = (20.0, 250.0)
 PAPER_BATTERY_BOUNDS_KWH = (50.0, 150.0)
@@ -57,21 +54,9 @@ def _problem(stem: str, overrides: list[str] | None = None) -> Problem:
     return load_problem(PROBLEM_DIR / f"{stem}.toml", overrides)
 
 
-def _dec(problem: Problem, r: SizingResult) -> list[float]:
-    return [r.x[n] for n in problem.decision_names]
-
-
 def _goal(r: SizingResult) -> float:
     """The formulation's own exact objective at the result (constrained: CAPEX + OPEX + L1 violation)."""
     return r.stages[-1].objective_eur if r.stages else r.objective_eur
-
-
-def _with(sizer: Sizer, solver) -> Sizer:
-    """The same problem with another solver configuration, sharing what is built where the Sizer
-    can (``Sizer.with_config``), else a new Sizer."""
-    if hasattr(sizer, "with_config"):
-        return sizer.with_config(solver)
-    return Sizer(sizer.problem, solver)
 
 
 def _row(r: SizingResult, **extra) -> dict:
@@ -82,7 +67,7 @@ def _row(r: SizingResult, **extra) -> dict:
 
 # ---------------------------------------------------------------------------------- regen
 
-def regen_study(fast: bool = False) -> tuple[list[dict], list[dict]]:
+def regen_study() -> tuple[list[dict], list[dict]]:
     """Regeneration off and on, both cars on WLTC 3b.
 
     Returns ``(at_paper, optima)``: the cycle results at the paper's reported designs, and the
@@ -153,7 +138,7 @@ def multicycle_study(fast: bool = False) -> tuple[list[dict], list[dict]]:
                 row["peak_cycle"] = max(MIX_CYCLES, key=lambda c: m[cycle_key("peak_power_kw", c)])
                 rows.append(row)
                 if not fast:
-                    g = _with(sizers[variant], "grid").solve(formulation)
+                    g = sizers[variant].with_config("grid").solve(formulation)
                     checks.append({"study": "multicycle", "car": car, "variant": variant, "formulation": formulation,
                                    "point": "", "solver": COLD, "goal_eur": _goal(r), "grid_goal_eur": _goal(g),
                                    "rel_to_grid": (_goal(r) - _goal(g)) / abs(_goal(g))})
@@ -168,7 +153,7 @@ def _check(study, car, cold_sizer, formulation, point_name, value, warm, changes
            "solver": WARM.label, "goal_eur": _goal(warm), "cold_goal_eur": _goal(cold),
            "rel_to_cold": (_goal(warm) - _goal(cold)) / abs(_goal(cold))}
     if grid:
-        g = _with(cold_sizer, "grid").solve(formulation, **changes)
+        g = cold_sizer.with_config("grid").solve(formulation, **changes)
         row.update(grid_goal_eur=_goal(g), rel_to_grid=(_goal(warm) - _goal(g)) / abs(_goal(g)))
     return row
 
@@ -183,14 +168,14 @@ def front(problem: Problem, param: str, values, formulation: str = "constrained"
     strategy. ``sizer``: a ``direct_ipopt`` Sizer of ``problem`` to reuse.
     """
     cold = sizer or Sizer(problem, COLD)
-    warm = _with(cold, WARM)
+    warm = cold.with_config(WARM)
     rows, checks, x0 = [], [], None
     values = [float(v) for v in values]
     for i, value in enumerate(values):
         t0 = time.perf_counter()
         r = cold.solve(formulation, **{param: value}) if x0 is None else warm.solve(formulation, x0=x0, **{param: value})
         if r.success:
-            x0 = _dec(problem, r)
+            x0 = decision(problem, r)
         row = _row(r, car=car, **{param: value})
         row["point_wall_s"] = time.perf_counter() - t0
         rows.append(row)
@@ -242,10 +227,6 @@ def van_study(fast: bool = False) -> tuple[list[dict], list[dict]]:
 
 # ---------------------------------------------------------------------------------- report
 
-def _f(v, fmt=",.1f"):
-    return "" if v is None or v == "" else format(v, fmt)
-
-
 def extension_report(out_dir, fast: bool = False) -> list[str]:
     """Run the studies, write their CSV tables and PNG figures, return the Markdown section.
 
@@ -259,7 +240,7 @@ def extension_report(out_dir, fast: bool = False) -> list[str]:
     out = Path(out_dir)
     fig_dir = out / "figures"
     t0 = time.perf_counter()
-    at_paper, regen = regen_study(fast)
+    at_paper, regen = regen_study()
     multi, multi_checks = multicycle_study(fast)
     range_rows, payload_rows, pareto_checks = pareto_study(fast)
     van_rows, van_checks = van_study(fast)

@@ -361,6 +361,11 @@ class Problem:
     def bounds(self) -> list[tuple[float, float]]:
         return [getattr(self.spec.variables, n) for n in self.decision_names]
 
+    def span(self, name: str) -> tuple[float, float]:
+        """A variable's (lower, upper) bounds; (value, value) for a fixed one."""
+        v = getattr(self.spec.variables, name)
+        return (float(v[0]), float(v[1])) if isinstance(v, tuple) else (float(v), float(v))
+
     def full_x(self, x_dec) -> dict[str, float]:
         """Decision vector -> all three variables by name (fixed ones filled in)."""
         x_dec = list(x_dec)
@@ -384,7 +389,7 @@ class Problem:
         return Evaluator(self)
 
     def with_overrides(self, overrides: list[str] | dict) -> "Problem":
-        data, keys = _apply_overrides(_lists(self.spec.model_dump(mode="python")), overrides)
+        data, keys = _apply_overrides(lists(self.spec.model_dump(mode="python")), overrides)
         if Path(self.source).is_file():
             base = Path(self.source).parent
         else:
@@ -520,7 +525,7 @@ def _apply_overrides(data: dict, overrides, source: str = "--set") -> tuple[dict
 def _build(data: dict, source: str, base_dir: Path, text: str | None = None, overridden: Iterable[str] = ()) -> Problem:
     overridden = list(overridden)
     try:
-        spec = _validate(ProblemSpec, data, source, prefer=overridden)
+        spec = validate(ProblemSpec, data, source, prefer=overridden)
         if spec.cycle.mix is not None:
             mix = tuple(_load_cycle(entry, source, base_dir, f"cycle.mix[{i}]") for i, entry in enumerate(spec.cycle.mix))
             return Problem(spec, _back_to_back(mix), source, mix)
@@ -655,10 +660,10 @@ def _unknown(name: str, model: Any, parent: list[str], section: bool) -> str:
     return f"unknown {what} '{name}' (valid {what}s{where}: {', '.join(valid)})"
 
 
-def _lists(data: Any) -> Any:
-    """model_dump gives tuples for bounds; TOML data has lists."""
+def lists(data: Any) -> Any:
+    """A spec's ``model_dump`` as problem-file data: tuples (bounds) as lists, None values dropped."""
     if isinstance(data, dict):
-        return {k: _lists(v) for k, v in data.items() if v is not None}
+        return {k: lists(v) for k, v in data.items() if v is not None}
     return list(data) if isinstance(data, tuple) else data
 
 
@@ -668,7 +673,7 @@ _TYPE_WANTED = {
 }
 
 
-def _validate(model: type[BaseModel], data: Any, source: str, prefer: Iterable[str] = ()):
+def validate(model: type[BaseModel], data: Any, source: str, prefer: Iterable[str] = ()):
     """``model`` from ``data``, or an InputError about its first error (a cross-key error is told
     from the side of a key in ``prefer``, the overridden ones, where it can be)."""
     if not isinstance(data, dict):

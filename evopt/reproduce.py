@@ -137,7 +137,7 @@ COLUMN_TITLES = {"paper_point": "evopt at the paper's point", "penalty": "evopt 
 _T0 = time.time()  # wall clock, so that the worker processes' lines share the parent's start
 
 
-def _say(progress: bool, text: str) -> None:
+def say(progress: bool, text: str) -> None:
     if progress:
         print(f"evopt reproduce: [{time.time() - _T0:5.1f} s] {text}", file=sys.stderr, flush=True)
 
@@ -173,7 +173,7 @@ def vehicle_study(stem: str, out_dir: str, fast: bool = False, progress: bool = 
     prm = param_values(problem)
     fig_dir = Path(out_dir) / "figures"
 
-    _say(progress, f"{short}: penalty and constrained optima (DIRECT -> IPOPT), DIRECT alone, the paper's point")
+    say(progress, f"{short}: penalty and constrained optima (DIRECT -> IPOPT), DIRECT alone, the paper's point")
     sizer = Sizer(problem, studies.COLD)
     pen, con = sizer.solve("penalty"), sizer.solve("constrained")
     direct = sizer.with_config("direct").solve("penalty")
@@ -186,7 +186,7 @@ def vehicle_study(stem: str, out_dir: str, fast: bool = False, progress: bool = 
     sim = Simulator(problem)
     sims = {k: sim.simulate(*_design(x)) for k, x in designs.items()}
 
-    _say(progress, f"{short}: local sensitivity, J contours ({settings.grid_points}x{settings.grid_points}), J(E_bat) profiles")
+    say(progress, f"{short}: local sensitivity, J contours ({settings.grid_points}x{settings.grid_points}), J(E_bat) profiles")
     sens = studies.local_sensitivity(problem, pen.x, n=settings.sensitivity_points)
     sens_paper = studies.local_sensitivity(problem, point, n=settings.sensitivity_points)
     grid = studies.objective_grid(problem, pen.x["payload_kg"], settings.grid_points, settings.grid_points)
@@ -210,12 +210,12 @@ def vehicle_study(stem: str, out_dir: str, fast: bool = False, progress: bool = 
     shadow = studies.shadow_prices(problem, con, sizer=sizer, progress=progress)
     envelope = studies.penalty_range_envelope(problem, pen, sizer=sizer)
 
-    _say(progress, f"{short}: formulation comparison (4 strategies x 3 formulations, penalty-weight study)")
+    say(progress, f"{short}: formulation comparison (4 strategies x 3 formulations, penalty-weight study)")
     comparison_md, comparison_rows = comparison_sections(problem)
 
-    _say(progress, f"{short}: figures")
+    say(progress, f"{short}: figures")
     figs = _vehicle_figures(problem, stem, fig_dir, paper, designs, sims, sens, [grid, zoom], profiles, capacity["rows"])
-    _say(progress, f"{short}: done in {time.perf_counter() - t0:.1f} s")
+    say(progress, f"{short}: done in {time.perf_counter() - t0:.1f} s")
     return {
         "stem": stem, "name": name, "short": short, "prm": prm, "point": point, "at_paper": at_paper,
         "results": {"penalty": pen, "constrained": con, "direct": direct},
@@ -465,7 +465,7 @@ def reproduction_markdown(v: dict, rows: list[dict]) -> list[str]:
 
 
 # -- the paper's qualitative claims ---------------------------------------------------------------
-LABEL = {"battery_capacity_kwh": "E_bat", "peak_power_kw": "P_max", "payload_kg": "payload"}
+LABEL = studies.LABELS
 
 
 def _rank_text(ranking) -> str:
@@ -721,10 +721,10 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
     t0, _T0 = time.perf_counter(), time.time()
     out = Path(out_dir)
     jobs = jobs if jobs is not None else min(2, os.cpu_count() or 1)
-    _say(progress, f"{'fast' if fast else 'full'} run for {', '.join(VEHICLES)} into {out}/ ({jobs} process{'es' if jobs > 1 else ''})")
+    say(progress, f"{'fast' if fast else 'full'} run for {', '.join(VEHICLES)} into {out}/ ({jobs} process{'es' if jobs > 1 else ''})")
     vs = _run_vehicles(out, fast, jobs, progress)
 
-    _say(progress, "study figures and reports")
+    say(progress, "study figures and reports")
     fig_dir = out / "figures"
     written: list[tuple[Path, str]] = []
     study_figs = {
@@ -764,7 +764,7 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
     csv("comparison.csv", [{"problem": v["name"], **r} if "problem" not in r else r for v in vs.values() for r in v["comparison_rows"]],
         "the comparison's rows")
 
-    _say(progress, "extensions beyond the paper: regeneration, multi-cycle, Pareto fronts, light van")
+    say(progress, "extensions beyond the paper: regeneration, multi-cycle, Pareto fronts, light van")
     ext_md = extension_report(out, fast)
     written.append((write_text(out / "extensions.md", "\n".join(ext_md) + "\n"),
                     "extensions beyond the paper: regeneration, multi-cycle sizing, Pareto fronts, a light van"))
@@ -781,7 +781,7 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
     figs += [(p, "extension beyond the paper, see extensions.md") for p in sorted(fig_dir.glob("ext_*.png"))]
     readme = _index(written, figs, out, fast, wall, vs)
     written.insert(0, (write_text(out / "README.md", "\n".join(readme) + "\n"), "this index"))
-    _say(progress, f"wrote {len(written) + len(figs)} files to {out}/ in {time.perf_counter() - t0:.1f} s")
+    say(progress, f"wrote {len(written) + len(figs)} files to {out}/ in {time.perf_counter() - t0:.1f} s")
     return [p for p, _ in written] + [p for p, _ in figs]
 
 

@@ -8,7 +8,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from .errors import InputError
-from .problem import _validate, read_toml
+from .problem import validate, read_toml
 
 STRATEGIES = ("direct", "ipopt", "direct_ipopt", "grid")
 SOLVER_DIR = Path(__file__).resolve().parent.parent / "solvers"
@@ -68,6 +68,6 @@ def load_solver(solver: str | Path | SolverConfig | None = None) -> SolverConfig
         raise InputError(str(solver), None, f"solver file not found (or name a strategy: {', '.join(STRATEGIES)})")
     data = read_toml(path)
     data.setdefault("name", path.stem)
-    cfg = _validate(SolverConfig, data, str(path))
+    cfg = validate(SolverConfig, data, str(path))
     return cfg
 

@@ -38,10 +38,10 @@ COLD = "direct_ipopt"
 PRICES = ("battery_eur_per_kwh", "motor_eur_per_kw", "electricity_eur_per_kwh", "distance_km")
 PRICE_FACTORS = (-0.30, -0.15, 0.15, 0.30)
 MODERATE = 0.15  # a "moderate" price change (the paper's Section 5 claim), as a fraction
-# finite-difference steps for the shadow prices, in each requirement's parameter units
 # each requirement's tightening parameter (objective.PARAM_NAMES): its multiplier is the shadow price
 SHADOW_PARAMS = {"range": "range_min_km", "power": "delta_power_kw", "perf": "delta_perf_kw",
                  "c_rate": "delta_c_rate_kw", "soc": "soc_min"}
+# finite-difference steps for the shadow prices, in each requirement's parameter units
 FD_STEPS = {"range": 1.0, "power": 1.0, "perf": 1.0, "c_rate": 1.0, "soc": 0.01}
 SHADOW_REL_TOL = 0.02  # active requirements: |multiplier / FD - 1| <= 2 %
 SHADOW_ABS_TOL = 0.01  # inactive requirements: |multiplier - FD| <= 0.01 EUR per unit
@@ -62,7 +62,7 @@ def evaluator(problem: Problem) -> Evaluator:
 
 def _say(progress: bool, text: str) -> None:
     if progress:
-        from .reproduce import _say as say
+        from .reproduce import say  # reproduce imports this module
 
         say(True, text)
 
@@ -135,8 +135,7 @@ def range_limited_payload(problem: Problem, limit_kg: float = 5000.0) -> float:
     that holds up to ``limit_kg``, NaN if not even an empty vehicle reaches R_min."""
     from scipy.optimize import brentq
 
-    v = problem.spec.variables
-    e_hi, p_hi = _span(v.battery_capacity_kwh)[1], _span(v.peak_power_kw)[1]
+    e_hi, p_hi = problem.span("battery_capacity_kwh")[1], problem.span("peak_power_kw")[1]
     r_min = problem.spec.requirements.range_min_km
     ev = evaluator(problem)
 
@@ -191,9 +190,8 @@ def objective_grid(problem: Problem, payload_kg: float, n_e: int = 200, n_p: int
                    e_range: tuple[float, float] | None = None, p_range: tuple[float, float] | None = None,
                    prm: dict | None = None) -> dict:
     """J, range, perf power over an (E_bat, P_max) grid at one payload (batch evaluation)."""
-    v = problem.spec.variables
-    e_lo, e_hi = e_range or _span(v.battery_capacity_kwh)
-    p_lo, p_hi = p_range or _span(v.peak_power_kw)
+    e_lo, e_hi = e_range or problem.span("battery_capacity_kwh")
+    p_lo, p_hi = p_range or problem.span("peak_power_kw")
     e_axis, p_axis = np.linspace(e_lo, e_hi, n_e), np.linspace(p_lo, p_hi, n_p)
     E, P = np.meshgrid(e_axis, p_axis)  # (n_p, n_e)
     X = np.column_stack([E.ravel(), P.ravel(), np.full(E.size, payload_kg)])
@@ -205,15 +203,11 @@ def objective_grid(problem: Problem, payload_kg: float, n_e: int = 200, n_p: int
             "perf_power_kw": np.asarray(ev["metrics"]["perf_power_kw"]).reshape(shape)}
 
 
-def _span(v) -> tuple[float, float]:
-    return (float(v[0]), float(v[1])) if isinstance(v, tuple) else (float(v), float(v))
-
-
 def objective_profile(problem: Problem, x: dict[str, float], variable: str = "battery_capacity_kwh",
                       values: Sequence[float] | None = None, n: int = 401, prm: dict | None = None) -> list[dict]:
     """J, CAPEX, OPEX, each penalty and the range along ``variable``, the others at ``x``."""
     if values is None:
-        values = np.linspace(*_span(getattr(problem.spec.variables, variable)), n)
+        values = np.linspace(*problem.span(variable), n)
     values = np.asarray(values, dtype=float)
     X = np.repeat(np.array([[x[k] for k in VARIABLE_NAMES]], dtype=float), values.size, axis=0)
     X[:, VARIABLE_NAMES.index(variable)] = values

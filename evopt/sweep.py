@@ -102,7 +102,7 @@ from .atomic import write_text
 from .errors import InputError
 from .formulation import FORMULATIONS
 from .objective import PARAM_NAMES
-from .problem import VARIABLE_NAMES, ProblemSpec, Problem, _lists, _validate, apply_overrides
+from .problem import VARIABLE_NAMES, ProblemSpec, Problem, lists, validate, apply_overrides
 from .report import result_row, to_csv
 from .result import SizingResult
 from .solvers import SolverConfig, load_solver
@@ -599,10 +599,10 @@ def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulation
 
 def _base_problem(problem: Problem, axes: list[_Axis], points: list[dict]) -> Problem:
     """Validate every point; fix the varied variables (at their first values) so they are parameters."""
-    data = _lists(problem.spec.model_dump(mode="python"))
+    data = lists(problem.spec.model_dump(mode="python"))
     keys = [a.key for a in axes]
     for values in points:
-        _validate(ProblemSpec, apply_overrides(data, values, "--vary"), "--vary", prefer=keys)
+        validate(ProblemSpec, apply_overrides(data, values, "--vary"), "--vary", prefer=keys)
     fixed = {a.key: a.values[0] for a in axes if a.key.startswith("variables.")}
     if fixed and len(set(problem.decision_names) - {k.split(".", 1)[1] for k in fixed}) == 0:
         raise InputError("--vary", None, "varies every decision variable; keep at least one of "
