@@ -380,13 +380,19 @@ class Problem:
     def objective(self, X) -> np.ndarray:
         """The exact J (eq. 23) of each row of an (n, k) array of decision values, k the number
         of decision variables (``decision_names``); fast and memory-bounded for any n."""
-        return self._evaluator.objective(X)
+        return self.evaluator.objective(X)
 
     @cached_property
-    def _evaluator(self):
+    def evaluator(self):
+        """The exact batch evaluator of this problem, built once (about 0.08 s) and shared."""
         from .objective import Evaluator  # objective builds on this module
 
         return Evaluator(self)
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state.pop("evaluator", None)  # rebuilt where needed: pickles to sweep workers stay small
+        return state
 
     def with_overrides(self, overrides: list[str] | dict) -> "Problem":
         data, keys = _apply_overrides(lists(self.spec.model_dump(mode="python")), overrides)

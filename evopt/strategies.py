@@ -17,7 +17,7 @@ from scipy.optimize import minimize
 from scipy.stats import qmc
 
 from .formulation import FORMULATIONS, NLP
-from .objective import PARAM_NAMES, REQUIREMENT_UNITS, REQUIREMENTS, Evaluator, param_values, requirement_values
+from .objective import PARAM_NAMES, REQUIREMENT_UNITS, REQUIREMENTS, param_values, requirement_values
 from .problem import Problem
 from .result import Requirement, SizingResult, Stage
 from .solvers import SolverConfig, load_solver
@@ -38,7 +38,7 @@ class Sizer:
     def __init__(self, problem: Problem, solver: str | SolverConfig | None = None):
         self.problem = problem
         self.config = load_solver(solver)
-        self.evaluator = Evaluator(problem)
+        self.evaluator = problem.evaluator
         self._nlps: dict[str, NLP] = {}
 
     def with_config(self, solver: str | SolverConfig) -> "Sizer":

@@ -19,12 +19,11 @@ DIRECT -> IPOPT solves. Report code reads these rows; it never re-runs solvers.
 
 from __future__ import annotations
 
-import weakref
 from collections.abc import Sequence
 
 import numpy as np
 
-from .objective import PARAM_NAMES, Evaluator, param_values
+from .objective import PARAM_NAMES, param_values
 from .problem import VARIABLE_NAMES, Problem
 from .report import result_row
 from .result import SizingResult
@@ -49,17 +48,6 @@ CHECK_REL_TOL = 1e-6  # warm-started against cold optima (relative, on the objec
 LABELS = {"battery_capacity_kwh": "E_bat", "peak_power_kw": "P_max", "payload_kg": "payload"}
 
 
-_EVALUATORS: "weakref.WeakKeyDictionary[Problem, Evaluator]" = weakref.WeakKeyDictionary()
-
-
-def evaluator(problem: Problem) -> Evaluator:
-    """One exact batch evaluator per problem (its construction, ~0.06 s, is the costly part)."""
-    ev = _EVALUATORS.get(problem)
-    if ev is None:
-        ev = _EVALUATORS[problem] = Evaluator(problem)
-    return ev
-
-
 def _say(progress: bool, text: str) -> None:
     if progress:
         from .reproduce import say  # reproduce imports this module
@@ -79,7 +67,7 @@ def goal(r: SizingResult) -> float:
 
 def evaluate_point(problem: Problem, x: dict[str, float], prm: dict | None = None) -> dict:
     """Metrics, costs, penalties, violations and J of one design, as floats."""
-    ev = evaluator(problem).evaluate(np.array([[x[n] for n in VARIABLE_NAMES]], dtype=float), prm, full=True)
+    ev = problem.evaluator.evaluate(np.array([[x[n] for n in VARIABLE_NAMES]], dtype=float), prm, full=True)
     flat = lambda d: {k: float(np.asarray(v).ravel()[0]) for k, v in d.items()}  # noqa: E731
     return {"x": dict(x), "metrics": flat(ev["metrics"]), "penalties": flat(ev["penalties"]),
             "violations": flat(ev["violations"]),
@@ -93,7 +81,7 @@ def reduced_gradient(problem: Problem, x: dict[str, float], h: float = 1e-3) -> 
     Returns, per variable, d(CAPEX + OPEX)/dx and d((R_min - R)_+^2)/dx, and the range weight
     w* [EUR/km^2] that would make ``x`` stationary in that variable (NaN where undefined).
     """
-    ev = evaluator(problem)
+    ev = problem.evaluator
     prm = param_values(problem)
     out = {}
     for name in ("battery_capacity_kwh", "payload_kg"):
@@ -137,7 +125,7 @@ def range_limited_payload(problem: Problem, limit_kg: float = 5000.0) -> float:
 
     e_hi, p_hi = problem.span("battery_capacity_kwh")[1], problem.span("peak_power_kw")[1]
     r_min = problem.spec.requirements.range_min_km
-    ev = evaluator(problem)
+    ev = problem.evaluator
 
     def gap(m):
         return float(ev.evaluate(np.array([[e_hi, p_hi, m]], dtype=float), full=True)["metrics"]["range_km"][0]) - r_min
@@ -157,7 +145,7 @@ def local_sensitivity(problem: Problem, x: dict[str, float], span: float = 0.2, 
     The model is evaluated where the scaling leaves the bounds (e.g. a payload at its lower
     bound scaled by 0.8); such rows carry ``in_bounds = False``.
     """
-    ev = evaluator(problem)
+    ev = problem.evaluator
     base = np.array([x[n] for n in VARIABLE_NAMES], dtype=float)
     j0 = float(ev.evaluate(base[None, :], prm, full=True)["objective_eur"][0])
     rel = np.linspace(-span, span, n)
@@ -195,7 +183,7 @@ def objective_grid(problem: Problem, payload_kg: float, n_e: int = 200, n_p: int
     e_axis, p_axis = np.linspace(e_lo, e_hi, n_e), np.linspace(p_lo, p_hi, n_p)
     E, P = np.meshgrid(e_axis, p_axis)  # (n_p, n_e)
     X = np.column_stack([E.ravel(), P.ravel(), np.full(E.size, payload_kg)])
-    ev = evaluator(problem).evaluate(X, prm, full=True)
+    ev = problem.evaluator.evaluate(X, prm, full=True)
     shape = E.shape
     return {"e_kwh": e_axis, "p_kw": p_axis, "payload_kg": float(payload_kg),
             "objective_eur": np.asarray(ev["objective_eur"]).reshape(shape),
@@ -211,7 +199,7 @@ def objective_profile(problem: Problem, x: dict[str, float], variable: str = "ba
     values = np.asarray(values, dtype=float)
     X = np.repeat(np.array([[x[k] for k in VARIABLE_NAMES]], dtype=float), values.size, axis=0)
     X[:, VARIABLE_NAMES.index(variable)] = values
-    ev = evaluator(problem).evaluate(X, prm, full=True)
+    ev = problem.evaluator.evaluate(X, prm, full=True)
     rows = []
     for i, value in enumerate(values):
         row = {variable: float(value), "objective_eur": float(ev["objective_eur"][i]), "capex_eur": float(ev["capex_eur"][i]),

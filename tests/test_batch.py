@@ -166,3 +166,18 @@ def test_problem_objective_matches_single_design_path(zoe):
                + 5000 * max(m["perf_power_kw"] - row[1], 0) + 5000 * max(row[1] / 0.97 - 3 * row[0], 0)
                + 1e5 * max(0.2 - m["soc_end"], 0))  # Table 1 with the problem file's weights
         assert j == pytest.approx(costs["capex_eur"] + costs["opex_eur"] + pen, rel=1e-9)
+
+
+def test_problem_pickles_without_its_evaluator():
+    """Sweep workers receive problems by pickle: the cached evaluator (~9 MB) stays behind."""
+    import pickle
+
+    from evopt import load_problem
+
+    from .conftest import ZOE
+
+    problem = load_problem(ZOE)
+    J = problem.objective([[60.0, 120.0, 100.0]])
+    data = pickle.dumps(problem)
+    assert len(data) < 1_000_000
+    assert pickle.loads(data).objective([[60.0, 120.0, 100.0]])[0] == pytest.approx(J[0], rel=1e-12)
