@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from evopt import Simulator, load_problem
-from evopt.batch import BatchModel
-from evopt.model import METRIC_KEYS
+from evopt.model.batch import BatchModel
+from evopt.model.cycle import METRIC_KEYS
 
 ROOT = Path(__file__).resolve().parents[1]
 ZOE = ROOT / "problems" / "renault_zoe.toml"

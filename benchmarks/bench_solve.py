@@ -18,8 +18,8 @@ import numpy as np
 from scipy.optimize import direct, minimize
 
 from evopt import load_problem
-from evopt.objective import param_values
-from evopt.strategies import Sizer
+from evopt.model.requirements import param_values
+from evopt.solve.sizer import Sizer
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from evopt.problem import load_problem  # noqa: E402
-from evopt.sweep import run_sweep  # noqa: E402
+from evopt.studies.sweep import run_sweep  # noqa: E402
 
 FORMULATIONS = ("penalty", "constrained")
 

@@ -1,12 +1,12 @@
 """evopt: battery capacity, motor power and payload sizing for battery-electric vehicles."""
 
-from .cycles import Cycle, load_cycle_file, load_shipped, shipped_cycles
 from .errors import InputError
-from .model import Simulation, Simulator, simulate
+from .inputs.cycles import Cycle, load_cycle_file, load_shipped, shipped_cycles
+from .inputs.solvers import SolverConfig, load_solver
+from .model.simulator import Simulation, Simulator, simulate
 from .problem import Problem, load_problem
-from .result import Requirement, SizingResult, Stage
-from .solvers import SolverConfig, load_solver
-from .strategies import Sizer, solve
+from .solve.result import Requirement, SizingResult, Stage
+from .solve.sizer import Sizer, solve
 
 __all__ = [
     "Cycle", "InputError", "Problem", "Requirement", "Simulation", "Simulator", "Sizer", "SizingResult",

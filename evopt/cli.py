@@ -9,13 +9,13 @@ import sys
 
 from tabulate import tabulate
 
-from .cycles import load_shipped, shipped_cycles
 from .errors import InputError
-from .formulation import FORMULATIONS
-from .model import Simulator
+from .inputs.cycles import load_shipped, shipped_cycles
+from .inputs.solvers import load_solver
+from .model.simulator import Simulator
 from .problem import load_problem
-from .report import dumps
-from .solvers import load_solver
+from .report.tables import dumps
+from .solve.formulations import FORMULATIONS
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER = 0, 2, 3
 
@@ -60,7 +60,7 @@ def cmd_simulate(args) -> int:
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
     sim = Simulator(problem).simulate(args.e_bat_kwh, args.p_max_kw, args.m_load_kg)
     if args.plot:
-        from .figures import cycle_profile
+        from .report.figures import cycle_profile
 
         cycle_profile(sim, problem.spec.name, args.plot)
     if args.json:
@@ -78,7 +78,7 @@ def _solve_args(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_solve(args) -> int:
-    from .strategies import solve
+    from .solve.sizer import solve
 
     problem = _load(args)
     result = solve(problem, load_solver(args.solver), args.formulation)
@@ -105,7 +105,7 @@ def format_result(problem, r) -> str:
 
 
 def cmd_compare(args) -> int:
-    from .comparison_report import write_comparison
+    from .report.comparison import write_comparison
 
     problem = _load(args)
     paths = write_comparison(problem, args.out, progress=not args.json)
@@ -127,9 +127,9 @@ def cmd_reproduce(args) -> int:
 
 def cmd_sweep(args) -> int:
     """Re-solve over a grid of problem keys (evopt.sweep): one CSV row per point and formulation."""
-    from .problem import parse_override
-    from .report import to_csv
-    from .sweep import parse_vary, run_sweep
+    from .inputs.overrides import parse_override
+    from .report.tables import to_csv
+    from .studies.sweep import parse_vary, run_sweep
 
     vary = {}
     for spec in args.vary:

@@ -26,17 +26,19 @@ from pathlib import Path
 
 import numpy as np
 
-from . import figures, studies
 from .atomic import write_text
-from .comparison_report import comparison_sections
-from .extensions import extension_report
-from .model import Simulator
-from .objective import param_values
-from .problem import VARIABLE_NAMES, Problem, load_problem
-from .report import write_rows
-from .strategies import Sizer
+from .inputs.schema import VARIABLE_NAMES
+from .inputs.shipped import PROBLEM_DIR
+from .model.requirements import param_values
+from .model.simulator import Simulator
+from .problem import Problem, load_problem
+from .report import figures
+from .report.comparison import comparison_sections
+from .report.tables import write_rows
+from .solve.sizer import Sizer
+from .studies import resolve as studies
+from .studies.extensions import extension_report
 
-PROBLEM_DIR = Path(__file__).resolve().parent.parent / "problems"
 VEHICLES = ("renault_zoe", "tesla_model3")
 WLTC3_PHASES = {"Low": (0, 589), "Medium": (589, 1022), "High": (1022, 1477), "Extra High": (1477, 1800)}
 

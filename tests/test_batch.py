@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from evopt import Cycle, Simulator, shipped_cycles
-from evopt.batch import BatchModel
-from evopt.model import METRIC_KEYS
+from evopt.model.batch import BatchModel
+from evopt.model.cycle import METRIC_KEYS
 
 RTOL = 1e-9
 
@@ -151,7 +151,7 @@ def test_casadi_method_and_the_self_check(zoe, zoe_sim):
 
 def test_problem_objective_matches_single_design_path(zoe):
     """Problem.objective (design.md section 2) against the one-design CasADi path, to 1e-9."""
-    from evopt.objective import cost_terms, param_values
+    from evopt.model.requirements import cost_terms, param_values
 
     problem = zoe
     X = np.array([[52.0, 110.0, 114.0], [80.0, 60.0, 300.0], [140.0, 400.0, 550.0]])

@@ -13,12 +13,13 @@ import numpy as np
 import pytest
 
 from evopt import InputError, Simulator, load_problem
-from evopt import extensions
-from evopt.batch import BatchModel
-from evopt.extensions import WARM, front
-from evopt.model import CYCLE_METRIC_KEYS, METRIC_KEYS, cycle_key
+from evopt.studies import extensions
+from evopt.model.batch import BatchModel
+from evopt.studies.extensions import WARM, front
+from evopt.model.cycle import METRIC_KEYS
+from evopt.model.mix import CYCLE_METRIC_KEYS, cycle_key
 from evopt.problem import Problem
-from evopt.strategies import FEASIBILITY_TOL, Sizer
+from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
 
 from .conftest import ROOT, TESLA, ZOE
 
@@ -117,8 +118,9 @@ def test_constrained_regen_smoothing_is_conservative():
     """Smoothed battery power >= exact one at every step: a smooth-feasible design is feasible."""
     import casadi as ca
 
-    from evopt.formulation import _SmoothBattery
-    from evopt.model import Vehicle, expressions
+    from evopt.model.ops import UpperBattery as _SmoothBattery
+    from evopt.model.cycle import expressions
+    from evopt.model.vehicle import Vehicle
 
     problem = load_problem(ZOE, ["regen.enabled=true", "regen.max_charge_power_kw=15"])
     vehicle = Vehicle(problem)
@@ -381,7 +383,7 @@ def test_mix_from_files_and_per_cycle(tmp_path):
     parts = p.per_cycle()
     assert [q.cycle.name for q in parts] == ["hill", "udds"] and not any(q.is_mix for q in parts)
     assert Simulator(p).metrics(52, 110, 114)["range_km"] == pytest.approx(Simulator(parts[0]).metrics(52, 110, 114)["range_km"])
-    from evopt.model import Vehicle
+    from evopt.model.vehicle import Vehicle
 
     assert Vehicle(p).perf_power_w(1700.0) == Vehicle(parts[1]).perf_power_w(1700.0)  # no cycle needed
     with pytest.raises(ValueError, match="per_cycle"):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from evopt.cli import main
-from evopt.solvers import DirectOptions, IpoptOptions, SolverConfig
-from evopt.strategies import Sizer
+from evopt.inputs.solvers import DirectOptions, IpoptOptions, SolverConfig
+from evopt.solve.sizer import Sizer
 
 from .conftest import ZOE
 

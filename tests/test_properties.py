@@ -32,8 +32,11 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from evopt import load_problem, load_shipped, shipped_cycles
-from evopt.cycles import parse_cycle_csv
-from evopt.model import G_MS2, Simulator, Smooth, Vehicle, expressions
+from evopt.inputs.cycles import parse_cycle_csv
+from evopt.model.cycle import expressions
+from evopt.model.ops import Smooth
+from evopt.model.simulator import Simulator
+from evopt.model.vehicle import G_MS2, Vehicle
 
 from .conftest import ZOE
 

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from evopt.cli import main
-from evopt.formulation import FORMULATIONS
-from evopt.objective import PARAM_NAMES, param_values
-from evopt.solvers import IpoptOptions, SolverConfig
-from evopt.strategies import FEASIBILITY_TOL, Sizer
+from evopt.solve.formulations import FORMULATIONS
+from evopt.model.requirements import PARAM_NAMES, param_values
+from evopt.inputs.solvers import IpoptOptions, SolverConfig
+from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
 
 from .conftest import ZOE
 

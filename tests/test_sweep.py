@@ -23,8 +23,8 @@ import pytest
 from evopt import load_problem
 from evopt.cli import main
 from evopt.errors import InputError
-from evopt.strategies import Sizer
-from evopt.sweep import parse_vary, read_rows, run_sweep
+from evopt.solve.sizer import Sizer
+from evopt.studies.sweep import parse_vary, read_rows, run_sweep
 
 from .conftest import ROOT, ZOE
 
@@ -236,7 +236,7 @@ def test_resume_of_a_finished_sweep_solves_nothing(serial, tmp_path, monkeypatch
     def no_solve(self, task):
         raise AssertionError(f"point {task.point} solved again")
 
-    monkeypatch.setattr("evopt.sweep._Worker.solve", no_solve)
+    monkeypatch.setattr("evopt.studies.sweep._Worker.solve", no_solve)
     again = run_sweep(load_problem(ZOE), {"variables.payload_kg": PAYLOADS}, FORMS, chain=CHAIN, out=out, resume=True)
     assert_same_rows(again, rows, rel=0)
     assert out.read_text() == text

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 KMH_TO_MS = 1.0 / 3.6
 _DATA = "evopt.data.cycles"

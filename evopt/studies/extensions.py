@@ -29,14 +29,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import Simulator, cycle_key
-from .problem import Problem, load_problem
-from .report import markdown_table, result_row, write_rows
-from .result import SizingResult
-from .strategies import Sizer
-from .studies import COLD, WARM, decision  # WARM: IPOPT alone from the previous optimum, final smoothing width only
+from ..inputs.shipped import PROBLEM_DIR
+from ..model.mix import cycle_key
+from ..model.simulator import Simulator
+from ..problem import Problem, load_problem
+from ..report.tables import markdown_table, result_row, write_rows
+from ..solve.result import SizingResult
+from ..solve.sizer import Sizer
+from .resolve import COLD, WARM, decision  # WARM: IPOPT alone from the previous optimum, final smoothing width only
 
-PROBLEM_DIR = Path(__file__).resolve().parent.parent / "problems"
 CARS = {"zoe": "renault_zoe", "tesla": "tesla_model3"}
 CAR_NAMES = {"zoe": "Renault Zoe", "tesla": "Tesla Model 3", "van": "Light van"}
 # the paper's reported optima (Sections 3.1 and 3.2), where the regen comparison is also shown
@@ -235,7 +236,7 @@ def extension_report(out_dir, fast: bool = False) -> list[str]:
     ``out_dir/figures``: ext_regen.png, ext_multicycle.png, ext_pareto_zoe.png,
     ext_pareto_tesla.png, ext_van_payload.png. ``fast``: coarser fronts and no grid checks.
     """
-    from . import figures_ext
+    from ..report import figures_ext
 
     out = Path(out_dir)
     fig_dir = out / "figures"

@@ -9,8 +9,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .atomic import atomic_path  # noqa: E402
-from .model import Simulation  # noqa: E402
+from ..atomic import atomic_path  # noqa: E402
+from ..model.simulator import Simulation  # noqa: E402
 
 
 def save(fig, path: str | Path) -> Path:

@@ -32,10 +32,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .errors import InputError
-from .model import Exact, Smooth, Vehicle, mix_expressions
-from .objective import PARAM_NAMES, cost_terms, penalty_terms, violations
-from .problem import VARIABLE_NAMES, Problem
+from ..errors import InputError
+from ..inputs.schema import VARIABLE_NAMES
+from ..model.mix import mix_expressions
+from ..model.ops import Exact, Smooth, UpperBattery
+from ..model.requirements import PARAM_NAMES, cost_terms, penalty_terms, violations
+from ..model.vehicle import Vehicle
+from ..problem import Problem
 
 FORMULATIONS = ("penalty", "constrained", "slack")
 J_SCALE_EUR = 1e4
@@ -127,7 +130,7 @@ class NLP:
 
     def _constrained(self, x, prm, width):
         s = self.problem.spec
-        ops = _SmoothBattery(width)
+        ops = UpperBattery(width)
         ex = mix_expressions(self.problem, *(x[n] for n in VARIABLE_NAMES), ops)
         metrics, parts = ex["metrics"], ex["parts"]
         viol = violations(self.problem, x, metrics, prm)
@@ -249,34 +252,3 @@ class NLP:
         x_dec = self.unscale(np.clip(w0[: len(self.names)], 0.0, 1.0))
         return IpoptOutcome(x_dec, status, status in IPOPT_OK, iterations, time.perf_counter() - t0,
                             dict(zip(PARAM_NAMES, lam_p)))
-
-
-class _SmoothBattery:
-    """The constrained formulation's operators: max(., 0) smoothed from above; the eq. 9 clip is
-    the identity on the feasible set (every step's demand <= P_max), so it is left out.
-
-    The regeneration chain (model docstring) is smoothed from below: its (.)_+ as
-    spos(a) - w^2 / (2 sqrt(a^2 + w^2)) (never above (a)_+, as spos(a) - (a)_+ =
-    w^2 / (2 (sqrt(a^2 + w^2) + |a|)); equal to it at a = 0 and within w^2 / (4 |a|) of it far
-    from 0) and its two limits as smin (below min, increasing). So the smooth recuperated power
-    is at most the exact one (P_dc is smoothed from above, spos in eq. 10, and every exact
-    operator on the way is increasing), the battery power max(P_dc, 0) - recuperated is an
-    upper bound on the exact one, within O(w) of it, and a smooth-feasible design stays
-    exactly feasible.
-    """
-
-    def __init__(self, width):
-        smooth = Smooth(width)
-        self.pos = smooth.pos
-        self.min_regen = smooth.min
-        self._smooth = smooth
-
-    def pos_regen(self, a):
-        w = self._smooth.width_w
-        return self._smooth.pos(a) - w * w / (2 * ca.sqrt(a * a + w * w))
-
-    @staticmethod
-    def min(demand, p_max):
-        return demand
-
-    max_all = staticmethod(Exact.max_all)

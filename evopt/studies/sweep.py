@@ -98,14 +98,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import write_text
-from .errors import InputError
-from .formulation import FORMULATIONS
-from .objective import PARAM_NAMES
-from .problem import VARIABLE_NAMES, ProblemSpec, Problem, lists, validate, apply_overrides
-from .report import result_row, to_csv
-from .result import SizingResult
-from .solvers import SolverConfig, load_solver
+from ..atomic import write_text
+from ..errors import InputError
+from ..inputs.overrides import apply_overrides, lists
+from ..inputs.schema import VARIABLE_NAMES, ProblemSpec
+from ..inputs.solvers import SolverConfig, load_solver
+from ..inputs.validation import validate
+from ..model.requirements import PARAM_NAMES
+from ..problem import Problem
+from ..report.tables import result_row, to_csv
+from ..solve.formulations import FORMULATIONS
+from ..solve.result import SizingResult
 
 __all__ = ["DEFAULT_CHAIN", "grid_points", "make_row", "parse_vary", "read_rows", "run_sweep", "warm_config"]
 
@@ -211,7 +214,7 @@ class _Worker:
         self.sizers: OrderedDict = OrderedDict()
 
     def sizers_for(self, rebuild: tuple):
-        from .strategies import Sizer
+        from ..solve.sizer import Sizer
 
         if rebuild in self.sizers:
             self.sizers.move_to_end(rebuild)

@@ -23,12 +23,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .objective import PARAM_NAMES, param_values
-from .problem import VARIABLE_NAMES, Problem
-from .report import result_row
-from .result import SizingResult
-from .solvers import IpoptOptions, SolverConfig
-from .strategies import Sizer
+from ..inputs.schema import VARIABLE_NAMES
+from ..inputs.solvers import IpoptOptions, SolverConfig
+from ..model.requirements import PARAM_NAMES, param_values
+from ..problem import Problem
+from ..report.tables import result_row
+from ..solve.result import SizingResult
+from ..solve.sizer import Sizer
 
 # IPOPT alone from a given start, for warm-started re-solves: from a nearby optimum it needs no
 # smoothing continuation, only the final width (1 W) that every shipped strategy ends with
@@ -50,7 +51,7 @@ LABELS = {"battery_capacity_kwh": "E_bat", "peak_power_kw": "P_max", "payload_kg
 
 def _say(progress: bool, text: str) -> None:
     if progress:
-        from .reproduce import say  # reproduce imports this module
+        from ..reproduce import say  # reproduce imports this module
 
         say(True, text)
 
@@ -106,7 +107,7 @@ def perf_grade_for(problem: Problem, mass_kg: float, p_kw: float) -> float:
     """The performance-point grade at which a motor of ``p_kw`` exactly meets the requirement."""
     from scipy.optimize import brentq
 
-    from .model import Vehicle
+    from ..model.vehicle import Vehicle
 
     speed = problem.spec.requirements.perf_speed_kmh
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .problem import Problem
+from ..inputs.case import Case
 
 REQUIREMENTS = ("range", "power", "perf", "c_rate", "soc")
 REQUIREMENT_UNITS = {"range": "km", "power": "kW", "perf": "kW", "c_rate": "kW", "soc": "-"}
@@ -27,7 +27,7 @@ PARAM_NAMES = (
 )
 
 
-def param_values(problem: Problem, **changes: float) -> dict[str, float]:
+def param_values(problem: Case, **changes: float) -> dict[str, float]:
     """The parameter values a problem file gives, with ``changes`` applied."""
     s = problem.spec
     values: dict[str, float] = {}
@@ -44,7 +44,7 @@ def param_values(problem: Problem, **changes: float) -> dict[str, float]:
     return values
 
 
-def violations(problem: Problem, x: dict, metrics: dict, prm: dict) -> dict:
+def violations(problem: Case, x: dict, metrics: dict, prm: dict) -> dict:
     """Each requirement's violation in its own unit (positive = not met)."""
     eta = problem.spec.powertrain.inverter_efficiency
     p_kw, e_kwh = x["peak_power_kw"], x["battery_capacity_kwh"]
@@ -78,7 +78,7 @@ def exact_pos(name: str, value):
     return np.maximum(value, 0.0)
 
 
-def requirement_values(problem: Problem, x: dict, metrics: dict, prm: dict) -> dict[str, tuple]:
+def requirement_values(problem: Case, x: dict, metrics: dict, prm: dict) -> dict[str, tuple]:
     """(value, limit) of each requirement, in its own unit, with the sense value >= limit."""
     eta = problem.spec.powertrain.inverter_efficiency
     return {
@@ -88,42 +88,3 @@ def requirement_values(problem: Problem, x: dict, metrics: dict, prm: dict) -> d
         "c_rate": (prm["c_rate_max_per_h"] * x["battery_capacity_kwh"], x["peak_power_kw"] / eta + prm["delta_c_rate_kw"]),
         "soc": (metrics["soc_end"], prm["soc_min"]),
     }
-
-
-class Evaluator:
-    """Exact cycle results and objective for arrays of designs of one problem."""
-
-    def __init__(self, problem: Problem):
-        from .batch import BatchModel
-
-        self.problem = problem
-        self.model = BatchModel(problem)
-
-    def full(self, X, prm: dict | None = None) -> np.ndarray:
-        """(n, k) decision values -> (n, 3) designs, the fixed variables filled in from ``prm``."""
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        names = self.problem.decision_names
-        if X.shape[1] != len(names):
-            raise ValueError(f"expected {len(names)} columns ({', '.join(names)}), got {X.shape[1]}")
-        prm = prm or param_values(self.problem)
-        cols = [X[:, names.index(n)] if n in names else np.full(X.shape[0], prm[n]) for n in PARAM_NAMES[:3]]
-        return np.column_stack(cols)
-
-    def evaluate(self, X, prm: dict | None = None, full: bool = False) -> dict:
-        """Exact metrics, costs, penalties, violations and J (``objective_eur``) as arrays."""
-        prm = prm or param_values(self.problem)
-        X3 = np.atleast_2d(np.asarray(X, dtype=float)) if full else self.full(X, prm)
-        x = dict(zip(PARAM_NAMES[:3], X3.T))
-        metrics = self.model.metrics(X3)
-        viol = violations(self.problem, x, metrics, prm)
-        pen = penalty_terms(viol, prm, exact_pos)
-        costs = cost_terms(x, metrics, prm)
-        penalty = sum(pen.values())
-        return {
-            "x": x, "metrics": metrics, "violations": viol, "penalties": pen, **costs,
-            "penalty_eur": penalty, "objective_eur": costs["capex_eur"] + costs["opex_eur"] + penalty,
-        }
-
-    def objective(self, X, prm: dict | None = None) -> np.ndarray:
-        """The exact J (eq. 23) of each row of X."""
-        return self.evaluate(X, prm)["objective_eur"]

@@ -10,8 +10,8 @@ from pathlib import Path
 
 from tabulate import tabulate
 
-from .atomic import write_text
-from .result import SizingResult
+from ..atomic import write_text
+from ..solve.result import SizingResult
 
 
 def result_row(r: SizingResult, **extra) -> dict:

@@ -16,11 +16,11 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.stats import qmc
 
-from .formulation import FORMULATIONS, NLP
-from .objective import PARAM_NAMES, REQUIREMENT_UNITS, REQUIREMENTS, param_values, requirement_values
-from .problem import Problem
+from ..inputs.solvers import SolverConfig, load_solver
+from ..model.requirements import PARAM_NAMES, REQUIREMENT_UNITS, REQUIREMENTS, param_values, requirement_values
+from ..problem import Problem
+from .formulations import FORMULATIONS, NLP
 from .result import Requirement, SizingResult, Stage
-from .solvers import SolverConfig, load_solver
 
 # scales that make requirement violations comparable (DIRECT's L1 penalty, feasibility checks)
 VIOLATION_SCALE = {"range": 100.0, "power": 100.0, "perf": 100.0, "c_rate": 100.0, "soc": 0.1}

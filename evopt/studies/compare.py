@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .formulation import FORMULATIONS
-from .problem import Problem
-from .result import SizingResult
-from .solvers import STRATEGIES
-from .strategies import Sizer
+from ..inputs.solvers import STRATEGIES
+from ..problem import Problem
+from ..solve.formulations import FORMULATIONS
+from ..solve.result import SizingResult
+from ..solve.sizer import Sizer
 
 RANGE_WEIGHTS_EUR_PER_KM2 = (0.01, 0.1, 1.0, 10.0, 100.0, 1000.0)
 

@@ -7,11 +7,13 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from .errors import InputError
-from .problem import validate, read_toml
+from ..errors import InputError
+from .toml import read_toml
+from .validation import validate
 
 STRATEGIES = ("direct", "ipopt", "direct_ipopt", "grid")
-SOLVER_DIR = Path(__file__).resolve().parent.parent / "solvers"
+from .shipped import SOLVER_DIR
+
 PosInt = Annotated[int, Field(gt=0, strict=True)]
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 

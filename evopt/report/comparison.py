@@ -6,10 +6,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .atomic import write_text
-from .compare import compare, distance, penalty_weight_study
-from .problem import Problem
-from .report import markdown_table, result_row, write_rows
+from ..atomic import write_text
+from ..problem import Problem
+from ..studies.compare import compare, distance, penalty_weight_study
+from .tables import markdown_table, result_row, write_rows
 
 COLUMNS = {
     "solver": "strategy", "formulation": "formulation", "x.battery_capacity_kwh": "E_bat [kWh]",

@@ -1,0 +1,174 @@
+"""A case: a validated problem spec with its loaded cycle(s) and where it came from.
+
+A relative ``cycle.file``, also one given with ``--set``, is read relative to the problem file's
+folder; the error for a missing one shows the path that was tried.
+
+Several cycles: ``[cycle] mix = [{name = "wltc_class3b", weight = 0.5}, {name = "udds", weight =
+0.25}, {file = "route.csv", weight = 0.25}]`` with an optional ``range_on = "all"`` (the default)
+or the name of one cycle of the mix (a file's cycle is named by its stem). The weights are shares
+of the distance driven: positive, normalised to sum to 1. Each cycle appears once; ``mix`` is an
+alternative to ``name`` and ``file``. Errors name the entry from 0: ``cycle.mix[1].weight``.
+What the model makes of a mix: ``evopt.model.mix.combine_cycles``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .cycles import Cycle, load_cycle_file, load_shipped
+from .overrides import apply_with_keys, lists, relocate
+from .schema import VARIABLE_NAMES, CycleRef, MixEntry, ProblemSpec
+from .toml import parse_toml, read_text
+from .validation import validate
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """A validated problem: the spec, its loaded cycle(s) and where it came from.
+
+    A multi-cycle problem (``[cycle] mix``) keeps its cycles in ``mix`` (in the file's order);
+    its ``cycle`` is then the cycles back to back (for plots and names only: the physics runs on
+    each cycle of ``per_cycle()`` separately, each from ``battery.soc_initial``).
+    """
+
+    spec: ProblemSpec
+    cycle: Cycle
+    source: str = "<dict>"
+    mix: tuple[Cycle, ...] = ()
+
+    @property
+    def is_mix(self) -> bool:
+        """True for a ``[cycle] mix`` (even of one cycle)."""
+        return bool(self.mix)
+
+    @property
+    def cycles(self) -> tuple[Cycle, ...]:
+        return self.mix or (self.cycle,)
+
+    @property
+    def cycle_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.cycles)
+
+    @property
+    def cycle_weights(self) -> tuple[float, ...]:
+        """Each cycle's share of the distance driven (normalised: they sum to 1)."""
+        if not self.mix:
+            return (1.0,)
+        w = [e.weight for e in self.spec.cycle.mix]
+        total = math.fsum(w)
+        return tuple(v / total for v in w)
+
+    @property
+    def range_cycles(self) -> tuple[int, ...]:
+        """Indices (into ``cycles``) of the cycles on which the range requirement holds."""
+        on = self.spec.cycle.range_on
+        if not self.mix or on is None or on == "all":
+            return tuple(range(len(self.cycles)))
+        return (self.cycle_names.index(on),)
+
+    def per_cycle(self) -> tuple["Case", ...]:
+        """One single-cycle problem per cycle of the mix (``(self,)`` for a single cycle)."""
+        if not self.mix:
+            return (self,)
+        out = []
+        for entry, cycle in zip(self.spec.cycle.mix, self.mix):
+            ref = CycleRef(name=entry.name) if entry.name is not None else CycleRef(file=entry.file)
+            out.append(type(self)(self.spec.model_copy(update={"cycle": ref}), cycle, self.source))
+        return tuple(out)
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "<dict>", base_dir: Path | None = None):
+        return build(cls, data, source, base_dir or Path.cwd())
+
+    @classmethod
+    def from_file(cls, path: str | Path, overrides: list[str] | dict | None = None):
+        path = Path(path)
+        text = read_text(path)
+        data = parse_toml(text, str(path))
+        data, keys = apply_with_keys(data, overrides)
+        return build(cls, data, str(path), path.parent, text=text, overridden=keys)
+
+    @property
+    def decision_names(self) -> tuple[str, ...]:
+        """The variables given as [lower, upper] bounds, in the order of x (eq. 20)."""
+        return tuple(n for n in VARIABLE_NAMES if isinstance(getattr(self.spec.variables, n), tuple))
+
+    @property
+    def bounds(self) -> list[tuple[float, float]]:
+        return [getattr(self.spec.variables, n) for n in self.decision_names]
+
+    def span(self, name: str) -> tuple[float, float]:
+        """A variable's (lower, upper) bounds; (value, value) for a fixed one."""
+        v = getattr(self.spec.variables, name)
+        return (float(v[0]), float(v[1])) if isinstance(v, tuple) else (float(v), float(v))
+
+    def full_x(self, x_dec) -> dict[str, float]:
+        """Decision vector -> all three variables by name (fixed ones filled in)."""
+        x_dec = list(x_dec)
+        if len(x_dec) != len(self.decision_names):
+            raise ValueError(f"expected {len(self.decision_names)} decision values, got {len(x_dec)}")
+        out, it = {}, iter(x_dec)
+        for n in VARIABLE_NAMES:
+            v = getattr(self.spec.variables, n)
+            out[n] = float(next(it)) if isinstance(v, tuple) else float(v)
+        return out
+
+
+    def with_overrides(self, overrides: list[str] | dict):
+        data, keys = apply_with_keys(lists(self.spec.model_dump(mode="python")), overrides)
+        if Path(self.source).is_file():
+            base = Path(self.source).parent
+        else:
+            base = Path.cwd()
+        return build(type(self), data, self.source, base, overridden=keys)
+
+
+
+def build(cls: type[Case], data: dict, source: str, base_dir: Path, text: str | None = None,
+          overridden: Iterable[str] = ()) -> Case:
+    """A ``cls`` (Case or a subclass) from problem-file data; a missing cycle file is an InputError."""
+    overridden = list(overridden)
+    try:
+        spec = validate(ProblemSpec, data, source, prefer=overridden)
+        if spec.cycle.mix is not None:
+            mix = tuple(_load_cycle(entry, source, base_dir, f"cycle.mix[{i}]") for i, entry in enumerate(spec.cycle.mix))
+            return cls(spec, _back_to_back(mix), source, mix)
+        cycle = _load_cycle(spec.cycle, source, base_dir)
+    except InputError as err:
+        raise relocate(err, source, text, overridden) from None
+    return cls(spec, cycle, source)
+
+
+def _back_to_back(cycles: tuple[Cycle, ...]) -> Cycle:
+    """The cycles of a mix one after the other (each shifted to start one step after the last)."""
+    times, t_end = [], None
+    for c in cycles:
+        first_step = c.time_s[1] - c.time_s[0]
+        shift = 0.0 if t_end is None else t_end + first_step - c.time_s[0]
+        times.append(c.time_s + shift)
+        t_end = times[-1][-1]
+    return Cycle(
+        "+".join(c.name for c in cycles), np.concatenate(times), np.concatenate([c.speed_ms for c in cycles]),
+        np.concatenate([c.grade for c in cycles]), "mix of " + ", ".join(c.name for c in cycles),
+    )
+
+
+
+def _load_cycle(ref: CycleRef | MixEntry, source: str, base_dir: Path, key: str = "cycle") -> Cycle:
+    if ref.name is not None:
+        try:
+            return load_shipped(ref.name)
+        except InputError as err:
+            raise InputError(source, f"{key}.name", err.problem) from None
+    path = Path(ref.file)
+    full = path if path.is_absolute() else base_dir / path
+    if not full.is_file():
+        what = "is a directory, not a CSV file" if full.is_dir() else "file not found"
+        raise InputError(source, f"{key}.file", f"{what}: {full}")
+    return load_cycle_file(full)

@@ -1,0 +1,141 @@
+"""``--set section.key=value`` overrides, and the line of a key in a TOML text.
+
+The value is read as a TOML value, falling back to the raw text (so ``cycle.name=udds`` needs no
+quotes); for a string key the raw text is always used. ``cycle.name``, ``cycle.file`` and
+``cycle.mix`` are alternatives, so overriding one of them drops the others from the file
+(overriding two is an error).
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+import tomllib
+from typing import Any
+
+from ..errors import InputError
+from .schema import ProblemSpec
+from .validation import field_info, is_section, is_string, unknown
+
+
+def parse_override(text: str, source: str = "--set") -> tuple[list[str], Any]:
+    """'section.key=value' -> (['section', 'key'], value); the value is read as TOML, else a string."""
+    if "=" not in text:
+        raise InputError(source, text, "expected section.key=value, e.g. variables.payload_kg=450")
+    key, raw = text.split("=", 1)
+    parts = [p.strip() for p in key.strip().split(".")]
+    if not key.strip():
+        raise InputError(source, text, "empty key: expected section.key=value, e.g. variables.payload_kg=450")
+    if not all(parts):
+        raise InputError(source, text, "malformed key: expected section.key=value, e.g. variables.payload_kg=450")
+    raw = raw.strip()
+    if not raw:
+        raise InputError(source, ".".join(parts), "empty value: expected section.key=value, e.g. variables.payload_kg=450")
+    info = field_info(ProblemSpec, parts)
+    if info is not None and is_string(info.annotation):
+        quoted = len(raw) > 1 and raw[0] == raw[-1] and raw[0] in "\"'"
+        return parts, raw[1:-1] if quoted else raw  # a string key takes the text as it is
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return parts, value
+
+
+def apply_overrides(data: dict, overrides: list[str] | dict | None, source: str = "--set") -> dict:
+    """``data`` with the overrides applied; unknown sections and keys are rejected."""
+    return apply_with_keys(data, overrides, source)[0]
+
+
+def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict, list[str]]:
+    if not overrides:
+        return data, []
+    data = copy.deepcopy(data)
+    items = overrides.items() if isinstance(overrides, dict) else (parse_override(o, source) for o in overrides)
+    keys = []
+    for key, value in items:
+        parts = key.split(".") if isinstance(key, str) else list(key)
+        dotted = ".".join(parts)
+        if not all(p.strip() for p in parts):
+            raise InputError(source, dotted or repr(key), "malformed key: expected section.key")
+        model: Any = ProblemSpec
+        node = data
+        for depth, part in enumerate(parts):
+            fields = model.model_fields
+            last = depth == len(parts) - 1
+            if part not in fields:
+                raise InputError(source, dotted, unknown(part, model, parts[:depth], section=not last, root=ProblemSpec))
+            annotation = fields[part].annotation
+            if last:
+                if is_section(annotation):
+                    example = next(iter(annotation.model_fields))
+                    raise InputError(source, dotted, f"[{part}] is a section: set one of its keys, e.g. {part}.{example}=...")
+                node[part] = value
+            else:
+                if not is_section(annotation):
+                    raise InputError(source, dotted, f"'{'.'.join(parts[: depth + 1])}' is a key, not a section")
+                if not isinstance(node.get(part), dict):
+                    node[part] = {}
+                node, model = node[part], annotation
+        keys.append(dotted)
+    # name, file and mix are alternatives: setting one replaces the others (setting two is an
+    # error); leaving a mix also drops its range_on
+    alternatives = ("cycle.name", "cycle.file", "cycle.mix")
+    chosen = {k for k in keys if k in alternatives}
+    if len(chosen) == 1 and isinstance(data.get("cycle"), dict):
+        for other in set(alternatives) - chosen:
+            data["cycle"].pop(other.split(".")[1], None)
+        if chosen != {"cycle.mix"} and "cycle.range_on" not in keys:
+            data["cycle"].pop("range_on", None)
+    return data, keys
+
+
+
+def relocate(err: InputError, source: str, text: str | None, overridden: list[str]) -> InputError:
+    """Blame --set for a value it gave; otherwise add the file's line number where it is found."""
+    if err.source != source or not err.key:
+        return err
+    plain = _INDEX.sub("", err.key)  # cycle.mix[1].weight -> cycle.mix.weight
+    if any(plain == k or plain.startswith(k + ".") or k.startswith(plain + ".") for k in overridden):
+        return InputError("--set", err.key, err.problem)
+    line = _locate(text, plain.split(".")) if text is not None else None
+    return InputError(f"{source}:{line}", err.key, err.problem) if line else err
+
+
+_INDEX = re.compile(r"\[\d+\]")
+_HEADER = re.compile(r"^\s*\[\s*([^\[\]]+?)\s*\]\s*(#.*)?$")
+_KEY = re.compile(r"^\s*([A-Za-z0-9_\-.\s\"']+?)\s*=")
+
+
+def _locate(text: str, path: list[str]) -> int | None:
+    """Line of ``path`` (a key, else its closest enclosing table header) in TOML ``text``."""
+    table: list[str] | None = []
+    found: dict[tuple, int] = {}
+    for line_no, line in enumerate(text.splitlines(), 1):
+        if line.lstrip().startswith("[["):
+            table = None  # arrays of tables are not part of a problem file
+            continue
+        m = _HEADER.match(line)
+        if m:
+            table = [p.strip().strip("\"'") for p in m[1].split(".")]
+            found.setdefault(tuple(table), line_no)
+            continue
+        m = _KEY.match(line)
+        if m and table is not None:
+            key = [p.strip().strip("\"'") for p in m[1].split(".")]
+            full = tuple(table + key)
+            for i in range(1, len(full) + 1):  # dotted keys also define their tables
+                found.setdefault(full[:i], line_no)
+    for i in range(len(path), 0, -1):
+        if tuple(path[:i]) in found:
+            return found[tuple(path[:i])]
+    return None
+
+
+
+def lists(data: Any) -> Any:
+    """A spec's ``model_dump`` as problem-file data: tuples (bounds) as lists, None values dropped."""
+    if isinstance(data, dict):
+        return {k: lists(v) for k, v in data.items() if v is not None}
+    return list(data) if isinstance(data, tuple) else data
+

@@ -1,0 +1,58 @@
+"""Reading TOML files: one-line errors for a missing, unreadable or malformed file."""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+
+from ..errors import InputError
+
+
+def read_text(path: Path) -> str:
+    if not path.is_file():
+        raise InputError(str(path), None, "problem file not found" if not path.is_dir() else "is a directory, not a problem file")
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError(str(path), None, "not a UTF-8 text file") from None
+    except OSError as err:
+        raise InputError(str(path), None, f"cannot read the file ({err.strerror})") from None
+
+
+def parse_toml(text: str, source: str) -> dict:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(*_syntax_error(str(err), text, source)) from None
+
+
+def _syntax_error(msg: str, text: str, source: str) -> tuple[str, None, str]:
+    """tomllib's message -> (``file:line``, None, a plainer message with a hint where one helps)."""
+    lines = text.splitlines()
+    where = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)
+    if where:
+        line_no, col = int(where[1]), int(where[2])
+        msg, at = msg[: where.start()], f" (column {col})"
+    elif msg.endswith("(at end of document)"):
+        line_no, col = len(lines), None
+        msg, at = msg.removesuffix(" (at end of document)"), " (at the end of the file)"
+    else:
+        return source, None, f"TOML syntax error: {msg}"
+    # ('costs',) -> [costs]
+    msg = re.sub(r"\(((?:'[^']*',?\s*)+)\)", lambda m: "[" + ".".join(re.findall(r"'([^']*)'", m[1])) + "]", msg)
+    hint = ""
+    if msg == "Cannot overwrite a value":
+        hint = ": a key is given twice"
+    elif msg == "Invalid value" and col is not None and 0 < line_no <= len(lines):
+        rest = lines[line_no - 1][col - 1 :].strip()
+        if not rest or rest.startswith("#"):
+            hint = ": the key has no value"
+        elif rest[0].isalpha() and rest.split()[0] not in ("true", "false", "nan", "inf"):
+            hint = ": a string needs quotes"
+    return f"{source}:{line_no}", None, f"TOML syntax error: {msg}{hint}{at}"
+
+
+def read_toml(path: Path) -> dict:
+    return parse_toml(read_text(path), str(path))
+
