@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 
 from evopt import InputError, Simulator, load_problem
-from evopt.studies import extensions
 from evopt.model.batch import BatchModel
-from evopt.studies.extensions import WARM, front
 from evopt.model.cycle import METRIC_KEYS
 from evopt.model.mix import CYCLE_METRIC_KEYS, cycle_key
 from evopt.problem import Problem
 from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
+from evopt.studies import extensions
+from evopt.studies.extensions import WARM, front
 
 from .conftest import ROOT, TESLA, ZOE
 
@@ -118,8 +118,8 @@ def test_constrained_regen_smoothing_is_conservative():
     """Smoothed battery power >= exact one at every step: a smooth-feasible design is feasible."""
     import casadi as ca
 
-    from evopt.model.ops import UpperBattery as _SmoothBattery
     from evopt.model.cycle import expressions
+    from evopt.model.ops import UpperBattery as _SmoothBattery
     from evopt.model.vehicle import Vehicle
 
     problem = load_problem(ZOE, ["regen.enabled=true", "regen.max_charge_power_kw=15"])
@@ -283,8 +283,8 @@ def test_van_payload_sweep_grows_and_meets_its_range():
         assert b["x.peak_power_kw"] > a["x.peak_power_kw"]
     assert all(r["metrics.range_km"] >= 200.0 * (1 - 1e-6) for r in rows)
     # loaded, the performance point (10 % at 80 km/h) sets the motor; empty, the cycle's peak does
-    assert rows[-1]["margin.perf"] <= 1e-3 < rows[-1]["margin.power"]
-    assert rows[0]["margin.power"] <= 1e-3 < rows[0]["margin.perf"]
+    assert rows[-1]["constraints.perf.margin"] <= 1e-3 < rows[-1]["constraints.power.margin"]
+    assert rows[0]["constraints.power.margin"] <= 1e-3 < rows[0]["constraints.perf.margin"]
 
 
 # ------------------------------------------------------------------------------ problem files

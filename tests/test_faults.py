@@ -32,7 +32,7 @@ def test_ipopt_iteration_limit_falls_back_to_direct(zoe):
     cfg = SolverConfig(strategy="direct_ipopt", ipopt=IpoptOptions(max_iter=1))
     r = Sizer(zoe, cfg).solve("penalty")
     assert not r.success
-    assert r.status == "Maximum_Iterations_Exceeded"
+    assert r.status == "iteration_limit" and r.solver_status == "Maximum_Iterations_Exceeded"
     assert "DIRECT point" in r.message
     assert r.x == r.stages[0].x  # the verified DIRECT point, not IPOPT's unfinished iterate
     assert r.objective_eur == pytest.approx(r.stages[0].objective_eur, rel=1e-12)
@@ -40,7 +40,7 @@ def test_ipopt_iteration_limit_falls_back_to_direct(zoe):
 
 def test_direct_budget_exhausted_is_not_success(zoe):
     r = Sizer(zoe, SolverConfig(strategy="direct", direct=DirectOptions(max_evaluations=50))).solve("penalty")
-    assert not r.success and r.status == "maxeval_reached"
+    assert not r.success and r.status == "budget_exhausted" and r.solver_status == "maxeval_reached"
     assert np.isfinite(r.objective_eur)
 
 
@@ -48,13 +48,13 @@ def test_nan_during_evaluation(zoe, monkeypatch):
     sizer = Sizer(zoe, "direct")
     monkeypatch.setattr(sizer, "exact", lambda X, f, prm: np.full(len(np.atleast_2d(X)), np.nan))
     r = sizer.solve("penalty")
-    assert not r.success and r.status == "no_finite_objective"
+    assert not r.success and r.status == "numerical_error" and r.solver_status == "no_finite_objective"
 
 
 def test_nan_parameter_in_ipopt(zoe):
     r = Sizer(zoe, "ipopt").solve("penalty", electricity_eur_per_kwh=float("nan"))
     assert not r.success
-    assert r.status == "Invalid_Number_Detected"
+    assert r.status == "numerical_error" and r.solver_status == "Invalid_Number_Detected"
 
 
 @pytest.mark.parametrize("text,key", [

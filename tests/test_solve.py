@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from evopt.cli import main
-from evopt.solve.formulations import FORMULATIONS
-from evopt.model.requirements import PARAM_NAMES, param_values
 from evopt.inputs.solvers import IpoptOptions, SolverConfig
+from evopt.model.requirements import PARAM_NAMES, param_values
+from evopt.solve.formulations import FORMULATIONS
 from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
 
 from .conftest import ZOE
@@ -29,7 +29,7 @@ def test_direct_ipopt_matches_grid(car, formulation, grids, request):
     problem = request.getfixturevalue(car)
     r = Sizer(problem, "direct_ipopt").solve(formulation)
     g = grids[(car, formulation)]
-    assert r.success and r.status == "Solve_Succeeded"
+    assert r.success and r.status == "optimal" and r.solver_status == "Solve_Succeeded"
     assert r.objective_eur <= g.objective_eur * (1 + REL)
     assert r.objective_eur >= g.objective_eur * (1 - REL)  # grid is a true bound from below only up to its resolution
     if formulation == "constrained":
@@ -54,7 +54,7 @@ def test_direct_alone_is_near_but_not_at_the_optimum(car, grids, request):
     best = grids[(car, "penalty")].objective_eur
     assert r.evaluations == 2000
     assert best < r.objective_eur < 1.05 * best  # DIRECT at the paper's kind of budget: within 5 %, not refined
-    assert not r.success and r.status == "maxeval_reached"
+    assert not r.success and r.status == "budget_exhausted"
 
 
 def test_penalty_and_slack_agree(zoe):
@@ -163,4 +163,4 @@ def test_solve_cli_exit_3_when_solver_fails(tmp_path, capsys):
     assert main(["solve", str(ZOE), "--solver", str(cfg), "--json"]) == 3
     out = json.loads(capsys.readouterr().out)
     assert out["success"] is False
-    assert out["status"] == "Maximum_Iterations_Exceeded"
+    assert out["status"] == "iteration_limit" and out["solver_status"] == "Maximum_Iterations_Exceeded"

@@ -67,9 +67,9 @@ def test_grid_of_two_specs_gives_one_row_per_point_and_formulation(tmp_path, cap
     assert not partial and len(rows) == 2 * 3 * 2
     for col in ("point", "variables.payload_kg", "costs.battery_eur_per_kwh", "formulation", "start",
                 "x.battery_capacity_kwh", "x.peak_power_kw", "x.payload_kg", "objective_eur", "capex_eur", "opex_eur",
-                "penalty_eur", "penalty.range", "penalty.power", "penalty.perf", "penalty.c_rate", "penalty.soc",
+                "penalty_eur", "penalties.range", "penalties.power", "penalties.perf", "penalties.c_rate", "penalties.soc",
                 "metrics.spec_wh_per_km", "metrics.range_km", "metrics.peak_power_kw", "metrics.perf_power_kw",
-                "metrics.soc_end", "margin.range", "multiplier.range", "margin.soc", "multiplier.soc",
+                "metrics.soc_end", "constraints.range.margin", "constraints.range.multiplier", "constraints.soc.margin", "constraints.soc.multiplier",
                 "solver", "success", "status"):
         assert col in columns, col
     assert "wall_s" not in columns  # the file does not depend on timing
@@ -81,9 +81,9 @@ def test_grid_of_two_specs_gives_one_row_per_point_and_formulation(tmp_path, cap
         assert r["x.payload_kg"] == r["variables.payload_kg"]  # the varied variable is fixed at the point's value
         assert r["success"] is True
         assert r["objective_eur"] == pytest.approx(r["capex_eur"] + r["opex_eur"] + r["penalty_eur"], rel=1e-12)
-        pens = sum(r[f"penalty.{n}"] for n in ("range", "power", "perf", "c_rate", "soc"))
+        pens = sum(r[f"penalties.{n}"] for n in ("range", "power", "perf", "c_rate", "soc"))
         assert r["penalty_eur"] == pytest.approx(pens, rel=1e-12, abs=1e-9)
-        assert (r["multiplier.range"] is None) == (r["formulation"] == "penalty")
+        assert (r["constraints.range.multiplier"] is None) == (r["formulation"] == "penalty")
 
 
 def test_parameter_resolves_equal_fresh_problems():

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..inputs.case import Case
+from ..inputs.schema import VARIABLE_NAMES
 from .batch import BatchModel
-from .requirements import PARAM_NAMES, cost_terms, exact_pos, param_values, penalty_terms, violations
+from .requirements import cost_terms, exact_pos, param_values, penalty_terms, violations
 
 
 class Evaluator:
@@ -23,14 +24,14 @@ class Evaluator:
         if X.shape[1] != len(names):
             raise ValueError(f"expected {len(names)} columns ({', '.join(names)}), got {X.shape[1]}")
         prm = prm or param_values(self.problem)
-        cols = [X[:, names.index(n)] if n in names else np.full(X.shape[0], prm[n]) for n in PARAM_NAMES[:3]]
+        cols = [X[:, names.index(n)] if n in names else np.full(X.shape[0], prm[n]) for n in VARIABLE_NAMES]
         return np.column_stack(cols)
 
     def evaluate(self, X, prm: dict | None = None, full: bool = False) -> dict:
         """Exact metrics, costs, penalties, violations and J (``objective_eur``) as arrays."""
         prm = prm or param_values(self.problem)
         X3 = np.atleast_2d(np.asarray(X, dtype=float)) if full else self.full(X, prm)
-        x = dict(zip(PARAM_NAMES[:3], X3.T))
+        x = dict(zip(VARIABLE_NAMES, X3.T))
         metrics = self.model.metrics(X3)
         viol = violations(self.problem, x, metrics, prm)
         pen = penalty_terms(viol, prm, exact_pos)

@@ -1,4 +1,4 @@
-"""Objective and requirements (eqs. 19-23, design.md section 1) over the model's cycle results.
+"""Objective and requirements (eqs. 19-23) over the model's cycle results.
 
 The same functions serve the exact numpy evaluation (DIRECT, grids, every reported number) and
 the CasADi formulations: ``ops`` supplies (.)_+, and the parameters ``prm`` are floats or
@@ -7,14 +7,34 @@ CasADi symbols (so an NLP is built once and re-solved for other prices and limit
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..inputs.case import Case
+from ..inputs.schema import VARIABLE_NAMES
 
-REQUIREMENTS = ("range", "power", "perf", "c_rate", "soc")
-REQUIREMENT_UNITS = {"range": "km", "power": "kW", "perf": "kW", "c_rate": "kW", "soc": "-"}
-PENALTY_KEYS = {"range": "range_eur_per_km2", "power": "power_eur_per_kw", "perf": "perf_eur_per_kw",
-                "c_rate": "c_rate_eur_per_kw", "soc": "soc_eur"}
+
+@dataclass(frozen=True)
+class RequirementSpec:
+    """What evopt knows of one requirement; a new requirement is one row of :data:`TABLE`."""
+
+    unit: str  # of its value, limit, margin and violation
+    scale: float  # a typical violation [unit]: makes violations comparable (DIRECT's L1 penalty)
+    width_per_w: float  # the smoothing width [W] becomes this many units of violation
+    penalty_key: str  # its weight in [penalties] (and an NLP parameter)
+    shadow_param: str  # the NLP parameter that tightens it: minus dJ*/d(that) is its shadow price
+    fd_step: float  # a finite-difference step of ``shadow_param`` for checking the shadow price
+
+
+TABLE = {
+    "range": RequirementSpec("km", 100.0, 1e-3, "range_eur_per_km2", "range_min_km", 1.0),
+    "power": RequirementSpec("kW", 100.0, 1e-3, "power_eur_per_kw", "delta_power_kw", 1.0),
+    "perf": RequirementSpec("kW", 100.0, 1e-3, "perf_eur_per_kw", "delta_perf_kw", 1.0),
+    "c_rate": RequirementSpec("kW", 100.0, 1e-3, "c_rate_eur_per_kw", "delta_c_rate_kw", 1.0),
+    "soc": RequirementSpec("-", 0.1, 1e-5, "soc_eur", "soc_min", 0.01),
+}
+REQUIREMENTS = tuple(TABLE)
 
 # Parameters of every formulation (re-solves change them without rebuilding the NLP).
 # delta_*: a tightening of a requirement in its own units; its multiplier is the shadow price.
@@ -31,7 +51,7 @@ def param_values(problem: Case, **changes: float) -> dict[str, float]:
     """The parameter values a problem file gives, with ``changes`` applied."""
     s = problem.spec
     values: dict[str, float] = {}
-    for name in PARAM_NAMES[:3]:
+    for name in VARIABLE_NAMES:
         v = getattr(s.variables, name)
         values[name] = float(v[0]) if isinstance(v, tuple) else float(v)
     for section in (s.costs, s.requirements, s.penalties):
@@ -70,7 +90,7 @@ def penalty_terms(viol: dict, prm: dict, pos) -> dict:
     """
     pen = {"range": prm["range_eur_per_km2"] * pos("range", viol["range"]) ** 2}
     for name in ("power", "perf", "c_rate", "soc"):
-        pen[name] = prm[PENALTY_KEYS[name]] * pos(name, viol[name])
+        pen[name] = prm[TABLE[name].penalty_key] * pos(name, viol[name])
     return pen
 
 

@@ -8,16 +8,17 @@ from pathlib import Path
 
 from ..atomic import write_text
 from ..problem import Problem
+from ..solve.result import result_row
 from ..studies.compare import compare, distance, penalty_weight_study
-from .tables import markdown_table, result_row, write_rows
+from .tables import markdown_table, write_rows
 
 COLUMNS = {
     "solver": "strategy", "formulation": "formulation", "x.battery_capacity_kwh": "E_bat [kWh]",
     "x.peak_power_kw": "P_max [kW]", "x.payload_kg": "payload [kg]", "objective_eur": "J [EUR]",
     "capex_eur": "CAPEX [EUR]", "opex_eur": "OPEX [EUR]", "penalty_eur": "penalty [EUR]",
-    "metrics.range_km": "range [km]", "margin.range": "range margin [km]", "margin.perf": "perf margin [kW]",
-    "margin.power": "power margin [kW]", "margin.c_rate": "C-rate margin [kW]", "margin.soc": "SoC margin",
-    "status": "status", "evaluations": "evaluations", "wall_s": "wall [s]",
+    "metrics.range_km": "range [km]", "constraints.range.margin": "range margin [km]", "constraints.perf.margin": "perf margin [kW]",
+    "constraints.power.margin": "power margin [kW]", "constraints.c_rate.margin": "C-rate margin [kW]", "constraints.soc.margin": "SoC margin",
+    "status": "status", "evaluations": "evaluations",
 }
 WEIGHT_COLUMNS = {
     "range_weight_eur_per_km2": "w_range [EUR/km²]", "x.battery_capacity_kwh": "E_bat [kWh]",

@@ -118,9 +118,9 @@ def pareto_fronts(range_rows: list[dict], payload_rows: list[dict], checks: list
     _checks(ax, checks, "range_min_km", 1000)
     ax.axvline(range_min_km, color="k", ls="--", lw=0.8)
     ax.text(range_min_km, ax.get_ylim()[0], f" problem file: {range_min_km:g} km", fontsize=7, va="bottom")
-    slack = [r for r in ok if r["margin.range"] > 1e-3 * r["range_min_km"]]
+    slack = [r for r in ok if r["constraints.range.margin"] > 1e-3 * r["range_min_km"]]
     if slack:  # the range is not what sizes the battery there
-        ax.annotate("range not binding\n(C-rate sets E_bat)" if all(r["margin.c_rate"] <= 1e-6 * max(1.0, r["x.peak_power_kw"])
+        ax.annotate("range not binding\n(C-rate sets E_bat)" if all(r["constraints.c_rate.margin"] <= 1e-6 * max(1.0, r["x.peak_power_kw"])
                                                                    for r in slack) else "range not binding",
                     (slack[0]["range_min_km"], slack[0]["cost_eur"] / 1000), xytext=(10, 25), textcoords="offset points",
                     fontsize=7, arrowprops=dict(arrowstyle="->", lw=0.6))

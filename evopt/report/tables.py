@@ -11,22 +11,6 @@ from pathlib import Path
 from tabulate import tabulate
 
 from ..atomic import write_text
-from ..solve.result import SizingResult
-
-
-def result_row(r: SizingResult, **extra) -> dict:
-    """One flat row of a result: the x, costs, metrics, requirement margins and solver facts."""
-    row = dict(extra)
-    row.update({f"x.{k}": v for k, v in r.x.items()})
-    row.update(objective_eur=r.objective_eur, capex_eur=r.capex_eur, opex_eur=r.opex_eur, penalty_eur=r.penalty_eur,
-               cost_eur=r.cost_eur)
-    row.update({f"metrics.{k}": r.metrics[k] for k in ("spec_wh_per_km", "range_km", "peak_power_kw", "perf_power_kw", "soc_end")})
-    for name, c in r.constraints.items():
-        row[f"margin.{name}"] = c.margin
-        row[f"multiplier.{name}"] = c.multiplier
-    row.update(formulation=r.formulation, solver=r.solver, success=r.success, status=r.status,
-               evaluations=r.evaluations, iterations=r.iterations, wall_s=r.wall_s)
-    return row
 
 
 def to_csv(rows: list[dict]) -> str:

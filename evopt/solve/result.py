@@ -1,8 +1,46 @@
-"""The one result type every solver strategy returns (frozen; the same fields for every solver)."""
+"""The result types every solver strategy returns (frozen; the same fields for every solver).
+
+As scipy's ``OptimizeResult`` does, a result carries ``success``, an evopt ``status`` from a
+small fixed set (:data:`STATUSES`) and a ``message``; ``solver_status`` keeps the solver's own
+word (IPOPT's return status, NLopt's result code, ``grid_polished``).
+"""
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+
+# evopt's statuses and what they mean
+STATUSES = {
+    "optimal": "a verified (local) optimum: IPOPT converged, DIRECT ended by its own tolerance, grid polished",
+    "acceptable": "IPOPT stopped at its acceptable tolerance: a near-optimum",
+    "infeasible": "no design within the bounds meets the requirements (x is the least-violating design found)",
+    "iteration_limit": "IPOPT stopped at its iteration (or time) limit",
+    "budget_exhausted": "DIRECT used its whole evaluation budget: no convergence test passed",
+    "numerical_error": "a NaN or infinity, or a failed step, stopped the solver",
+    "failed": "the solver failed for another reason (see solver_status)",
+}
+_IPOPT = {
+    "Solve_Succeeded": "optimal", "Solved_To_Acceptable_Level": "acceptable",
+    "Infeasible_Problem_Detected": "infeasible", "Restoration_Failed": "numerical_error",
+    "Maximum_Iterations_Exceeded": "iteration_limit", "Maximum_CpuTime_Exceeded": "iteration_limit",
+    "Maximum_WallTime_Exceeded": "iteration_limit",
+    "Invalid_Number_Detected": "numerical_error", "Error_In_Step_Computation": "numerical_error",
+    "Search_Direction_Becomes_Too_Small": "numerical_error", "Diverging_Iterates": "numerical_error",
+}
+_NLOPT = {
+    "success": "optimal", "stopval_reached": "optimal", "ftol_reached": "optimal", "xtol_reached": "optimal",
+    "maxeval_reached": "budget_exhausted", "maxtime_reached": "budget_exhausted",
+    "no_finite_objective": "numerical_error", "roundoff_limited": "numerical_error",
+}
+
+
+def status_of(solver_status: str) -> str:
+    """evopt's status for a solver's own status string."""
+    if solver_status == "grid_polished":
+        return "optimal"
+    if solver_status == "no_finite_point":
+        return "numerical_error"
+    return _IPOPT.get(solver_status) or _NLOPT.get(solver_status) or "failed"
 
 
 @dataclass(frozen=True)
@@ -19,12 +57,15 @@ class Requirement:
 
 @dataclass(frozen=True)
 class Stage:
+    """One solver stage (direct, ipopt or grid) of a strategy."""
+
     name: str
     x: dict[str, float]
     objective_eur: float  # the exact objective of this stage's formulation at its x
     evaluations: int
     iterations: int
-    status: str
+    status: str  # evopt's (STATUSES)
+    solver_status: str  # the solver's own
     success: bool
     wall_s: float
 
@@ -42,7 +83,8 @@ class SizingResult:
     formulation: str
     solver: str
     success: bool
-    status: str
+    status: str  # evopt's (STATUSES)
+    solver_status: str  # the last stage's solver's own
     message: str
     stages: tuple[Stage, ...]
     evaluations: int
@@ -54,5 +96,25 @@ class SizingResult:
         """CAPEX + OPEX: what the constrained formulations minimise."""
         return self.capex_eur + self.opex_eur
 
-    def to_dict(self) -> dict:
-        return asdict(self)
+    def to_dict(self, flat: bool = False) -> dict:
+        """Every field, nested; ``flat=True``: one row of dotted keys (``x.payload_kg``,
+        ``metrics.range_km``, ``constraints.range.margin``, ...) without the stages and the wall
+        time, so that rows of equal problems are equal."""
+        if not flat:
+            return asdict(self)
+        row = {f"x.{k}": v for k, v in self.x.items()}
+        row.update(objective_eur=self.objective_eur, capex_eur=self.capex_eur, opex_eur=self.opex_eur,
+                   penalty_eur=self.penalty_eur, cost_eur=self.cost_eur)
+        row.update({f"penalties.{k}": v for k, v in self.penalties.items()})
+        row.update({f"metrics.{k}": v for k, v in self.metrics.items()})
+        for name, c in self.constraints.items():
+            row.update({f"constraints.{name}.{k}": getattr(c, k) for k in ("value", "limit", "margin", "active", "multiplier")})
+        row.update(formulation=self.formulation, solver=self.solver, success=self.success, status=self.status,
+                   solver_status=self.solver_status, message=" ".join(self.message.split()),
+                   evaluations=self.evaluations, iterations=self.iterations)
+        return row
+
+
+def result_row(r: SizingResult, **extra) -> dict:
+    """``extra`` columns first, then the result's flat row (:meth:`SizingResult.to_dict`)."""
+    return {**extra, **r.to_dict(flat=True)}

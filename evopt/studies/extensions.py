@@ -33,8 +33,8 @@ from ..inputs.shipped import PROBLEM_DIR
 from ..model.mix import cycle_key
 from ..model.simulator import Simulator
 from ..problem import Problem, load_problem
-from ..report.tables import markdown_table, result_row, write_rows
-from ..solve.result import SizingResult
+from ..report.tables import markdown_table, write_rows
+from ..solve.result import SizingResult, result_row
 from ..solve.sizer import Sizer
 from .resolve import COLD, WARM, decision  # WARM: IPOPT alone from the previous optimum, final smoothing width only
 
@@ -220,7 +220,7 @@ def van_study(fast: bool = False) -> tuple[list[dict], list[dict]]:
                      grid=not fast and formulation == "constrained", study="van_payload", car="van", sizer=cold)
         for row in r:
             row["formulation"] = formulation
-            row["motor_set_by"] = "performance point" if row["margin.perf"] <= row["margin.power"] else "cycle peak"
+            row["motor_set_by"] = "performance point" if row["constraints.perf.margin"] <= row["constraints.power.margin"] else "cycle peak"
         rows += r
         checks += c
     return rows, checks
@@ -276,8 +276,8 @@ def _crossing(xs, ys, level):
 
 def _front_summary(car: str, range_rows: list[dict], payload_rows: list[dict]) -> str:
     ok = [r for r in range_rows if r["success"]]
-    active = [r for r in ok if r["margin.range"] <= 1e-3 * r["range_min_km"]]
-    slope = [r["multiplier.range"] for r in active if r["multiplier.range"] is not None]
+    active = [r for r in ok if r["constraints.range.margin"] <= 1e-3 * r["range_min_km"]]
+    slope = [r["constraints.range.multiplier"] for r in active if r["constraints.range.multiplier"] is not None]
     cap = PAPER_BATTERY_BOUNDS_KWH[1]
     r_cap = _crossing([r["range_min_km"] for r in ok], [r["x.battery_capacity_kwh"] for r in ok], cap)
     p_ok = [r for r in payload_rows if r["success"]]
@@ -289,7 +289,7 @@ def _front_summary(car: str, range_rows: list[dict], payload_rows: list[dict]) -
     inactive = [r for r in ok if r not in active]
     if inactive:
         text += f" Up to {max(r['range_min_km'] for r in inactive):g} km the range does not bind"
-        if all(r["margin.c_rate"] <= 1e-6 * max(1.0, r["x.peak_power_kw"]) for r in inactive):
+        if all(r["constraints.c_rate.margin"] <= 1e-6 * max(1.0, r["x.peak_power_kw"]) for r in inactive):
             text += ": the C-rate limit (P_max / eta_inv <= C_max E_bat) sizes the battery."
         else:
             text += "."
@@ -386,7 +386,7 @@ def _markdown(at_paper, regen, multi, range_rows, payload_rows, van_rows, checks
         "the figures). The range's shadow price (the multiplier, EUR per km) is the front's slope.")
     add("")
     cols = {"range_min_km": "R_min [km]", "x.battery_capacity_kwh": "E_bat [kWh]", "x.peak_power_kw": "P_max [kW]",
-            "cost_eur": "CAPEX+OPEX [EUR]", "metrics.range_km": "range [km]", "multiplier.range": "EUR per km",
+            "cost_eur": "CAPEX+OPEX [EUR]", "metrics.range_km": "range [km]", "constraints.range.multiplier": "EUR per km",
             "success": "success"}
     pcols = {"payload_kg": "payload [kg]", "x.battery_capacity_kwh": "E_bat [kWh]", "x.peak_power_kw": "P_max [kW]",
              "cost_eur": "CAPEX+OPEX [EUR]", "metrics.spec_wh_per_km": "Wh/km", "success": "success"}

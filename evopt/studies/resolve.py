@@ -27,8 +27,7 @@ from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.solvers import IpoptOptions, SolverConfig
 from ..model.requirements import PARAM_NAMES, param_values
 from ..problem import Problem
-from ..report.tables import result_row
-from ..solve.result import SizingResult
+from ..solve.result import SizingResult, result_row
 from ..solve.sizer import Sizer
 
 # IPOPT alone from a given start, for warm-started re-solves: from a nearby optimum it needs no

@@ -106,7 +106,7 @@ from ..inputs.solvers import SolverConfig, load_solver
 from ..inputs.validation import validate
 from ..model.requirements import PARAM_NAMES
 from ..problem import Problem
-from ..report.tables import result_row, to_csv
+from ..report.tables import to_csv
 from ..solve.formulations import FORMULATIONS
 from ..solve.result import SizingResult
 
@@ -117,7 +117,7 @@ SIZERS_PER_WORKER = 4  # problem variants (rebuild keys) whose Sizers a worker k
 PARAM_SECTIONS = ("costs", "requirements", "penalties")  # their keys named in PARAM_NAMES are NLP parameters
 SPEC_EXAMPLE = "e.g. variables.payload_kg=0:600:7"
 _INT_COLUMNS = ("point", "evaluations", "iterations")
-_STR_COLUMNS = ("formulation", "start", "solver", "status", "message")
+_STR_COLUMNS = ("formulation", "start", "solver", "status", "solver_status", "message")
 
 
 # -- the grid -----------------------------------------------------------------------------------
@@ -290,16 +290,9 @@ def _pool_solve(task: _Task) -> dict:
 def make_row(r: SizingResult, point: int, values: dict, start: str, solver: str) -> dict:
     """One sweep row: point, the varied values, formulation and start, then the result's row
     (:func:`evopt.report.result_row`, without its wall time) and each penalty."""
-    base = result_row(r)
-    base.pop("wall_s", None)
     row = {"point": point, **values, "formulation": r.formulation, "start": start}
-    for k, v in base.items():
-        if k not in row:
-            row[k] = v
-        if k == "penalty_eur":
-            row.update({f"penalty.{name}": value for name, value in r.penalties.items()})
+    row.update({k: v for k, v in r.to_dict(flat=True).items() if k not in row})
     row["solver"] = solver
-    row["message"] = " ".join(r.message.split())  # one line
     return row
 
 
@@ -317,9 +310,9 @@ def _typed(column: str, text: str):
         return None
     if column in _INT_COLUMNS:
         return int(text)
-    if column == "success":
+    if column == "success" or column.endswith(".active"):
         if text not in ("True", "False"):
-            raise ValueError(f"success is {text!r}")
+            raise ValueError(f"{column} is {text!r}")
         return text == "True"
     return float(text)
 

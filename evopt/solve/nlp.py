@@ -1,0 +1,103 @@
+"""One formulation of one problem as a CasADi/IPOPT NLP: built once, re-solved for any parameters.
+
+Decision variables enter IPOPT scaled to [0, 1] over their bounds; the objective is in units of
+``J_SCALE_EUR``; every parameter of :data:`~evopt.model.requirements.PARAM_NAMES` is an NLP
+parameter, and so is the smoothing width [W].
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..inputs.case import Case
+from ..inputs.schema import VARIABLE_NAMES
+from ..model.requirements import PARAM_NAMES
+from .formulations import BUILDERS, FORMULATIONS, J_SCALE_EUR, SYM
+
+IPOPT_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@dataclass(frozen=True)
+class IpoptOutcome:
+    x_dec: np.ndarray
+    solver_status: str  # IPOPT's return status
+    success: bool
+    iterations: int
+    wall_s: float
+    lam_p: dict[str, float]  # d(optimal objective)/d(parameter) [EUR per parameter unit]
+
+
+class NLP:
+    """One formulation of one problem, solved by IPOPT with exact CasADi derivatives."""
+
+    def __init__(self, case: Case, formulation: str, ipopt_options: dict | None = None):
+        if formulation not in BUILDERS:
+            raise ValueError(f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
+        t0 = time.perf_counter()
+        self.case, self.formulation = case, formulation
+        self.names = case.decision_names
+        bounds = np.array(case.bounds, dtype=float).reshape(-1, 2)
+        self.lb, self.ub = bounds[:, 0], bounds[:, 1]
+        k = len(self.names)
+        z = SYM.sym("z", k)
+        p = SYM.sym("p", len(PARAM_NAMES))
+        width = SYM.sym("width_w")
+        prm = dict(zip(PARAM_NAMES, ca.vertsplit(p)))
+        built = BUILDERS[formulation].build(case, self._design(z, prm), prm, width)
+        self.smoothed = built.smoothed
+        self.g_index = built.g_index
+        self.n_extra = built.extra.numel()
+        self.lbw = np.concatenate([np.zeros(k), built.lbw])
+        self.ubw = np.concatenate([np.ones(k), built.ubw])
+        self.ng = built.g.numel()
+        self.lbg = built.lbg if built.lbg is not None else np.full(self.ng, -np.inf)
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-9,
+                "ipopt.max_iter": 500, "ipopt.mu_strategy": "adaptive"}
+        opts.update({f"ipopt.{key}": value for key, value in (ipopt_options or {}).items()})
+        nlp = {"x": ca.vertcat(z, built.extra), "p": ca.vertcat(p, width), "f": built.f, "g": built.g}
+        self.solver = ca.nlpsol(f"evopt_{formulation}", "ipopt", nlp, opts)
+        self._extra_guess = ca.Function("guess", [z, p], [built.guess]) if self.n_extra else None
+        self.build_s = time.perf_counter() - t0
+
+    def _design(self, z, prm) -> dict:
+        """Every variable by name: the decision ones unscaled from z, the fixed ones parameters."""
+        x = {}
+        for n in VARIABLE_NAMES:
+            if n in self.names:
+                i = self.names.index(n)
+                x[n] = self.lb[i] + (self.ub[i] - self.lb[i]) * z[i]
+            else:
+                x[n] = prm[n]
+        return x
+
+    def scale(self, x_dec) -> np.ndarray:
+        return (np.asarray(x_dec, dtype=float) - self.lb) / (self.ub - self.lb)
+
+    def unscale(self, z) -> np.ndarray:
+        return self.lb + (self.ub - self.lb) * np.asarray(z, dtype=float)
+
+    def solve(self, x0_dec, prm: dict, widths_w=(1.0,)) -> IpoptOutcome:
+        """IPOPT from ``x0_dec``; for the smoothed formulations one solve per width, warm-started."""
+        t0 = time.perf_counter()
+        p = [prm[n] for n in PARAM_NAMES]
+        z0 = np.clip(self.scale(x0_dec), 0.0, 1.0)
+        w0 = np.concatenate([z0, np.asarray(self._extra_guess(z0, p)).ravel()]) if self.n_extra else z0
+        lam_x, lam_g = np.zeros(w0.size), np.zeros(self.ng)
+        iterations, status, sol = 0, "not_run", None
+        for width in (widths_w if self.smoothed else widths_w[-1:]):
+            sol = self.solver(x0=w0, p=p + [width], lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=0, lam_x0=lam_x, lam_g0=lam_g)
+            stats = self.solver.stats()
+            status = stats["return_status"]
+            iterations += int(stats.get("iter_count", 0))
+            w0 = np.asarray(sol["x"]).ravel()
+            lam_x, lam_g = np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()
+            if status not in IPOPT_OK:
+                break
+        lam_p = np.asarray(sol["lam_p"]).ravel()[: len(PARAM_NAMES)] * J_SCALE_EUR
+        x_dec = self.unscale(np.clip(w0[: len(self.names)], 0.0, 1.0))
+        return IpoptOutcome(x_dec, status, status in IPOPT_OK, iterations, time.perf_counter() - t0,
+                            dict(zip(PARAM_NAMES, lam_p)))

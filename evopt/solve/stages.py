@@ -1,0 +1,133 @@
+"""The solver stages a strategy composes: DIRECT, IPOPT and grid, as callables of one signature.
+
+``stage(sizer, formulation, prm, start) -> StageRun``: ``sizer`` gives the problem, the solver
+configuration, the built NLPs and the exact objective of the formulation (``sizer.exact``);
+``prm`` the parameter values; ``start`` the previous stage's point, or the caller's ``x0``, or
+None. A strategy is a sequence of stages (:data:`STRATEGY_STAGES`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import nlopt
+import numpy as np
+
+from .result import Stage, status_of
+
+NLOPT_CODES = {
+    1: "success", 2: "stopval_reached", 3: "ftol_reached", 4: "xtol_reached",
+    5: "maxeval_reached", 6: "maxtime_reached", -1: "failure", -2: "invalid_args",
+    -3: "out_of_memory", -4: "roundoff_limited", -5: "forced_stop",
+}
+
+
+@dataclass(frozen=True)
+class StageRun:
+    stage: Stage
+    lam_p: dict[str, float] | None = None  # IPOPT's parametric sensitivities (ipopt stage only)
+
+
+def _finish(sizer, name, x_dec, formulation, prm, evaluations, iterations, solver_status, success, t0) -> Stage:
+    value = float(sizer.exact(np.asarray(x_dec)[None, :], formulation, prm)[0])
+    return Stage(name, sizer.full_x(x_dec, prm), value, int(evaluations), int(iterations), status_of(solver_status),
+                 solver_status, bool(success), time.perf_counter() - t0)
+
+
+def direct(sizer, formulation: str, prm: dict, start) -> StageRun:
+    """NLopt's DIRECT on the exact objective, from the box (``start`` is not used)."""
+    t0 = time.perf_counter()
+    cfg = sizer.config.direct
+    bounds = np.array(sizer.problem.bounds, dtype=float)
+    opt = nlopt.opt(getattr(nlopt, cfg.algorithm), len(bounds))
+    opt.set_lower_bounds(bounds[:, 0])
+    opt.set_upper_bounds(bounds[:, 1])
+    opt.set_maxeval(cfg.max_evaluations)
+    count = [0]
+    best = {"x": bounds.mean(axis=1), "f": np.inf}
+
+    def f(x, grad):
+        count[0] += 1
+        value = float(sizer.exact(x[None, :], formulation, prm)[0])
+        if not np.isfinite(value):
+            return 1e300
+        if value < best["f"]:
+            best.update(x=x.copy(), f=value)
+        return value
+
+    opt.set_min_objective(f)
+    try:
+        opt.optimize(bounds.mean(axis=1))
+        code = opt.last_optimize_result()
+    except (RuntimeError, ValueError) as err:
+        code = f"error: {err}"
+    solver_status = NLOPT_CODES.get(code, str(code)) if np.isfinite(best["f"]) else "no_finite_objective"
+    # DIRECT has no convergence test of its own: an exhausted budget is not a verified optimum
+    success = isinstance(code, int) and 0 < code < 5 and np.isfinite(best["f"])
+    return StageRun(_finish(sizer, "direct", best["x"], formulation, prm, count[0], 0, solver_status, success, t0))
+
+
+def ipopt(sizer, formulation: str, prm: dict, start) -> StageRun:
+    """IPOPT on the formulation's NLP from ``start`` (else the box centre) and, with
+    ``ipopt.starts`` > 1, from Halton points too; the best verified optimum wins."""
+    t0 = time.perf_counter()
+    nlp = sizer.nlp(formulation)
+    best, iterations = None, 0
+    starts = _starts(sizer, start)
+    for x0 in starts:
+        out = nlp.solve(x0, prm, sizer.config.ipopt.widths_w)
+        iterations += out.iterations
+        value = float(sizer.exact(out.x_dec[None, :], formulation, prm)[0])
+        key = (not out.success, value)
+        if best is None or key < best[0]:
+            best = (key, out)
+    out = best[1]
+    stage = _finish(sizer, "ipopt", out.x_dec, formulation, prm, len(starts), iterations, out.solver_status, out.success, t0)
+    return StageRun(stage, out.lam_p)
+
+
+def _starts(sizer, start) -> list[np.ndarray]:
+    bounds = np.array(sizer.problem.bounds, dtype=float)
+    starts = [bounds.mean(axis=1) if start is None else np.asarray(start, dtype=float)]
+    extra = sizer.config.ipopt.starts - 1
+    if extra > 0:
+        from scipy.stats import qmc
+
+        halton = qmc.Halton(len(bounds), scramble=True, seed=0).random(extra)
+        starts += list(qmc.scale(halton, bounds[:, 0], bounds[:, 1]))
+    return starts
+
+
+def grid(sizer, formulation: str, prm: dict, start) -> StageRun:
+    """Brute force: a full grid over the bounds, zoomed grids around the best point, then
+    Nelder-Mead on the same exact objective (independent of IPOPT; ``start`` is not used)."""
+    from scipy.optimize import minimize
+
+    t0 = time.perf_counter()
+    g = sizer.config.grid
+    bounds = np.array(sizer.problem.bounds, dtype=float)
+    lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
+    best_x, best_f, count = None, np.inf, 0
+    for _ in range(g.zoom_levels + 1):
+        axes = [np.linspace(a, b, g.points_per_axis) for a, b in zip(lo, hi)]
+        X = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+        values = sizer.exact(X, formulation, prm)
+        count += len(X)
+        i = int(np.argmin(values))
+        if values[i] < best_f:
+            best_x, best_f = X[i], values[i]
+        cell = (hi - lo) / (g.points_per_axis - 1)
+        lo = np.maximum(best_x - 2 * cell, bounds[:, 0])
+        hi = np.minimum(best_x + 2 * cell, bounds[:, 1])
+    if not np.isfinite(best_f):
+        return StageRun(_finish(sizer, "grid", best_x, formulation, prm, count, 0, "no_finite_point", False, t0))
+    polish = minimize(lambda x: float(sizer.exact(x[None, :], formulation, prm)[0]), best_x, method="Nelder-Mead",
+                      bounds=bounds, options={"xatol": 1e-7, "fatol": 1e-7, "maxfev": 4000})
+    if polish.fun < best_f:
+        best_x = polish.x
+    return StageRun(_finish(sizer, "grid", best_x, formulation, prm, count + polish.nfev, polish.nit, "grid_polished",
+                            True, t0))
+
+
+STRATEGY_STAGES = {"direct": (direct,), "ipopt": (ipopt,), "direct_ipopt": (direct, ipopt), "grid": (grid,)}
