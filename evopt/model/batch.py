@@ -48,10 +48,10 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.case import Case
-from .cycle import METRIC_KEYS, expressions
+from .cycle import METRIC_KEYS, cycle_metrics, expressions, power_chain
 from .envelope import upper_envelope
 from .mix import combine_cycles, metric_keys, mix_expressions
-from .ops import Exact
+from .ops import Exact, NumpyExact
 from .vehicle import Vehicle
 
 __all__ = ["BatchModel"]
@@ -370,7 +370,7 @@ class BatchModel:
             scale = max(float(np.max(np.abs(d_ref))), 1.0)
             if np.max(np.abs(d - d_ref)) > 1e-12 * scale:
                 return "the model's demand is not quadratic in the vehicle mass"
-            p_out, p_batt = self._chain(d[None, :], np.array([[1000.0 * p]]))
+            p_out, p_batt, _ = self._chain(d[None, :], np.array([[p]]))
             worst = max(np.max(np.abs(p_out[0] - out_ref)), np.max(np.abs(p_batt[0] - batt_ref)))
             if worst > 1e-12 * scale:
                 return "the model's power chain (eqs. 9-14) differs from the batch evaluator's"
@@ -417,66 +417,38 @@ class BatchModel:
 
     def _table_chunk(self, X, out, lo, hi):
         e, p, load = np.array(X.T, order="C")  # contiguous columns (a copy: X is never written)
-        m = out["mass_kg"][lo:hi]
-        m[:] = self.vehicle.mass_kg(e, load)
+        m = self.vehicle.mass_kg(e, load)
         t = m - self._m_ref
         seg, peak, energy = self._lookup(t)
         ok = self._eligible(t, peak, p)
-        battery = self.problem.spec.battery
-        usable_wh = e * battery.usable_fraction * 1000
-        spec_wh_km = np.divide(energy, self._distance_km, out=out["spec_wh_per_km"][lo:hi])
-        out["distance_km"][lo:hi] = self._distance_km
-        out["energy_wh"][lo:hi] = energy
-        np.divide(usable_wh, spec_wh_km, out=out["range_km"][lo:hi])
-        np.divide(peak, 1000, out=out["peak_power_kw"][lo:hi])
-        p_w = p * 1000
-        np.divide(np.minimum(peak, p_w, out=p_w), 1000, out=out["peak_out_kw"][lo:hi])
-        np.subtract(battery.soc_initial, np.divide(energy, usable_wh, out=energy), out=out["soc_end"][lo:hi])
-        np.divide(self.vehicle.perf_power_w(m), 1000, out=out["perf_power_kw"][lo:hi])
-        if self._regen:
-            out["regen_wh"][lo:hi] = (self._ra[seg] * t + self._rb[seg]) * t + self._rc[seg]
-        else:
-            out["regen_wh"][lo:hi] = 0.0
+        regen_wh = (self._ra[seg] * t + self._rb[seg]) * t + self._rc[seg] if self._regen else 0.0
+        # the largest output min(d_k, P_max) is min(largest d_k, P_max)
+        metrics = cycle_metrics(self.vehicle, e, m, energy, peak, np.minimum(peak, 1000 * p), regen_wh)
+        for k, v in metrics.items():
+            out[k][lo:hi] = v
         return ok
 
-    def _chain(self, demand_w, p_max_w):
-        """Eqs. 9-14 step by step (as model.expressions): motor output and battery power [W]."""
-        eta = self._eta
-        p_out = np.minimum(demand_w, p_max_w)  # eq. 9
-        p_out_pos = np.maximum(p_out, 0)
-        p_dc = p_out_pos / eta + eta * (p_out - p_out_pos)  # eq. 10
-        p_batt = np.maximum(p_dc, 0)  # eq. 14
-        if self._regen:
-            generated = np.minimum(np.maximum(-p_dc, 0), eta * p_max_w)
-            p_batt = p_batt - np.minimum(self._regen_eff * generated, self._charge_w)
-        return p_out, p_batt
+    def _chain(self, demand_w, p_max_kw):
+        """Eqs. 9-14 step by step (the model's own :func:`power_chain`, on numpy arrays)."""
+        chain = power_chain(self.problem.spec, NumpyExact, demand_w, p_max_kw)
+        return chain["p_out_w"], chain["p_batt_w"], chain["p_regen_w"]
 
     def _per_step_rows(self, X, rows, out):
         """Exact evaluation of the given rows over every step, in memory-bounded chunks."""
         n_steps = self._dt.size
         size = max(1, self.fallback_elements // n_steps)
-        spec = self.problem.spec
         for lo in range(0, rows.size, size):
             idx = rows[lo:lo + size]
             e, p, load = X[idx, 0], X[idx, 1], X[idx, 2]
             m = self.vehicle.mass_kg(e, load)
             t = (m - self._m_ref)[:, None]
             d = (self._A * t + self._B) * t + self._C
-            p_w = (1000 * p)[:, None]
-            p_out, p_batt = self._chain(d, p_w)
+            p_out, p_batt, p_regen = self._chain(d, p[:, None])
             energy = (p_batt + self._aux_w) @ self._dt / 3600  # eq. 15
-            usable_wh = e * spec.battery.usable_fraction * 1000
-            spec_wh_km = energy / self._distance_km
-            out["distance_km"][idx] = self._distance_km
-            out["energy_wh"][idx] = energy
-            out["spec_wh_per_km"][idx] = spec_wh_km
-            out["range_km"][idx] = usable_wh / spec_wh_km
-            out["peak_power_kw"][idx] = d.max(axis=1) / 1000
-            out["peak_out_kw"][idx] = p_out.max(axis=1) / 1000
-            out["soc_end"][idx] = spec.battery.soc_initial - energy / usable_wh
-            out["mass_kg"][idx] = m
-            out["perf_power_kw"][idx] = self.vehicle.perf_power_w(m) / 1000
-            out["regen_wh"][idx] = np.maximum(-p_batt, 0) @ self._dt / 3600 if self._regen else 0.0
+            regen_wh = p_regen @ self._dt / 3600 if self._regen else 0.0
+            metrics = cycle_metrics(self.vehicle, e, m, energy, NumpyExact.max_all(d), NumpyExact.max_all(p_out), regen_wh)
+            for k, v in metrics.items():
+                out[k][idx] = v
 
     def _casadi_rows(self, X, rows, out, size: int = 256):
         size = max(1, min(size, rows.size))

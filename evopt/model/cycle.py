@@ -45,7 +45,6 @@ def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> 
     dt = ca.DM(st["dt_s"])
     sin_theta = ca.DM(st["sin_theta"])
     radius = spec.vehicle.wheel_radius_m
-    eta = spec.powertrain.inverter_efficiency
 
     m = vehicle.mass_kg(e_bat_kwh, m_load_kg)
     f_roll = spec.vehicle.rolling_resistance * m * G_MS2 * ca.DM.ones(v.numel())  # eq. 1
@@ -58,7 +57,33 @@ def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> 
     omega = v / radius
     p_loss = vehicle.motor_loss_w(torque, omega)  # eq. 8
     demand = p_mech + p_loss
-    p_out = ops.min(demand, 1000 * p_max_kw)  # eq. 9
+    chain = power_chain(spec, ops, demand, p_max_kw)
+    p_out, p_dc, p_batt, p_regen = chain["p_out_w"], chain["p_dc_w"], chain["p_batt_w"], chain["p_regen_w"]
+    aux = spec.powertrain.aux_power_w
+    v_nom = spec.battery.nominal_voltage_v
+    current = (p_batt + aux) / v_nom  # eq. 11
+    q_ah = e_bat_kwh * spec.battery.usable_fraction * 1000 / v_nom  # eq. 13
+    soc = spec.battery.soc_initial - ca.cumsum(current * dt) / (3600 * q_ah)  # eq. 12
+    energy_wh = ca.dot(p_batt + aux, dt) / 3600  # eq. 15 (with eq. 14's max inside p_batt)
+    traces = {
+        "time_s": ca.DM(st["time_s"]), "speed_ms": v, "accel_ms2": a, "f_roll_n": f_roll,
+        "f_aero_n": f_aero, "f_grade_n": f_grade, "f_inert_n": f_inert, "f_trac_n": f_trac,
+        "p_mech_w": p_mech, "torque_nm": torque, "omega_rad_s": omega, "p_loss_w": p_loss,
+        "demand_w": demand, "p_out_w": p_out, "p_dc_w": p_dc, "p_batt_w": p_batt,
+        "current_a": current, "soc": soc, "p_regen_w": p_regen,
+        "distance_km": ca.DM(_cumulative_km(st["speed_ms"], st["time_s"])),
+    }
+    regen_wh = ca.dot(p_regen, dt) / 3600 if spec.regen.enabled else 0 * e_bat_kwh
+    metrics = cycle_metrics(vehicle, e_bat_kwh, m, energy_wh, ops.max_all(demand), ops.max_all(p_out), regen_wh)
+    return {"traces": traces, "metrics": metrics}
+
+
+def power_chain(spec, ops, demand_w, p_max_kw) -> dict:
+    """Eqs. 9-14 at every step, from the demand [W]: motor output, DC power, battery power and
+    recuperated power [W]. Written once for the CasADi model and the batch evaluator's numpy
+    per-step path (``ops``: :class:`~evopt.model.ops.Exact`, ``Smooth``, ... or ``NumpyExact``)."""
+    eta = spec.powertrain.inverter_efficiency
+    p_out = ops.min(demand_w, 1000 * p_max_kw)  # eq. 9
     p_out_pos = ops.pos(p_out)
     p_dc = p_out_pos / eta + eta * (p_out - p_out_pos)  # eq. 10; braking power passes the inverter the other way
     p_batt = ops.pos(p_dc)  # eq. 14: no regeneration, only discharge
@@ -68,39 +93,29 @@ def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> 
         p_regen = ops.min_regen(regen.efficiency * generated, 1000 * regen.max_charge_power_kw)
         p_batt = p_batt - p_regen
     else:
-        p_regen = ca.DM.zeros(v.numel())
-    aux = spec.powertrain.aux_power_w
-    v_nom = spec.battery.nominal_voltage_v
-    current = (p_batt + aux) / v_nom  # eq. 11
-    usable_wh = e_bat_kwh * spec.battery.usable_fraction * 1000
-    q_ah = usable_wh / v_nom  # eq. 13
-    soc = spec.battery.soc_initial - ca.cumsum(current * dt) / (3600 * q_ah)  # eq. 12
-    energy_wh = ca.dot(p_batt + aux, dt) / 3600  # eq. 15 (with eq. 14's max inside p_batt)
+        p_regen = 0 * demand_w
+    return {"p_out_w": p_out, "p_dc_w": p_dc, "p_batt_w": p_batt, "p_regen_w": p_regen}
+
+
+def cycle_metrics(vehicle: Vehicle, e_bat_kwh, mass_kg, energy_wh, peak_demand_w, peak_out_w, regen_wh) -> dict:
+    """The cycle results (METRIC_KEYS) from the cycle's sums: eqs. 15-18 and the end SoC, for
+    CasADi expressions and numpy arrays alike."""
+    battery = vehicle.problem.spec.battery
     distance_km = vehicle.problem.cycle.distance_km  # eq. 16
+    usable_wh = e_bat_kwh * battery.usable_fraction * 1000
     spec_wh_km = energy_wh / distance_km  # eq. 17
-    traces = {
-        "time_s": ca.DM(st["time_s"]), "speed_ms": v, "accel_ms2": a, "f_roll_n": f_roll,
-        "f_aero_n": f_aero, "f_grade_n": f_grade, "f_inert_n": f_inert, "f_trac_n": f_trac,
-        "p_mech_w": p_mech, "torque_nm": torque, "omega_rad_s": omega, "p_loss_w": p_loss,
-        "demand_w": demand, "p_out_w": p_out, "p_dc_w": p_dc, "p_batt_w": p_batt,
-        "current_a": current, "soc": soc, "p_regen_w": p_regen,
-        "distance_km": ca.DM(_cumulative_km(st["speed_ms"], st["time_s"])),
-    }
-    regen_wh = ca.dot(p_regen, dt) / 3600 if regen.enabled else 0 * e_bat_kwh
-    metrics = {
+    return {
         "distance_km": distance_km + 0 * e_bat_kwh,
         "energy_wh": energy_wh,
         "spec_wh_per_km": spec_wh_km,
         "range_km": usable_wh / spec_wh_km,  # eq. 18
-        "peak_power_kw": ops.max_all(demand) / 1000,
-        "peak_out_kw": ops.max_all(p_out) / 1000,
-        "soc_end": spec.battery.soc_initial - energy_wh / usable_wh,  # eqs. 11-13 summed over the cycle
-        "mass_kg": m,
-        "perf_power_kw": vehicle.perf_power_w(m) / 1000,
+        "peak_power_kw": peak_demand_w / 1000,
+        "peak_out_kw": peak_out_w / 1000,
+        "soc_end": battery.soc_initial - energy_wh / usable_wh,  # eqs. 11-13 summed over the cycle
+        "mass_kg": mass_kg,
+        "perf_power_kw": vehicle.perf_power_w(mass_kg) / 1000,
         "regen_wh": regen_wh,
     }
-    return {"traces": traces, "metrics": metrics}
-
 
 
 def _cumulative_km(speed_ms: np.ndarray, time_s: np.ndarray) -> np.ndarray:

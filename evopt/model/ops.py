@@ -6,6 +6,7 @@ Every expression of the model takes an ``ops`` object with ``pos(a)`` = (a)_+, `
 
 - :class:`Exact`: ``fmax``/``fmin``/``mmax``: what DIRECT, grids and every reported number use;
 - :class:`Smooth`: their smooth approximations of a width in watts (the penalty formulation);
+- :class:`NumpyExact`: :class:`Exact` on numpy arrays, for the batch evaluator;
 - :class:`UpperBattery`: one-sided smoothing that keeps the battery power an upper bound of the
   exact one (the constrained formulation: smooth-feasible means exactly feasible).
 """
@@ -16,6 +17,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import casadi as ca
+import numpy as np
 
 
 class Ops(Protocol):
@@ -106,3 +108,14 @@ class UpperBattery:
         return demand
 
     max_all = staticmethod(Exact.max_all)
+
+
+class NumpyExact:
+    """:class:`Exact` on numpy arrays (the batch evaluator's per-step path); ``max_all`` is over
+    the last axis (the steps)."""
+
+    pos = staticmethod(lambda a: np.maximum(a, 0))
+    min = staticmethod(np.minimum)
+    max_all = staticmethod(lambda v, unit=1.0: np.max(v, axis=-1))
+    pos_regen = pos
+    min_regen = min
