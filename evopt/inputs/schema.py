@@ -12,6 +12,7 @@ from difflib import get_close_matches
 from pathlib import Path
 from typing import Annotated, Any
 
+from pydantic_core import PydanticUndefined
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from .cycles import shipped_cycles
@@ -25,20 +26,25 @@ Unit = Annotated[float, Field(ge=0, le=1, strict=True, allow_inf_nan=False)]
 Text = Annotated[str, Field(min_length=1, strict=True)]
 
 
+def doc(unit: str, text: str, default: Any = PydanticUndefined):
+    """A key's documentation: its unit (``-`` for none) and meaning (the problem-file reference
+    in docs/ and ``evopt keys`` are generated from these)."""
+    return Field(default, description=text, json_schema_extra={"unit": unit})
+
 
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class Vehicle(_Section):
-    curb_mass_kg: Positive
-    battery_mass_kg: Positive
-    battery_capacity_kwh: Positive
-    frontal_area_m2: Positive
-    drag_coefficient: Positive
-    rolling_resistance: Positive
-    wheel_radius_m: Positive
-    air_density_kg_m3: Positive
+    curb_mass_kg: Positive = doc("kg", "curb mass of the production vehicle, its production battery included")
+    battery_mass_kg: Positive = doc("kg", "mass of the production battery pack; with battery_capacity_kwh it sets the pack's kg per kWh")
+    battery_capacity_kwh: Positive = doc("kWh", "capacity of the production battery pack (the mass of another pack scales from it)")
+    frontal_area_m2: Positive = doc("m²", "frontal area A (eq. 2)")
+    drag_coefficient: Positive = doc("-", "aerodynamic drag coefficient c_d (eq. 2)")
+    rolling_resistance: Positive = doc("-", "rolling-resistance coefficient c_r (eq. 1)")
+    wheel_radius_m: Positive = doc("m", "dynamic wheel radius r: torque = force x r, wheel speed = v / r (eq. 7)")
+    air_density_kg_m3: Positive = doc("kg/m³", "air density rho (eq. 2)")
 
     @model_validator(mode="after")
     def _pack_lighter_than_car(self):
@@ -53,31 +59,31 @@ class Vehicle(_Section):
 
 
 class Powertrain(_Section):
-    friction_loss_w: NonNegative
-    copper_loss_w_per_nm2: NonNegative
-    iron_loss_w_s2_per_rad2: NonNegative
-    inverter_efficiency: Fraction
-    aux_power_w: NonNegative
+    friction_loss_w: NonNegative = doc("W", "constant motor friction loss k_fric (eq. 8), drawn at every step")
+    copper_loss_w_per_nm2: NonNegative = doc("W/(N m)²", "copper-loss coefficient k_Cu: loss k_Cu x torque² (eq. 8)")
+    iron_loss_w_s2_per_rad2: NonNegative = doc("W s²/rad²", "iron-loss coefficient k_Fe: loss k_Fe x omega² (eq. 8)")
+    inverter_efficiency: Fraction = doc("-", "inverter efficiency eta_inv: DC power = output / eta_inv while driving (eq. 10)")
+    aux_power_w: NonNegative = doc("W", "auxiliary power drawn from the battery at every step (eq. 11)")
 
 
 class Battery(_Section):
-    nominal_voltage_v: Positive
-    usable_fraction: Fraction
-    soc_initial: Unit
+    nominal_voltage_v: Positive = doc("V", "nominal pack voltage: current = power / voltage (eqs. 11-13)")
+    usable_fraction: Fraction = doc("-", "usable share of the nominal capacity (eq. 13 and the range, eq. 18)")
+    soc_initial: Unit = doc("-", "state of charge at the start of the cycle (eq. 12)")
 
 
 class Regen(_Section):
-    enabled: bool = False
-    efficiency: Fraction = 0.7
-    max_charge_power_kw: Positive = 50.0
+    enabled: bool = doc("-", "regenerative braking on (true) or off (false, the paper's eq. 14)", False)
+    efficiency: Fraction = doc("-", "share of the braking DC power that reaches the battery (the rest: friction-brake blending, charging and wiring losses)", 0.7)
+    max_charge_power_kw: Positive = doc("kW", "the pack's charge power limit on recuperated power", 50.0)
 
 
 class MixEntry(_Section):
     """One cycle of a ``[cycle] mix``: a shipped ``name`` or a CSV ``file``, and its ``weight``."""
 
-    name: Text | None = None
-    file: Text | None = None
-    weight: Positive  # a share of the distance driven (normalised over the mix)
+    name: Text | None = doc("-", "a shipped cycle", None)
+    file: Text | None = doc("-", "a cycle CSV, relative to the problem file", None)
+    weight: Positive = doc("-", "the cycle's share of the distance driven (normalised over the mix)")
 
     @model_validator(mode="after")
     def _exactly_one(self):
@@ -102,10 +108,10 @@ class CycleRef(_Section):
     of one cycle of the mix. Entries are numbered from 0 in messages: ``cycle.mix[1].weight``.
     """
 
-    name: Text | None = None
-    file: Text | None = None
-    mix: tuple[MixEntry, ...] | None = None
-    range_on: Text | None = None
+    name: Text | None = doc("-", "a shipped cycle (evopt cycles lists them); one of name, file, mix", None)
+    file: Text | None = doc("-", "a cycle CSV (time_s and speed_kmh or speed_mps), relative to the problem file", None)
+    mix: tuple[MixEntry, ...] | None = doc("-", "several cycles: an array of {name or file, weight} tables", None)
+    range_on: Text | None = doc("-", "with a mix: 'all' (default) or the one cycle the range requirement holds on", None)
 
     @field_validator("mix", mode="before")
     @classmethod
@@ -158,26 +164,26 @@ class CycleRef(_Section):
 
 
 class Costs(_Section):
-    battery_eur_per_kwh: NonNegative
-    motor_eur_per_kw: NonNegative
-    electricity_eur_per_kwh: NonNegative
-    distance_km: NonNegative
+    battery_eur_per_kwh: NonNegative = doc("EUR/kWh", "battery price (CAPEX, eq. 21)")
+    motor_eur_per_kw: NonNegative = doc("EUR/kW", "motor price per kW of peak power (CAPEX, eq. 21)")
+    electricity_eur_per_kwh: NonNegative = doc("EUR/kWh", "electricity price (OPEX, eq. 22)")
+    distance_km: NonNegative = doc("km", "lifetime distance N over which OPEX is counted (eq. 22)")
 
 
 class Requirements(_Section):
-    range_min_km: NonNegative
-    perf_grade: NonNegative
-    perf_speed_kmh: NonNegative
-    c_rate_max_per_h: Positive
-    soc_min: Unit
+    range_min_km: NonNegative = doc("km", "required range R_min on the cycle (eq. 18)")
+    perf_grade: NonNegative = doc("-", "grade (rise over run) of the performance point: P_max must sustain it at perf_speed_kmh")
+    perf_speed_kmh: NonNegative = doc("km/h", "speed of the performance point")
+    c_rate_max_per_h: Positive = doc("1/h", "largest C-rate: P_max / eta_inv <= c_rate_max_per_h x E_bat")
+    soc_min: Unit = doc("-", "lowest state of charge allowed at the end of the cycle")
 
 
 class Penalties(_Section):
-    range_eur_per_km2: NonNegative
-    power_eur_per_kw: NonNegative
-    perf_eur_per_kw: NonNegative
-    c_rate_eur_per_kw: NonNegative
-    soc_eur: NonNegative
+    range_eur_per_km2: NonNegative = doc("EUR/km²", "penalty weight of the squared range shortfall (Table 1)")
+    power_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of cycle peak demand above P_max (Table 1)")
+    perf_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of performance-point power above P_max (Table 1)")
+    c_rate_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of C-rate excess (Table 1)")
+    soc_eur: NonNegative = doc("EUR", "penalty per unit of end-SoC shortfall (Table 1)")
 
 
 Bound = float | tuple[float, float]
@@ -186,9 +192,9 @@ Bound = float | tuple[float, float]
 class Variables(_Section):
     """A number fixes a variable; ``[lower, upper]`` makes it a decision variable."""
 
-    battery_capacity_kwh: Bound
-    peak_power_kw: Bound
-    payload_kg: Bound
+    battery_capacity_kwh: Bound = doc("kWh", "battery capacity E_bat: a number fixes it, [lower, upper] makes it a decision variable")
+    peak_power_kw: Bound = doc("kW", "peak motor power P_max: a number fixes it, [lower, upper] makes it a decision variable")
+    payload_kg: Bound = doc("kg", "payload m_load: a number fixes it, [lower, upper] makes it a decision variable")
 
     @field_validator("*", mode="before")
     @classmethod
@@ -220,7 +226,7 @@ class Variables(_Section):
 
 
 class ProblemSpec(_Section):
-    name: Text
+    name: Text = doc("-", "the problem's name in results and reports")
     vehicle: Vehicle
     powertrain: Powertrain
     battery: Battery
