@@ -1,4 +1,8 @@
-"""The ``evopt`` command line. Exit codes: 0 success, 2 bad input, 3 the solver did not succeed."""
+"""The ``evopt`` command line.
+
+Exit codes: 0 success; 2 bad input (one line on stderr; with ``--json`` also an error object on
+stdout); 3 the solver did not succeed (the result is still printed); 130 interrupted.
+"""
 
 from __future__ import annotations
 
@@ -7,17 +11,11 @@ import json
 import math
 import sys
 
-from tabulate import tabulate
-
 from .errors import InputError
-from .inputs.cycles import load_shipped, shipped_cycles
-from .inputs.solvers import load_solver
-from .model.simulator import Simulator
-from .problem import load_problem
-from .report.tables import dumps
-from .solve.formulations import FORMULATIONS
 
-EXIT_OK, EXIT_INPUT, EXIT_SOLVER = 0, 2, 3
+EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED = 0, 2, 3, 130
+FORMULATION_CHOICES = ("penalty", "constrained", "slack")  # evopt.solve.formulations.FORMULATIONS
+DEFAULT_FORMULATION = "constrained"  # its optimum meets every requirement (or says it cannot)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -25,37 +23,118 @@ class _Parser(argparse.ArgumentParser):
         raise InputError("command line", None, message)
 
 
+def version() -> str:
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as dist_version
+
+    try:
+        return dist_version("evopt")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return "unknown"
+
+
+def dumps(obj) -> str:
+    """Strict JSON: a non-finite number becomes null."""
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+
+    return json.dumps(clean(obj), indent=2, default=float, allow_nan=False)
+
+
 def _problem_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("problem", help="problem file (TOML), e.g. problems/renault_zoe.toml")
+    p.add_argument("problem", help="a problem file (TOML) or the name of a shipped problem (evopt problems lists them)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override a problem key (repeatable)")
-    p.add_argument("--cycle", help="shipped cycle name (same as --set cycle.name=NAME)")
+                   help="override a problem key (repeatable; evopt keys lists them)")
+    p.add_argument("--cycle", help="a shipped cycle, the same as --set cycle.name=NAME")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
-def _load(args) -> "Problem":  # noqa: F821
+def _load(args):
+    from .problem import load_problem
+
     overrides = list(args.overrides)
     if args.cycle:
         overrides.append(f"cycle.name={args.cycle}")
     return load_problem(args.problem, overrides)
 
 
+def problem_header(problem, overrides: list[str]) -> dict:
+    """What a JSON output says of its problem: name, source file, evopt version, every --set."""
+    from .inputs.overrides import parse_override
+
+    changed = {".".join(key): value for key, value in (parse_override(o) for o in overrides)}
+    return {"evopt_version": version(), "problem": {"name": problem.spec.name, "source": problem.source,
+                                                    "overrides": changed}}
+
+
 def cmd_cycles(args) -> int:
+    from .inputs.cycles import load_shipped, shipped_cycles
+
     rows = []
     for name in shipped_cycles():
         c = load_shipped(name)
         rows.append({"cycle": name, "samples": c.n_samples, "duration_s": c.duration_s,
                      "distance_km": round(c.distance_km, 3), "max_speed_kmh": round(c.max_speed_kmh, 1)})
-    if args.json:
-        print(json.dumps(rows, indent=2))
-    else:
-        print(tabulate(rows, headers="keys"))
+    _print_rows(rows, args.json)
     return EXIT_OK
 
 
+def cmd_problems(args) -> int:
+    from .inputs.shipped import PROBLEM_DIR, shipped_problems
+    from .inputs.toml import read_toml
+
+    rows = []
+    for name in shipped_problems():
+        path = PROBLEM_DIR / f"{name}.toml"
+        first = next((ln.lstrip("# ").strip() for ln in path.read_text().splitlines() if ln.startswith("#")), "")
+        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first})
+    _print_rows(rows, args.json)
+    return EXIT_OK
+
+
+def cmd_keys(args) -> int:
+    from .inputs.reference import key_rows, value_of
+    from .model.requirements import nlp_parameter
+
+    problem = _load(args) if args.problem else None
+    rows = []
+    for r in key_rows():
+        row = {"key": r["key"], "unit": r["unit"]}
+        if problem is not None:
+            row["value"] = value_of(problem.spec, r["key"])
+        row["re-solve"] = "parameter" if nlp_parameter(r["key"]) else "rebuild"
+        row.update(default=r["default"], range=r["range"], meaning=r["meaning"])
+        rows.append(row)
+    if args.markdown:
+        from .inputs.reference import markdown
+
+        print(markdown(), end="")
+    else:
+        _print_rows(rows, args.json)
+    return EXIT_OK
+
+
+def _print_rows(rows: list[dict], as_json: bool) -> None:
+    if as_json:
+        print(dumps(rows))
+    else:
+        from tabulate import tabulate
+
+        print(tabulate(rows, headers="keys", disable_numparse=True))
+
+
 def cmd_simulate(args) -> int:
+    from .model.simulator import Simulator
+
     problem = _load(args)
-    for flag, value, least in (("--e-bat-kwh", args.e_bat_kwh, 0.0), ("--p-max-kw", args.p_max_kw, 0.0), ("--m-load-kg", args.m_load_kg, None)):
+    flags = (("--e-bat-kwh", args.e_bat_kwh, 0.0), ("--p-max-kw", args.p_max_kw, 0.0), ("--m-load-kg", args.m_load_kg, None))
+    for flag, value, least in flags:
         if not math.isfinite(value) or (value <= least if least is not None else value < 0):
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
     sim = Simulator(problem).simulate(args.e_bat_kwh, args.p_max_kw, args.m_load_kg)
@@ -64,32 +143,35 @@ def cmd_simulate(args) -> int:
 
         cycle_profile(sim, problem.spec.name, args.plot)
     if args.json:
-        print(json.dumps({"design": sim.design, **sim.metrics}, indent=2))
+        print(dumps({**problem_header(problem, args.overrides), "design": sim.design, **sim.metrics}))
     else:
+        from tabulate import tabulate
+
         print(f"{problem.spec.name} on {problem.cycle.name}")
         rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
     return EXIT_OK
 
 
-def _solve_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--solver", default="direct_ipopt",
-                   help="solver configuration: a file (solvers/*.toml) or a strategy name (direct, ipopt, direct_ipopt, grid)")
-
-
 def cmd_solve(args) -> int:
     from .solve.sizer import solve
 
     problem = _load(args)
-    result = solve(problem, load_solver(args.solver), args.formulation)
+    result = solve(problem, args.solver, args.formulation)
     if args.json:
-        print(dumps(result.to_dict()))
+        print(dumps({**problem_header(problem, args.overrides), **result.to_dict()}))
     else:
         print(format_result(problem, result))
+    unmet = [n for n, c in result.constraints.items() if c.margin < -1e-6 * max(1.0, abs(c.limit))]
+    if result.success and unmet:
+        print(f"evopt: warning: the {result.formulation} optimum does not meet {', '.join(unmet)} (penalised, not"
+              " required); --formulation constrained meets every requirement", file=sys.stderr)
     return EXIT_OK if result.success else EXIT_SOLVER
 
 
 def format_result(problem, r) -> str:
+    from tabulate import tabulate
+
     lines = [f"{problem.spec.name}: {r.formulation} formulation, {r.solver} -> {r.status} ({'success' if r.success else 'FAILED'})"]
     if r.message:
         lines.append(r.message)
@@ -99,8 +181,9 @@ def format_result(problem, r) -> str:
     req = [(n, c.value, c.limit, c.unit, c.margin, "yes" if c.active else "", "" if c.multiplier is None else c.multiplier)
            for n, c in r.constraints.items()]
     lines.append(tabulate(req, headers=("requirement", "value", "limit", "unit", "margin", "active", "EUR per unit"), floatfmt=".4g"))
-    stages = [(s.name, s.status, s.objective_eur, s.evaluations, s.iterations, s.wall_s) for s in r.stages]
-    lines.append(tabulate(stages, headers=("stage", "status", "J [EUR]", "evaluations", "iterations", "wall [s]"), floatfmt=",.3f"))
+    stages = [(s.name, s.status, s.solver_status, s.objective_eur, s.evaluations, s.iterations, s.wall_s) for s in r.stages]
+    lines.append(tabulate(stages, headers=("stage", "status", "solver status", "J [EUR]", "evaluations", "iterations", "wall [s]"),
+                          floatfmt=",.3f"))
     return "\n\n".join(lines)
 
 
@@ -126,9 +209,8 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    """Re-solve over a grid of problem keys (evopt.sweep): one CSV row per point and formulation."""
+    """Re-solve over a grid of problem keys: one CSV row per point and formulation."""
     from .inputs.overrides import parse_override
-    from .report.tables import to_csv
     from .studies.sweep import parse_vary, run_sweep
 
     vary = {}
@@ -141,11 +223,14 @@ def cmd_sweep(args) -> int:
         key = ".".join(parse_override(text)[0])
         if key in vary:
             raise InputError("--set", key, "is also varied with --vary: give it once")
-    rows = run_sweep(_load(args), vary, args.formulation or ["penalty"], load_solver(args.solver), args.workers,
+    problem = _load(args)
+    rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers,
                      args.scheduler, args.out, args.resume, progress=True, chain=args.chain)
     if args.json:
-        print(dumps(rows))
+        print(dumps({**problem_header(problem, args.overrides), "rows": [nested_row(r, list(vary)) for r in rows]}))
     elif args.out is None:
+        from .report.tables import to_csv
+
         print(to_csv(rows), end="")
     else:
         failed = sum(not r["success"] for r in rows)
@@ -153,71 +238,118 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="evopt", description="Size battery-electric vehicles: battery, motor and payload at least cost.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+def nested_row(row: dict, varied: list[str]) -> dict:
+    """A flat sweep row (dotted columns) as the nested object of ``solve --json``, the varied
+    problem keys under ``values``: flattening it with dots gives the CSV columns back."""
+    out: dict = {"values": {k: row[k] for k in varied}}
+    for key, value in row.items():
+        if key in varied:
+            continue
+        node, parts = out, key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
 
-    p = sub.add_parser("cycles", help="list the shipped drive cycles")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_cycles)
 
-    p = sub.add_parser("simulate", help="drive one design over the cycle")
-    _problem_args(p)
+_FORMAT = argparse.ArgumentDefaultsHelpFormatter
+
+
+def _add(sub, name: str, help_text: str, run, problem: bool = True) -> argparse.ArgumentParser:
+    p = sub.add_parser(name, help=help_text, description=help_text, formatter_class=_FORMAT)
+    if problem:
+        _problem_args(p)
+    p.set_defaults(run=run)
+    return p
+
+
+def _solver_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--solver", default="direct_ipopt",
+                   help="a solver configuration: a TOML file or a shipped name (direct, ipopt, direct_ipopt, grid)")
+
+
+def _add_listings(sub) -> None:
+    p = _add(sub, "cycles", "list the shipped drive cycles", cmd_cycles, problem=False)
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p = _add(sub, "problems", "list the shipped problem files", cmd_problems, problem=False)
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p = _add(sub, "keys", "the problem-file reference: every key, its unit, its value in PROBLEM, and whether a re-solve"
+             " reuses the built NLP for it", cmd_keys, problem=False)
+    p.add_argument("problem", nargs="?", help="a problem file or shipped name whose values to show")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a problem key (repeatable)")
+    p.add_argument("--cycle", help="a shipped cycle, the same as --set cycle.name=NAME")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--markdown", action="store_true", help="print the reference as Markdown (docs/problem-files.md)")
+
+
+def _add_solving(sub) -> None:
+    p = _add(sub, "simulate", "drive one design over the cycle", cmd_simulate)
     p.add_argument("--e-bat-kwh", type=float, required=True, help="battery capacity [kWh]")
     p.add_argument("--p-max-kw", type=float, required=True, help="peak motor power [kW]")
     p.add_argument("--m-load-kg", type=float, required=True, help="payload [kg]")
     p.add_argument("--plot", metavar="FILE.png", help="write speed, output power and SoC over time")
-    p.set_defaults(run=cmd_simulate)
 
-    p = sub.add_parser("solve", help="find the least-cost design")
-    _problem_args(p)
-    _solve_args(p)
-    p.add_argument("--formulation", default="penalty", choices=FORMULATIONS)
-    p.set_defaults(run=cmd_solve)
+    p = _add(sub, "solve", "find the least-cost design", cmd_solve)
+    _solver_arg(p)
+    p.add_argument("--formulation", default=DEFAULT_FORMULATION, choices=FORMULATION_CHOICES,
+                   help="constrained: every requirement met; penalty: the paper's penalised J; slack: its exact reformulation")
 
-    p = sub.add_parser("compare", help="every formulation with every solver strategy, and the penalty-weight study")
-    _problem_args(p)
-    p.add_argument("--out", default="results", help="folder for the Markdown and CSV files (default results/)")
-    p.set_defaults(run=cmd_compare)
+    p = _add(sub, "compare", "every formulation with every solver strategy, and the penalty-weight study", cmd_compare)
+    p.add_argument("--out", default="results", help="folder for the Markdown and CSV files")
 
-    p = sub.add_parser("sweep", help="re-solve over a grid of problem keys, one CSV row per point and formulation")
-    _problem_args(p)
-    _solve_args(p)
+
+def _add_studies(sub) -> None:
+    p = _add(sub, "sweep", "re-solve over a grid of problem keys, one CSV row per point and formulation", cmd_sweep)
+    _solver_arg(p)
     p.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:COUNT",
                    help="a problem key and numpy.linspace(START, STOP, COUNT) values (repeatable: the full grid)")
-    p.add_argument("--formulation", action="append", choices=FORMULATIONS, help="repeatable (default penalty)")
+    p.add_argument("--formulation", action="append", choices=FORMULATION_CHOICES,
+                   help=f"repeatable (default: {DEFAULT_FORMULATION})")
     p.add_argument("--out", metavar="FILE.csv", help="the CSV, appended point by point (default: CSV on stdout)")
     p.add_argument("--workers", type=int, default=1,
-                   help="worker processes on this machine (default 1; with --scheduler local: the cluster's, default 2)")
+                   help="worker processes on this machine (with --scheduler local: the cluster's workers)")
     p.add_argument("--scheduler", metavar="ADDRESS|local",
                    help="run on a Dask cluster: a scheduler address, or local (pip install evopt[dask])")
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and solve the rest")
     p.add_argument("--chain", type=int, default=10, metavar="N",
-                   help="warm-start chains of at most N points, each started cold (default 10; 1: all cold)")
-    p.set_defaults(run=cmd_sweep)
+                   help="warm-start chains of at most N points, each started cold (1: every point cold)")
 
-    p = sub.add_parser("reproduce", help="the paper's study for both shipped vehicles, number by number, and its extensions")
-    p.add_argument("--out", default="results", help="folder for the reports, CSVs and figures/ (default results/)")
-    p.add_argument("--fast", action="store_true", help="reduced grids and sweeps (about 20-30 s; for tests)")
+    p = _add(sub, "reproduce", "the paper's study for both shipped vehicles, number by number, and its extensions",
+             cmd_reproduce, problem=False)
+    p.add_argument("--out", default="results", help="folder for the reports, CSVs and figures/")
+    p.add_argument("--fast", action="store_true", help="reduced grids and sweeps (a test run)")
     p.add_argument("--jobs", type=int, default=None, help="processes, one vehicle each (default: up to 2, by the CPU count)")
     p.add_argument("--json", action="store_true", help="print the written paths as one JSON object")
-    p.set_defaults(run=cmd_reproduce)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="evopt", description="Size battery-electric vehicles: battery, motor and payload at least cost.",
+                     formatter_class=_FORMAT)
+    parser.add_argument("--version", action="version", version=f"evopt {version()}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+    _add_listings(sub)
+    _add_solving(sub)
+    _add_studies(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = build_parser().parse_args(argv)
         return args.run(args)
     except InputError as err:
         print(f"evopt: error: {err}", file=sys.stderr)
+        if "--json" in argv:
+            print(dumps({"error": str(err), "key": err.key, "source": err.source}))
         return EXIT_INPUT
     except BrokenPipeError:  # e.g. piped into head
         sys.stderr.close()
         return EXIT_OK
     except KeyboardInterrupt:
         print("evopt: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

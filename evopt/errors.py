@@ -2,13 +2,22 @@
 
 
 class InputError(ValueError):
-    """Bad input: a problem file, solver file, cycle file or command-line value.
+    """Bad input: a problem file, solver file, cycle file, command-line value or API argument.
 
     ``str(err)`` is a single line naming the source (file and line where known), the key and
-    what is wrong.
+    what is wrong. It pickles (to and from worker processes) to an equal error.
     """
 
     def __init__(self, source: str, key: str | None, problem: str):
         self.source, self.key, self.problem = source, key, problem
         where = f"{source}: {key}" if key else source
         super().__init__(" ".join(f"{where}: {problem}".splitlines()))  # one line, whatever was echoed
+
+    def __reduce__(self):
+        return type(self), (self.source, self.key, self.problem)
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and (other.source, other.key, other.problem) == (self.source, self.key, self.problem)
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.source, self.key, self.problem))

@@ -24,6 +24,7 @@ from ..errors import InputError
 from .cycles import Cycle, load_cycle_file, load_shipped
 from .overrides import apply_with_keys, lists, relocate
 from .schema import VARIABLE_NAMES, CycleRef, MixEntry, ProblemSpec
+from .shipped import problem_file
 from .toml import parse_toml, read_text
 from .validation import validate
 
@@ -88,7 +89,8 @@ class Case:
 
     @classmethod
     def from_file(cls, path: str | Path, overrides: list[str] | dict | None = None):
-        path = Path(path)
+        """A problem file (a path, or the name of a shipped problem), with ``overrides``."""
+        path = problem_file(path)
         text = read_text(path)
         data = parse_toml(text, str(path))
         data, keys = apply_with_keys(data, overrides)

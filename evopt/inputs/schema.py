@@ -12,8 +12,8 @@ from difflib import get_close_matches
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic_core import PydanticUndefined
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic_core import PydanticUndefined
 
 from .cycles import shipped_cycles
 from .validation import KeyedError, describe, show
@@ -37,6 +37,8 @@ class _Section(BaseModel):
 
 
 class Vehicle(_Section):
+    """The vehicle body: masses, road-load coefficients, wheel (the paper's eqs. 1-7)."""
+
     curb_mass_kg: Positive = doc("kg", "curb mass of the production vehicle, its production battery included")
     battery_mass_kg: Positive = doc("kg", "mass of the production battery pack; with battery_capacity_kwh it sets the pack's kg per kWh")
     battery_capacity_kwh: Positive = doc("kWh", "capacity of the production battery pack (the mass of another pack scales from it)")
@@ -59,6 +61,8 @@ class Vehicle(_Section):
 
 
 class Powertrain(_Section):
+    """Motor losses (eq. 8), inverter (eq. 10) and auxiliaries."""
+
     friction_loss_w: NonNegative = doc("W", "constant motor friction loss k_fric (eq. 8), drawn at every step")
     copper_loss_w_per_nm2: NonNegative = doc("W/(N m)²", "copper-loss coefficient k_Cu: loss k_Cu x torque² (eq. 8)")
     iron_loss_w_s2_per_rad2: NonNegative = doc("W s²/rad²", "iron-loss coefficient k_Fe: loss k_Fe x omega² (eq. 8)")
@@ -67,12 +71,16 @@ class Powertrain(_Section):
 
 
 class Battery(_Section):
+    """The pack: voltage, usable share and the state of charge at the start (eqs. 11-13)."""
+
     nominal_voltage_v: Positive = doc("V", "nominal pack voltage: current = power / voltage (eqs. 11-13)")
     usable_fraction: Fraction = doc("-", "usable share of the nominal capacity (eq. 13 and the range, eq. 18)")
     soc_initial: Unit = doc("-", "state of charge at the start of the cycle (eq. 12)")
 
 
 class Regen(_Section):
+    """Regenerative braking, off unless enabled (the paper has none)."""
+
     enabled: bool = doc("-", "regenerative braking on (true) or off (false, the paper's eq. 14)", False)
     efficiency: Fraction = doc("-", "share of the braking DC power that reaches the battery (the rest: friction-brake blending, charging and wiring losses)", 0.7)
     max_charge_power_kw: Positive = doc("kW", "the pack's charge power limit on recuperated power", 50.0)
@@ -164,6 +172,8 @@ class CycleRef(_Section):
 
 
 class Costs(_Section):
+    """Prices and the lifetime distance of the objective (eqs. 21-22)."""
+
     battery_eur_per_kwh: NonNegative = doc("EUR/kWh", "battery price (CAPEX, eq. 21)")
     motor_eur_per_kw: NonNegative = doc("EUR/kW", "motor price per kW of peak power (CAPEX, eq. 21)")
     electricity_eur_per_kwh: NonNegative = doc("EUR/kWh", "electricity price (OPEX, eq. 22)")
@@ -171,6 +181,8 @@ class Costs(_Section):
 
 
 class Requirements(_Section):
+    """What a design must meet: range, the performance point, the C-rate and the end SoC."""
+
     range_min_km: NonNegative = doc("km", "required range R_min on the cycle (eq. 18)")
     perf_grade: NonNegative = doc("-", "grade (rise over run) of the performance point: P_max must sustain it at perf_speed_kmh")
     perf_speed_kmh: NonNegative = doc("km/h", "speed of the performance point")
@@ -179,6 +191,8 @@ class Requirements(_Section):
 
 
 class Penalties(_Section):
+    """Weights of the paper's penalty formulation (Table 1); the constrained formulation makes them hard constraints."""
+
     range_eur_per_km2: NonNegative = doc("EUR/km²", "penalty weight of the squared range shortfall (Table 1)")
     power_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of cycle peak demand above P_max (Table 1)")
     perf_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of performance-point power above P_max (Table 1)")

@@ -12,7 +12,7 @@ from .toml import read_toml
 from .validation import validate
 
 STRATEGIES = ("direct", "ipopt", "direct_ipopt", "grid")
-from .shipped import SOLVER_DIR
+from .shipped import solver_file
 
 PosInt = Annotated[int, Field(gt=0, strict=True)]
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -56,20 +56,12 @@ class SolverConfig(_Section):
 
 
 def load_solver(solver: str | Path | SolverConfig | None = None) -> SolverConfig:
-    """A configuration: an object, a file path, or a shipped strategy name (default direct_ipopt)."""
+    """A configuration: an object, a file path, or a shipped name (default ``direct_ipopt``)."""
     if isinstance(solver, SolverConfig):
         return solver
-    solver = solver or "direct_ipopt"
-    path = Path(solver)
-    if not path.suffix and str(solver) in STRATEGIES:
-        shipped = SOLVER_DIR / f"{solver}.toml"
-        if not shipped.is_file():  # installed without the repository's solvers/: the defaults
-            return SolverConfig(strategy=str(solver), name=str(solver))
-        path = shipped
+    path = solver_file(solver or "direct_ipopt")
     if not path.is_file():
-        raise InputError(str(solver), None, f"solver file not found (or name a strategy: {', '.join(STRATEGIES)})")
+        raise InputError(str(path), None, "solver file not found" if not path.is_dir() else "is a directory, not a solver file")
     data = read_toml(path)
     data.setdefault("name", path.stem)
-    cfg = validate(SolverConfig, data, str(path))
-    return cfg
-
+    return validate(SolverConfig, data, str(path))

@@ -108,3 +108,12 @@ def requirement_values(problem: Case, x: dict, metrics: dict, prm: dict) -> dict
         "c_rate": (prm["c_rate_max_per_h"] * x["battery_capacity_kwh"], x["peak_power_kw"] / eta + prm["delta_c_rate_kw"]),
         "soc": (metrics["soc_end"], prm["soc_min"]),
     }
+
+
+def nlp_parameter(key: str) -> str | None:
+    """The NLP parameter a problem key (``section.key``) sets, so that a re-solve with another
+    value reuses the built NLP; None for a key that changes the model (a rebuild)."""
+    section, _, name = key.partition(".")
+    if section == "variables" or (section in ("costs", "requirements", "penalties") and name in PARAM_NAMES):
+        return name
+    return None

@@ -1,0 +1,1 @@
+"""The shipped solver configurations (TOML), installed as the package evopt.data.solvers."""
