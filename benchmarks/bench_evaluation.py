@@ -5,7 +5,7 @@ Run: ``python benchmarks/bench_evaluation.py [--repeats N] [--problem PATH]``
 Prints, for random designs inside the problem's bounds (the Renault Zoe on WLTC 3b by default):
 
 * the per-design cost of a plain per-design numpy loop over the cycle (the baseline, written
-  below straight from design.md section 1), of ``Simulator.metrics`` (CasADi, one design per
+  below straight from docs/model.md), of ``Simulator.metrics`` (CasADi, one design per
   call) and of ``BatchModel.metrics`` for 1e3, 1e5 and 1e6 designs, each with its speed-up over
   the baseline (medians of several repeats);
 * the peak memory of the 1e6 evaluation, measured in a fresh subprocess (tracemalloc peak of the
@@ -40,10 +40,10 @@ ZOE = ROOT / "problems" / "renault_zoe.toml"
 G = 9.81
 
 
-# ---------------------------------------------------------------- baseline (design.md section 1)
+# ---------------------------------------------------------------- baseline
 
 def baseline_constants(problem):
-    """Everything that does not depend on the design, computed once (design.md section 1)."""
+    """Everything that does not depend on the design, computed once."""
     s, c = problem.spec, problem.cycle
     veh, pt, bat = s.vehicle, s.powertrain, s.battery
     t, v = c.time_s, c.speed_ms

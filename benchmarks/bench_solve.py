@@ -1,4 +1,4 @@
-"""Solve-time benchmark (issue 5): evopt's direct_ipopt against scipy's DIRECT + Nelder-Mead.
+"""Solve-time benchmark: evopt's direct_ipopt against scipy's DIRECT + Nelder-Mead.
 
 Run: python benchmarks/bench_solve.py [--repeats N]. Prints medians and ratios measured in one
 run on this machine; no figure here is asserted by a test.

@@ -7,7 +7,7 @@ constrained formulations: serially, with 2 worker processes and on a Dask LocalC
 worker processes (the cluster's start-up is timed apart from the sweep), and prints each wall
 time, its ratio to the serial run and whether the rows equal the serial rows. ``--cold`` also
 times a serial run without warm starts (``chain=1``: every point DIRECT -> IPOPT) and prints
-how far the warm-started optima are from the cold ones. Target (issue 6): at most 10 s with 2
+how far the warm-started optima are from the cold ones. Target: at most 10 s with 2
 workers. The parallel times include starting the worker processes (about 1 s) and building
 each worker's model and NLPs.
 """

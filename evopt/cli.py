@@ -241,9 +241,10 @@ def cmd_sweep(args) -> int:
 def nested_row(row: dict, varied: list[str]) -> dict:
     """A flat sweep row (dotted columns) as the nested object of ``solve --json``, the varied
     problem keys under ``values``: flattening it with dots gives the CSV columns back."""
-    out: dict = {"values": {k: row[k] for k in varied}}
+    out: dict = {}
     for key, value in row.items():
         if key in varied:
+            out.setdefault("values", {})[key] = value
             continue
         node, parts = out, key.split(".")
         for part in parts[:-1]:

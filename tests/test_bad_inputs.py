@@ -1,6 +1,6 @@
 """The bad-input corpus (tests/bad_inputs/cases.toml): every bad problem file, cycle CSV and
 ``--set`` value makes ``evopt simulate`` exit 2 with one line on stderr that names the file
-(and line where known), the key and what is wrong, with no traceback (design.md section 2).
+(and line where known), the key and what is wrong, with no traceback (docs/problem-files.md and docs/json.md).
 
 Most cases run ``evopt.cli.main`` in-process (fast); those marked ``subprocess = true`` run
 ``python -m evopt.cli`` for real. ``python -m tests.test_bad_inputs`` prints every message, for

@@ -1,6 +1,6 @@
 """evopt.batch.BatchModel against the CasADi model (Simulator), design by design.
 
-Expected values come from ``Simulator(problem).metrics`` (the model of design.md section 1, in
+Expected values come from ``Simulator(problem).metrics`` (the model of docs/model.md, in
 CasADi); the batch evaluator must agree to 1e-9 relative on every key of METRIC_KEYS, on both of
 its paths (the table path and the per-step path) and on any mix of them. Speed is measured in
 benchmarks/bench_evaluation.py, not here.
@@ -150,7 +150,7 @@ def test_casadi_method_and_the_self_check(zoe, zoe_sim):
 
 
 def test_problem_objective_matches_single_design_path(zoe):
-    """Problem.objective (design.md section 2) against the one-design CasADi path, to 1e-9."""
+    """Problem.objective (docs/problem-files.md and docs/json.md) against the one-design CasADi path, to 1e-9."""
     from evopt.model.requirements import cost_terms, param_values
 
     problem = zoe

@@ -2,7 +2,7 @@ import pytest
 
 from evopt import InputError, load_cycle_file, load_shipped, shipped_cycles
 
-# samples and distances: ../shared/cycles/README.md (trapezoid rule of the published traces)
+# samples and distances: evopt/data/cycles/README.md (trapezoid rule of the published traces)
 SHIPPED = {
     "wltc_class3b": (1801, 23.266), "wltc_class3a": (1801, 23.194), "wltc_class2": (1801, 22.649),
     "wltc_class1": (1023, 8.098), "nedc": (1180, 11.013), "udds": (1370, 11.990), "hwfet": (766, 16.507),

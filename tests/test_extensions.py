@@ -1,9 +1,9 @@
-"""Beyond the paper (issue 7): regenerative braking, several drive cycles, Pareto fronts, the light
+"""Beyond the paper: regenerative braking, several drive cycles, Pareto fronts, the light
 van and the extensions report.
 
 Expected values come from the model's own traces recombined by hand (the regen energy balance),
 from single-cycle Simulator runs combined by hand (the mix), and from the brute-force ``grid``
-strategy (optima: the formulation's exact objective within 0.05 %, issue 3's tolerance).
+strategy (optima: the formulation's exact objective within 0.05 %, the verification tolerance).
 """
 
 import math
@@ -26,7 +26,7 @@ from .conftest import ROOT, TESLA, ZOE
 ZOE_MIX = ROOT / "problems" / "renault_zoe_multicycle.toml"
 TESLA_MIX = ROOT / "problems" / "tesla_model3_multicycle.toml"
 VAN = ROOT / "problems" / "light_van.toml"
-REL = 5e-4  # issue 3: an optimum within 0.05 % of the best the grid finds
+REL = 5e-4  # an optimum within 0.05 % of the best the grid finds
 
 
 def goal(r):

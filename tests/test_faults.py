@@ -1,4 +1,4 @@
-"""Solver faults and impossible problems end in honest results (issue 6)."""
+"""Solver faults and impossible problems end in honest results."""
 
 import json
 

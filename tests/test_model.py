@@ -62,7 +62,7 @@ def test_performance_point_by_hand(zoe):
     p = f * v + 400 + 2e-3 * (f * 0.33) ** 2 + 2e-5 * (v / 0.33) ** 2
     m = Simulator(zoe).metrics(52, 110, 114)
     assert m["perf_power_kw"] == pytest.approx(p / 1000, rel=1e-12)
-    assert m["perf_power_kw"] == pytest.approx(110, rel=0.02)  # design.md: the assumption gives the paper's ~110 kW
+    assert m["perf_power_kw"] == pytest.approx(110, rel=0.02)  # the assumed performance point gives the paper's ~110 kW
 
 
 def test_regen_raises_soc_while_braking(zoe):

@@ -2,7 +2,7 @@
 
 Expected values: the paper's printed numbers come from evopt.reproduce.PAPER (typed from
 paper.txt, Sections 3 and 4); the tolerances are the issue's (shadow prices within 2 % of
-finite differences for active requirements) and design.md's (the paper's cycle results at its
+finite differences for active requirements) and the model's conventions' (the paper's cycle results at its
 reported points within about 1 %).
 """
 
@@ -94,7 +94,7 @@ def test_every_paper_number_in_the_report(run):
 
 
 def test_cycle_results_at_the_papers_points_within_1_percent(run):
-    """design.md section 1: the model reproduces Sections 3.1 and 3.2 within about 1 %."""
+    """docs/model.md: the model reproduces Sections 3.1 and 3.2 within about 1 %."""
     table = rows(run["out"] / "paper_reproduction.csv")
     for r in table:
         if r["sections"].startswith("3.") and r["quantity"] in ("spec_wh_per_km", "range_km", "peak_out_kw", "soc_end"):
@@ -107,7 +107,7 @@ def test_explanations_are_computed(run):
     assert "68,940 EUR > 17,246 EUR" in j  # 120*52 + 570*110: CAPEX alone exceeds the reported J
     perf = table[("Tesla Model 3", "peak_power_kw", "128")]["explanation"]
     needed = float(re.search(r"needs ([\d.]+) kW at the paper's point", perf).group(1))
-    assert needed > 128  # design.md's performance point: about 139 kW
+    assert needed > 128  # the assumed performance point: about 139 kW
     assert needed == pytest.approx(139, abs=1)
     for vehicle in NAMES.values():
         load = next(r for k, r in table.items() if k[0] == vehicle and k[1] == "payload_kg")

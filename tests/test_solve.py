@@ -1,4 +1,4 @@
-"""The optimisation (issue 3): every strategy against brute force, derivatives against finite
+"""The optimisation: every strategy against brute force, derivatives against finite
 differences, smooth against exact, penalty against constrained."""
 
 import json
@@ -14,7 +14,7 @@ from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
 
 from .conftest import ZOE
 
-REL = 5e-4  # issue 3: within 0.05 % of the best that grid finds
+REL = 5e-4  # within 0.05 % of the best that grid finds
 
 
 @pytest.fixture(scope="module")

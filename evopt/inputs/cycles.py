@@ -34,7 +34,7 @@ class Cycle:
 
     @property
     def distance_km(self) -> float:
-        # eq. 16, trapezoid rule (design.md section 1)
+        # eq. 16, trapezoid rule
         return float(np.trapezoid(self.speed_ms, self.time_s)) / 1000.0
 
     @property

@@ -27,6 +27,15 @@ class KeyedError(ValueError):
         self.key, self.problem = key, problem
         self.other = other  # (key, problem): the same error told from the other key's side
 
+    def __reduce__(self):
+        return type(self), (self.key, self.problem, self.other)
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and (other.key, other.problem, other.other) == (self.key, self.problem, self.other)
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.key, self.problem, self.other))
+
 
 
 def field_info(root: type[BaseModel], path: list[str]):

@@ -1,4 +1,4 @@
-"""Exact cycle results of many designs at once: :class:`BatchModel` (issue 5).
+"""Exact cycle results of many designs at once: :class:`BatchModel`.
 
 ``BatchModel(problem).metrics(X)`` returns, for an (n, 3) array of designs
 ``[E_bat_kWh, P_max_kW, m_load_kg]``, the same keys and values as

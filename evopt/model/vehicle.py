@@ -26,7 +26,7 @@ class Vehicle:
         return {
             "time_s": c.time_s,
             "speed_ms": c.speed_ms,
-            "accel_ms2": np.gradient(c.speed_ms, c.time_s),  # design.md: central differences
+            "accel_ms2": np.gradient(c.speed_ms, c.time_s),  # central differences (docs/model.md)
             "dt_s": np.gradient(c.time_s),
             "sin_theta": np.sin(np.arctan(c.grade)),
         }
@@ -49,7 +49,7 @@ class Vehicle:
         return p.friction_loss_w + p.copper_loss_w_per_nm2 * torque_nm**2 + p.iron_loss_w_s2_per_rad2 * omega_rad_s**2  # eq. 8
 
     def perf_power_w(self, mass_kg):
-        """Steady climb at the performance point (design.md section 1)."""
+        """Steady climb at the performance point."""
         s, r = self.problem.spec, self.problem.spec.requirements
         theta = np.arctan(r.perf_grade)
         v = r.perf_speed_kmh / 3.6
