@@ -1,22 +1,42 @@
-"""evopt: battery capacity, motor power and payload sizing for battery-electric vehicles."""
+"""evopt: battery capacity, motor power and payload sizing for battery-electric vehicles.
 
-from importlib.metadata import PackageNotFoundError, version
+The public API is imported on first use (so ``evopt --help`` starts without the model)::
 
-from .errors import InputError
-from .inputs.cycles import Cycle, load_cycle_file, load_shipped, shipped_cycles
-from .inputs.solvers import SolverConfig, load_solver
-from .model.simulator import Simulation, Simulator, simulate
-from .problem import Problem, load_problem
-from .solve.result import Requirement, SizingResult, Stage
-from .solve.sizer import Sizer, solve
+    import evopt
+    problem = evopt.load_problem("renault_zoe")
+    result = evopt.solve(problem)
+"""
 
-try:
-    __version__ = version("evopt")
-except PackageNotFoundError:  # a source tree that was never installed
-    __version__ = "unknown"
+from importlib import import_module
 
-__all__ = [
-    "Cycle", "InputError", "Problem", "Requirement", "Simulation", "Simulator", "Sizer", "SizingResult",
-    "SolverConfig", "Stage", "load_cycle_file", "load_problem", "load_shipped", "load_solver",
-    "shipped_cycles", "simulate", "solve",
-]
+_API = {
+    "InputError": "errors",
+    "Cycle": "inputs.cycles", "load_cycle_file": "inputs.cycles", "load_shipped": "inputs.cycles",
+    "shipped_cycles": "inputs.cycles",
+    "SolverConfig": "inputs.solvers", "load_solver": "inputs.solvers",
+    "shipped_problems": "inputs.shipped",
+    "Simulation": "model.simulator", "Simulator": "model.simulator", "simulate": "model.simulator",
+    "Problem": "problem", "load_problem": "problem",
+    "Requirement": "solve.result", "SizingResult": "solve.result", "Stage": "solve.result",
+    "Sizer": "solve.sizer", "solve": "solve.sizer",
+}
+__all__ = sorted(_API) + ["__version__"]
+
+
+def __getattr__(name: str):
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            return version("evopt")
+        except PackageNotFoundError:  # a source tree that was never installed
+            return "unknown"
+    if name in _API:
+        value = getattr(import_module(f".{_API[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'evopt' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return __all__
