@@ -12,7 +12,7 @@ from importlib import import_module
 _API = {
     "InputError": "errors",
     "Cycle": "inputs.cycles", "load_cycle_file": "inputs.cycles", "load_shipped": "inputs.cycles",
-    "shipped_cycles": "inputs.cycles",
+    "shipped_cycles": "inputs.cycles", "load_cycle": "inputs.cycles",
     "SolverConfig": "inputs.solvers", "load_solver": "inputs.solvers",
     "shipped_problems": "inputs.shipped",
     "Simulation": "model.simulator", "Simulator": "model.simulator", "simulate": "model.simulator",

@@ -62,3 +62,35 @@ def test_bad_cycle_rejected(tmp_path, case):
     assert expected in str(err.value)
     assert str(f) in str(err.value)
     assert "\n" not in str(err.value)
+
+
+def test_speed_in_mps_equals_speed_in_kmh(tmp_path):
+    from evopt import load_cycle
+
+    (tmp_path / "kmh.csv").write_text("time_s,speed_kmh\n0,0\n1,36\n2,72\n3,0\n")
+    (tmp_path / "mps.csv").write_text("time_s,speed_mps\n0,0\n1,10\n2,20\n3,0\n")
+    a, b = load_cycle(tmp_path / "kmh.csv"), load_cycle(tmp_path / "mps.csv")
+    assert b.speed_ms.tolist() == [0.0, 10.0, 20.0, 0.0]
+    assert a.speed_ms == pytest.approx(b.speed_ms, rel=1e-15)
+    assert b.distance_km == pytest.approx(0.03, rel=1e-12)  # trapezoid: 5 + 15 + 10 m
+
+
+def test_elevation_gives_the_grade_of_each_interval(tmp_path):
+    from evopt import load_cycle
+
+    # intervals of 5, 10 and 10 m (trapezoid) rising 0.5, 1 and -1 m: slopes 0.1, 0.1, -0.1;
+    # each sample takes the slope of the interval that ends there, the first the first interval's
+    (tmp_path / "hill.csv").write_text("time_s,speed_mps,elevation_m\n0,0,100\n1,10,100.5\n2,10,101.5\n3,10,100.5\n")
+    c = load_cycle(tmp_path / "hill.csv")
+    assert c.grade.tolist() == pytest.approx([0.1, 0.1, 0.1, -0.1], rel=1e-12)
+
+
+def test_load_cycle_by_name_and_a_unit_it_does_not_read(tmp_path):
+    from evopt import InputError, load_cycle
+
+    assert load_cycle("udds").n_samples == 1370  # evopt/data/cycles/README.md
+    with pytest.raises(InputError, match="did you mean 'udds'"):
+        load_cycle("udd")
+    (tmp_path / "mph.csv").write_text("time_s,speed_mph\n0,0\n1,10\n")
+    with pytest.raises(InputError, match=r"speed_mph: a speed in a unit evopt does not read: give speed_kmh \(km/h\) or speed_mps"):
+        load_cycle(tmp_path / "mph.csv")

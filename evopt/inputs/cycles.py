@@ -82,17 +82,68 @@ def load_cycle_file(path: str | Path) -> Cycle:
     return parse_cycle_csv(text, source_name=str(path), name=path.stem)
 
 
-COLUMNS = ("time_s", "speed_kmh", "grade")
-_EXPECTED = "expected the header time_s,speed_kmh[,grade]"
+COLUMNS = ("time_s", "speed_kmh", "speed_mps", "grade", "elevation_m")
+SPEEDS = {"speed_kmh": KMH_TO_MS, "speed_mps": 1.0}  # accepted speed columns -> factor to m/s
+_SPEED_UNITS = {"speed_kmh": "km/h", "speed_mps": "m/s"}
+_EXPECTED = "expected the header time_s,speed_kmh (or speed_mps)[,grade or elevation_m]"
+
+
+def load_cycle(cycle: str | Path) -> Cycle:
+    """A drive cycle: a shipped name (``evopt cycles`` lists them) or a CSV file's path."""
+    text = str(cycle)
+    if text in shipped_cycles():
+        return load_shipped(text)
+    path = Path(cycle)
+    if not path.exists() and path.suffix == "" and "/" not in text:
+        load_shipped(text)  # raises: unknown shipped cycle, with the nearest name
+    return load_cycle_file(path)
+
+
+def _header(columns: list[str], header: str, where: str) -> None:
+    """Check a cycle CSV's header: one time column, one speed column with a known unit."""
+    unknown = [c for c in columns if c not in COLUMNS]
+    if "time_s" not in columns:
+        near = get_close_matches("time_s", unknown, n=1, cutoff=0.5)
+        if near:
+            raise InputError(where, "time_s", f"missing column: the header has '{near[0]}' (did you mean 'time_s'?)")
+        raise InputError(where, "time_s", f"missing column: the header is '{header.strip()}'; {_EXPECTED}")
+    speeds = [c for c in columns if c in SPEEDS]
+    other_speed = [c for c in unknown if c.lower().startswith(("speed", "velocity", "v_"))]
+    if not speeds:
+        if other_speed:
+            raise InputError(where, other_speed[0], "a speed in a unit evopt does not read: give speed_kmh (km/h) or"
+                                                    " speed_mps (m/s)")
+        raise InputError(where, "speed_kmh", f"missing column: the header is '{header.strip()}'; {_EXPECTED}")
+    if len(speeds) > 1:
+        raise InputError(where, speeds[1], "give one speed column: speed_kmh or speed_mps, not both")
+    if "grade" in columns and "elevation_m" in columns:
+        raise InputError(where, "elevation_m", "give grade or elevation_m, not both")
+    if unknown:
+        near = get_close_matches(unknown[0], COLUMNS, n=1)
+        hint = f"did you mean '{near[0]}'? " if near else ""
+        raise InputError(where, unknown[0], f"unknown column ({hint}allowed: {', '.join(COLUMNS)})")
+    duplicated = [c for c in COLUMNS if columns.count(c) > 1]
+    if duplicated:
+        raise InputError(where, duplicated[0], "column given twice")
+
+
+def _grade_from_elevation(time_s, speed_ms, elevation_m) -> np.ndarray:
+    """Rise over run at each sample from the elevation: the slope of the interval that ends there
+    (the first interval's at the start); zero where the vehicle stands."""
+    run_m = np.diff(time_s) * (speed_ms[1:] + speed_ms[:-1]) / 2
+    rise_m = np.diff(elevation_m)
+    slope = np.divide(rise_m, run_m, out=np.zeros_like(run_m), where=run_m > 1e-9)
+    return np.concatenate([slope[:1], slope])
 
 
 def parse_cycle_csv(text: str, source_name: str, name: str) -> Cycle:
-    """Parse ``time_s,speed_kmh[,grade]`` rows after optional ``#`` comment lines.
+    """Parse ``time_s,speed_kmh`` (or ``speed_mps``) rows, optionally with ``grade`` (rise over
+    run) or ``elevation_m``, after optional ``#`` comment lines.
 
-    Checked: the header (a misspelt column gets a did-you-mean), every cell a finite number,
-    at least 2 samples, time strictly increasing, speed non-negative and not all zero (the
-    consumption per km needs a distance), grade (rise over run) within [-1, 1].
-    Errors name the file and line: ``file.csv:LINE: column: what is wrong``.
+    Checked: the header (a misspelt column gets a did-you-mean; a speed in another unit says
+    which are read), every cell a finite number, at least 2 samples, time strictly increasing,
+    speed non-negative and not all zero (the consumption per km needs a distance), grade
+    within [-1, 1]. Errors name the file and line: ``file.csv:LINE: column: what is wrong``.
     """
     lines = text.removeprefix("\ufeff").splitlines()
     comments = [ln[1:].strip() for ln in lines if ln.startswith("#")]
@@ -103,67 +154,58 @@ def parse_cycle_csv(text: str, source_name: str, name: str) -> Cycle:
     columns = [c.strip() for c in next(csv.reader(io.StringIO(header)))]
     where = f"{source_name}:{header_line}"
     if len(columns) == 1:
-        for sep, name in ((";", "semicolons"), ("\t", "tabs"), (" ", "spaces")):
+        for sep, what in ((";", "semicolons"), ("\t", "tabs"), (" ", "spaces")):
             if sep in header.strip():
-                raise InputError(where, None, f"columns must be separated by commas, not {name}; {_EXPECTED}")
-    unknown = [c for c in columns if c not in COLUMNS]
-    for required in ("time_s", "speed_kmh"):
-        if required not in columns:
-            near = get_close_matches(required, unknown, n=1, cutoff=0.5)
-            if near:
-                raise InputError(where, required, f"missing column: the header has '{near[0]}' (did you mean '{required}'?)")
-            raise InputError(where, required, f"missing column: the header is '{header.strip()}'; {_EXPECTED}")
-    if unknown:
-        near = get_close_matches(unknown[0], COLUMNS, n=1)
-        hint = f"did you mean '{near[0]}'? " if near else ""
-        raise InputError(where, unknown[0], f"unknown column ({hint}allowed: {', '.join(COLUMNS)})")
-    duplicated = [c for c in COLUMNS if columns.count(c) > 1]
-    if duplicated:
-        raise InputError(where, duplicated[0], "column given twice")
-    idx = {c: columns.index(c) for c in columns}
-    rows: dict[str, list[float]] = {c: [] for c in columns}
-    for line_no, line in body[1:]:
-        cells = [c.strip() for c in line.split(",")]
-        if len(cells) != len(columns):
-            raise InputError(
-                f"{source_name}:{line_no}", None,
-                f"expected {len(columns)} values ({','.join(columns)}), found {len(cells)}: '{_short(line.strip())}'",
-            )
-        for col, i in idx.items():
-            if not cells[i]:
-                raise InputError(f"{source_name}:{line_no}", col, "missing value")
-            try:
-                value = float(cells[i])
-            except ValueError:
-                raise InputError(f"{source_name}:{line_no}", col, f"not a number: '{_short(cells[i])}'") from None
-            if not math.isfinite(value):
-                raise InputError(f"{source_name}:{line_no}", col, f"must be finite, got '{cells[i]}'")
-            rows[col].append(value)
+                raise InputError(where, None, f"columns must be separated by commas, not {what}; {_EXPECTED}")
+    _header(columns, header, where)
+    rows = _read_rows(body[1:], columns, source_name)
     time_s = np.asarray(rows["time_s"])
-    speed_kmh = np.asarray(rows["speed_kmh"])
+    speed_col = next(c for c in columns if c in SPEEDS)
+    speed = np.asarray(rows[speed_col])
     if time_s.size < 2:
         raise InputError(source_name, None, f"a cycle needs at least 2 samples, found {time_s.size}")
     line_of = [line_no for line_no, _ in body[1:]]
     if np.any(np.diff(time_s) <= 0):
         k = int(np.argmax(np.diff(time_s) <= 0)) + 1
-        raise InputError(
-            f"{source_name}:{line_of[k]}", "time_s",
-            f"time must strictly increase: {time_s[k]:g} s follows {time_s[k - 1]:g} s",
-        )
-    if np.any(speed_kmh < 0):
-        k = int(np.argmax(speed_kmh < 0))
-        raise InputError(f"{source_name}:{line_of[k]}", "speed_kmh", f"negative speed {speed_kmh[k]:g} km/h")
-    if not np.any(speed_kmh > 0):
-        raise InputError(source_name, "speed_kmh", "every speed is zero: the cycle covers no distance")
-    grade = np.asarray(rows["grade"]) if "grade" in rows else np.zeros_like(time_s)
+        raise InputError(f"{source_name}:{line_of[k]}", "time_s",
+                         f"time must strictly increase: {time_s[k]:g} s follows {time_s[k - 1]:g} s")
+    if np.any(speed < 0):
+        k = int(np.argmax(speed < 0))
+        raise InputError(f"{source_name}:{line_of[k]}", speed_col, f"negative speed {speed[k]:g} {_SPEED_UNITS[speed_col]}")
+    if not np.any(speed > 0):
+        raise InputError(source_name, speed_col, "every speed is zero: the cycle covers no distance")
+    speed_ms = speed * SPEEDS[speed_col]
+    if "elevation_m" in rows:
+        grade = _grade_from_elevation(time_s, speed_ms, np.asarray(rows["elevation_m"]))
+    else:
+        grade = np.asarray(rows["grade"]) if "grade" in rows else np.zeros_like(time_s)
     if np.any(np.abs(grade) > 1):
         k = int(np.argmax(np.abs(grade) > 1))
-        raise InputError(
-            f"{source_name}:{line_of[k]}", "grade",
-            f"must be within [-1, 1] (rise over run: 0.05 for 5 %), got {grade[k]:g}",
-        )
+        column = "elevation_m" if "elevation_m" in rows else "grade"
+        raise InputError(f"{source_name}:{line_of[k]}", column,
+                         f"the grade must be within [-1, 1] (rise over run: 0.05 for 5 %), got {grade[k]:g}")
     source = comments[0] if comments else source_name
-    return Cycle(name, time_s, speed_kmh * KMH_TO_MS, grade, source)
+    return Cycle(name, time_s, speed_ms, grade, source)
+
+
+def _read_rows(body: list[tuple[int, str]], columns: list[str], source_name: str) -> dict[str, list[float]]:
+    rows: dict[str, list[float]] = {c: [] for c in columns}
+    for line_no, line in body:
+        cells = [c.strip() for c in line.split(",")]
+        if len(cells) != len(columns):
+            raise InputError(f"{source_name}:{line_no}", None,
+                             f"expected {len(columns)} values ({','.join(columns)}), found {len(cells)}: '{_short(line.strip())}'")
+        for col, cell in zip(columns, cells):
+            if not cell:
+                raise InputError(f"{source_name}:{line_no}", col, "missing value")
+            try:
+                value = float(cell)
+            except ValueError:
+                raise InputError(f"{source_name}:{line_no}", col, f"not a number: '{_short(cell)}'") from None
+            if not math.isfinite(value):
+                raise InputError(f"{source_name}:{line_no}", col, f"must be finite, got '{cell}'")
+            rows[col].append(value)
+    return rows
 
 
 def _short(text: str, limit: int = 40) -> str:
