@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .inputs.case import Case
+from .inputs.schema import VARIABLE_NAMES
 from .model.evaluator import Evaluator
 
 
@@ -30,6 +31,19 @@ class Problem(Case):
     def evaluator(self) -> Evaluator:
         """The exact batch evaluator of this problem, built once (about 0.08 s) and shared."""
         return Evaluator(self)
+
+    def __repr__(self) -> str:
+        variables = ", ".join(f"{n} in [{lo:g}, {hi:g}]" for n, (lo, hi) in zip(self.decision_names, self.bounds))
+        fixed = ", ".join(f"{n} = {self.span(n)[0]:g}" for n in VARIABLE_NAMES if n not in self.decision_names)
+        cycles = " + ".join(self.cycle_names)
+        return (f"Problem({self.spec.name!r}, {self.source})\n  cycle: {cycles}; decision: {variables or 'none'}"
+                + (f"; fixed: {fixed}" if fixed else ""))
+
+    def _repr_html_(self) -> str:
+        rows = "".join(f"<tr><td>{n}</td><td>{lo:g}</td><td>{hi:g}</td></tr>" for n, (lo, hi) in
+                       ((n, self.span(n)) for n in VARIABLE_NAMES))
+        return (f"<p><b>{self.spec.name}</b> ({self.source}), cycle {' + '.join(self.cycle_names)}</p>"
+                f"<table><tr><th>variable</th><th>lower</th><th>upper</th></tr>{rows}</table>")
 
     def __getstate__(self):
         state = self.__dict__.copy()

@@ -73,7 +73,7 @@ def test_clipped_designs_go_per_step(zoe, zoe_sim, zoe_batch):
 
 
 def test_outside_the_precomputed_mass_range(zoe, zoe_sim, zoe_batch):
-    X = np.array([[150.0, 300.0, 2500.0], [20.0, 300.0, 0.0], [400.0, 450.0, 100.0], [10.0, 150.0, -300.0]])
+    X = np.array([[150.0, 300.0, 2500.0], [20.0, 300.0, 0.0], [400.0, 450.0, 100.0], [5.0, 150.0, 0.0]])
     m = zoe_batch.vehicle.mass_kg(X[:, 0], X[:, 2])
     lo, hi = zoe_batch.mass_range_kg
     assert np.all((m < lo) | (m > hi))

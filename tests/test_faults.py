@@ -5,6 +5,8 @@ import json
 import numpy as np
 import pytest
 
+from evopt import InputError
+
 from evopt.cli import main
 from evopt.inputs.solvers import DirectOptions, IpoptOptions, SolverConfig
 from evopt.solve.sizer import Sizer
@@ -51,8 +53,14 @@ def test_nan_during_evaluation(zoe, monkeypatch):
     assert not r.success and r.status == "numerical_error" and r.solver_status == "no_finite_objective"
 
 
-def test_nan_parameter_in_ipopt(zoe):
-    r = Sizer(zoe, "ipopt").solve("penalty", electricity_eur_per_kwh=float("nan"))
+def test_nan_parameter_is_an_input_error(zoe):
+    with pytest.raises(InputError, match="electricity_eur_per_kwh: must be a finite number, got nan"):
+        Sizer(zoe, "ipopt").solve("penalty", electricity_eur_per_kwh=float("nan"))
+
+
+def test_overflow_in_ipopt_is_a_numerical_error(zoe):
+    # 1e308 EUR/kWh makes OPEX infinite: IPOPT stops with Invalid_Number_Detected
+    r = Sizer(zoe, "ipopt").solve("penalty", electricity_eur_per_kwh=1e308)
     assert not r.success
     assert r.status == "numerical_error" and r.solver_status == "Invalid_Number_Detected"
 

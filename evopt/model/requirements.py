@@ -7,11 +7,16 @@ CasADi symbols (so an NLP is built once and re-solved for other prices and limit
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from difflib import get_close_matches
 
 import numpy as np
 
+from ..errors import InputError
 from ..inputs.case import Case
+from ..inputs.overrides import apply_overrides
 from ..inputs.schema import VARIABLE_NAMES
 
 
@@ -47,8 +52,9 @@ PARAM_NAMES = (
 )
 
 
-def param_values(problem: Case, **changes: float) -> dict[str, float]:
-    """The parameter values a problem file gives, with ``changes`` applied."""
+def param_values(problem: Case, changes: Mapping[str, float] | None = None, **aliases: float) -> dict[str, float]:
+    """The parameter values a problem file gives, with ``changes`` (dotted problem keys or short
+    names, :func:`parameter_changes`) and ``aliases`` (short names as keywords) applied."""
     s = problem.spec
     values: dict[str, float] = {}
     for name in VARIABLE_NAMES:
@@ -57,11 +63,40 @@ def param_values(problem: Case, **changes: float) -> dict[str, float]:
     for section in (s.costs, s.requirements, s.penalties):
         values.update({k: float(v) for k, v in section.model_dump().items() if k in PARAM_NAMES})
     values.update(delta_power_kw=0.0, delta_perf_kw=0.0, delta_c_rate_kw=0.0)
-    unknown = set(changes) - set(PARAM_NAMES)
-    if unknown:
-        raise KeyError(f"unknown parameters {sorted(unknown)}")
-    values.update({k: float(v) for k, v in changes.items()})
+    values.update(parameter_changes({**(changes or {}), **aliases}))
     return values
+
+
+# short names accepted beside the dotted problem keys: each parameter's own name, and the
+# requirement tightenings (delta_*: the parameters whose multipliers are the shadow prices)
+def parameter_changes(changes: Mapping[str, float] | None, source: str = "changes") -> dict[str, float]:
+    """``{dotted problem key or short name: value}`` -> ``{NLP parameter: value}``.
+
+    A dotted key (``requirements.range_min_km``, ``costs.battery_eur_per_kwh``,
+    ``variables.payload_kg``) names a key of the problem file; a short name (``range_min_km``,
+    ``delta_perf_kw``) a parameter itself. Unknown names, keys that change the model (they need
+    a rebuilt problem: ``Problem.with_overrides``) and values that are not finite numbers raise
+    InputError naming the key (and the nearest valid one)."""
+    out: dict[str, float] = {}
+    for key, value in (changes or {}).items():
+        if not isinstance(key, str):
+            raise InputError(source, repr(key), "keys are strings such as 'requirements.range_min_km'")
+        if "." in key:
+            apply_overrides({}, {key: 0.0}, source)  # an unknown key: InputError with the nearest name
+            name = nlp_parameter(key)
+            if name is None:
+                raise InputError(source, key, "changes the model, not a parameter of the built NLP: load the problem"
+                                              " with it (load_problem(..., overrides) or Problem.with_overrides)")
+        elif key in PARAM_NAMES:
+            name = key
+        else:
+            near = get_close_matches(key, PARAM_NAMES, n=1)
+            hint = f" (did you mean '{near[0]}'?)" if near else " (use a dotted problem key, e.g. 'requirements.range_min_km')"
+            raise InputError(source, key, f"unknown parameter{hint}")
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
+            raise InputError(source, key, f"must be a finite number, got {value!r}")
+        out[name] = float(value)
+    return out
 
 
 def violations(problem: Case, x: dict, metrics: dict, prm: dict) -> dict:

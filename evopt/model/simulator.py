@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
+from ..frames import pandas
 from ..inputs.case import Case
 from .cycle import TRACE_KEYS, expressions
 from .mix import metric_keys, mix_expressions
@@ -14,9 +17,14 @@ from .ops import Exact
 from .vehicle import Vehicle
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Simulation:
     """One design driven over the cycle: numpy traces and the cycle results.
+
+    ``design``: the three variables [kWh, kW, kg]; ``traces``: one array per step and quantity,
+    units in the names (``time_s``, ``speed_ms``, ``p_batt_w``, ``soc`` [-], ...); ``metrics``:
+    the cycle results (``spec_wh_per_km``, ``range_km``, ``peak_power_kw``, ...).
+    ``to_frame()``: the traces as a DataFrame, one row per time step.
 
     For a mix: ``parts`` holds each cycle's own Simulation; ``traces`` are theirs back to back
     (time and distance continue, the SoC restarts at each cycle; ``cycle_index`` tells the
@@ -27,6 +35,20 @@ class Simulation:
     traces: dict[str, np.ndarray]
     metrics: dict[str, float]
     parts: tuple["Simulation", ...] = ()
+
+    def to_frame(self):
+        """The traces as a ``pandas.DataFrame``: one row per time step, units in the column names."""
+        return pandas().DataFrame({k: np.asarray(v) for k, v in self.traces.items()})
+
+    def __repr__(self) -> str:
+        m = self.metrics
+        design = ", ".join(f"{k} = {v:.4g}" for k, v in self.design.items())
+        return (f"Simulation({design})\n  {m['spec_wh_per_km']:.2f} Wh/km, range {m['range_km']:.1f} km, peak demand"
+                f" {m['peak_power_kw']:.2f} kW, end SoC {m['soc_end']:.3f}, {self.traces['time_s'].size} steps")
+
+    def _repr_html_(self) -> str:
+        rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in {**self.design, **self.metrics}.items())
+        return f"<table><tr><th>quantity</th><th>value</th></tr>{rows}</table>"
 
 
 class Simulator:
@@ -50,10 +72,12 @@ class Simulator:
         self._metrics = ca.Function("metrics", [x], [ca.vec(me[k]) for k in self.metric_keys], ["x"], names)
 
     def metrics(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> dict[str, float]:
+        check_design(e_bat_kwh, p_max_kw, m_load_kg)
         out = self._metrics.call([ca.DM([e_bat_kwh, p_max_kw, m_load_kg])])
         return {k: float(v) for k, v in zip(self.metric_keys, out)}
 
     def simulate(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> Simulation:
+        check_design(e_bat_kwh, p_max_kw, m_load_kg)
         x = [e_bat_kwh, p_max_kw, m_load_kg]
         design = dict(zip(("battery_capacity_kwh", "peak_power_kw", "payload_kg"), map(float, x)))
         if self.parts:
@@ -67,6 +91,16 @@ class Simulator:
         out = self._traces(x=x)
         traces = {k: np.asarray(out[k]).ravel() for k in TRACE_KEYS}
         return Simulation(design, traces, self.metrics(*x))
+
+
+def check_design(e_bat_kwh, p_max_kw, m_load_kg) -> None:
+    """A design's values: finite numbers, battery and motor positive, payload non-negative."""
+    for name, value, least in (("e_bat_kwh", e_bat_kwh, 0.0), ("p_max_kw", p_max_kw, 0.0), ("m_load_kg", m_load_kg, None)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise InputError("design", name, f"must be a number, got {value!r}")
+        if not math.isfinite(value) or (value <= least if least is not None else value < 0):
+            what = "positive" if least is not None else "non-negative"
+            raise InputError("design", name, f"must be {what} and finite, got {value!r}")
 
 
 def simulate(problem: Case, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> Simulation:

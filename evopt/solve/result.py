@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from ..frames import pandas
+
 # evopt's statuses and what they mean
 STATUSES = {
     "optimal": "a verified (local) optimum: IPOPT converged, DIRECT ended by its own tolerance, grid polished",
@@ -70,8 +72,26 @@ class Stage:
     wall_s: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class SizingResult:
+    """The optimum of one problem in one formulation, evaluated on the exact model.
+
+    Attributes (units in the names; a ``dict`` is keyed by name):
+
+    - ``x``: the design: ``battery_capacity_kwh`` [kWh], ``peak_power_kw`` [kW], ``payload_kg`` [kg]
+    - ``objective_eur``: J at x [EUR], the exact, unsmoothed eq. 23, penalties included
+    - ``capex_eur``, ``opex_eur``, ``penalty_eur`` [EUR]: its parts; ``cost_eur`` = CAPEX + OPEX
+    - ``penalties``: each requirement's penalty [EUR]
+    - ``metrics``: the cycle results at x (``range_km``, ``spec_wh_per_km``, ``peak_power_kw``, ...)
+    - ``constraints``: each requirement as a :class:`Requirement` (value, limit, unit, margin,
+      active, multiplier [EUR per unit of the requirement])
+    - ``formulation``, ``solver``: what solved it
+    - ``success``, ``status`` (evopt's, :data:`STATUSES`), ``solver_status`` (the solver's own), ``message``
+    - ``stages``: each solver stage as a :class:`Stage`; ``evaluations``, ``iterations``, ``wall_s`` [s]
+
+    ``to_dict(flat=True)`` is one row of dotted keys and ``to_frame()`` a one-row DataFrame.
+    """
+
     x: dict[str, float]
     objective_eur: float  # J of the exact, unsmoothed model at x (eq. 23, penalties included)
     capex_eur: float
@@ -113,6 +133,32 @@ class SizingResult:
                    solver_status=self.solver_status, message=" ".join(self.message.split()),
                    evaluations=self.evaluations, iterations=self.iterations)
         return row
+
+
+    def to_frame(self):
+        """A one-row ``pandas.DataFrame`` of :meth:`to_dict` ``(flat=True)`` (needs pandas)."""
+        return pandas().DataFrame([self.to_dict(flat=True)])
+
+    def __repr__(self) -> str:
+        head = f"SizingResult({self.formulation}, {self.solver}: {self.status}{'' if self.success else ', FAILED'})"
+        design = ", ".join(f"{k} = {v:.4g}" for k, v in self.x.items())
+        cost = (f"J = {self.objective_eur:,.2f} EUR (CAPEX {self.capex_eur:,.2f}, OPEX {self.opex_eur:,.2f},"
+                f" penalties {self.penalty_eur:,.2f})")
+        binding = [f"{n} ({'' if c.multiplier is None else f'{c.multiplier:,.4g} EUR per '}{c.unit})"
+                   for n, c in self.constraints.items() if c.active]
+        lines = [head, f"  x: {design}", f"  {cost}", f"  binding: {', '.join(binding) or 'none'}"]
+        return "\n".join(lines + ([f"  {self.message}"] if self.message else []))
+
+    def _repr_html_(self) -> str:
+        rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in self.x.items())
+        req = "".join(f"<tr><td>{n}</td><td>{c.value:.6g}</td><td>{c.limit:.6g}</td><td>{c.unit}</td>"
+                      f"<td>{'yes' if c.active else ''}</td><td>{'' if c.multiplier is None else f'{c.multiplier:.6g}'}</td></tr>"
+                      for n, c in self.constraints.items())
+        return (f"<p><b>{self.formulation}</b> optimum, {self.solver}: <b>{self.status}</b>; J = {self.objective_eur:,.2f} EUR"
+                f" (CAPEX {self.capex_eur:,.2f}, OPEX {self.opex_eur:,.2f}, penalties {self.penalty_eur:,.2f})</p>"
+                f"<table><tr><th>variable</th><th>optimum</th></tr>{rows}</table>"
+                "<table><tr><th>requirement</th><th>value</th><th>limit</th><th>unit</th><th>active</th>"
+                f"<th>EUR per unit</th></tr>{req}</table>")
 
 
 def result_row(r: SizingResult, **extra) -> dict:

@@ -10,16 +10,18 @@ from __future__ import annotations
 
 import copy
 import time
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
+from ..errors import InputError
 from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.solvers import SolverConfig, load_solver
-from ..model.requirements import REQUIREMENTS, TABLE, param_values, requirement_values
+from ..model.requirements import REQUIREMENTS, TABLE, nlp_parameter, param_values, requirement_values
 from ..problem import Problem
 from .formulations import FORMULATIONS
 from .nlp import NLP
-from .result import Requirement, SizingResult
+from .result import Requirement, SizingResult, Stage
 from .stages import STRATEGY_STAGES, StageRun
 
 FEASIBILITY_TOL = 1e-6  # relative, on each requirement
@@ -67,18 +69,39 @@ class Sizer:
             return ev["capex_eur"] + ev["opex_eur"] + self.config.direct.violation_eur * excess
         return ev["objective_eur"]
 
-    def solve(self, formulation: str = "penalty", x0=None, **param_changes: float) -> SizingResult:
-        """Solve in ``formulation``; ``param_changes`` override problem values (requirements.PARAM_NAMES)."""
+    def solve(self, formulation: str = "constrained", x0=None, changes: Mapping[str, float] | None = None,
+              callback: Callable[[Stage], None] | None = None, **aliases: float) -> SizingResult:
+        """Solve in ``formulation`` (``constrained``, ``penalty`` or ``slack``).
+
+        ``changes``: new values of NLP parameters, by dotted problem key
+        (``{"requirements.range_min_km": 350, "costs.battery_eur_per_kwh": 100}``); ``aliases``:
+        the same by short name as keywords (``range_min_km=350``). ``x0``: a start for IPOPT, one
+        value per decision variable (``problem.decision_names``). ``callback(stage)`` is called
+        after each solver stage."""
         if formulation not in FORMULATIONS:
-            raise ValueError(f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
+            raise InputError("formulation", None, f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
         t0 = time.perf_counter()
-        prm = param_values(self.problem, **param_changes)
+        prm = param_values(self.problem, changes, **aliases)
         runs: list[StageRun] = []
-        start = None if x0 is None else np.asarray(x0, dtype=float)
+        start = None if x0 is None else self._start(x0)
         for stage in STRATEGY_STAGES[self.config.strategy]:
             runs.append(stage(self, formulation, prm, start))
             start = np.array([runs[-1].stage.x[n] for n in self.problem.decision_names])
+            if callback is not None:
+                callback(runs[-1].stage)
         return self._result(formulation, prm, runs, time.perf_counter() - t0)
+
+    def _start(self, x0) -> np.ndarray:
+        names = self.problem.decision_names
+        try:
+            start = np.asarray(x0, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InputError("x0", None, f"must be numbers, one per decision variable ({', '.join(names)})") from None
+        if start.size != len(names):
+            raise InputError("x0", None, f"needs {len(names)} values ({', '.join(names)}), got {start.size}")
+        if not np.all(np.isfinite(start)):
+            raise InputError("x0", None, f"must be finite, got {start.tolist()}")
+        return start
 
     def _result(self, formulation: str, prm: dict, runs: list[StageRun], wall_s: float) -> SizingResult:
         stages = tuple(r.stage for r in runs)
@@ -119,7 +142,15 @@ class Sizer:
         )
 
 
-def solve(problem: Problem, solver: str | SolverConfig | None = None, formulation: str = "penalty",
-          x0=None, **param_changes: float) -> SizingResult:
-    """Size ``problem``: the one-call form of :class:`Sizer`."""
-    return Sizer(problem, solver).solve(formulation, x0=x0, **param_changes)
+def solve(problem: Problem, solver: str | SolverConfig | None = None, formulation: str = "constrained",
+          x0=None, changes: Mapping[str, float] | None = None, callback: Callable[[Stage], None] | None = None,
+          **aliases: float) -> SizingResult:
+    """Size ``problem``: the one-call form of :class:`Sizer`.
+
+    ``changes`` may also hold keys that change the model (``vehicle.curb_mass_kg``): the problem
+    is then rebuilt with them first (a :class:`Sizer` re-solves parameters only)."""
+    model_keys = {k: v for k, v in (changes or {}).items() if isinstance(k, str) and "." in k and nlp_parameter(k) is None}
+    if model_keys:
+        problem = problem.with_overrides(model_keys)
+    params = {k: v for k, v in (changes or {}).items() if k not in model_keys}
+    return Sizer(problem, solver).solve(formulation, x0=x0, changes=params, callback=callback, **aliases)
