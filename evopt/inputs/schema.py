@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from difflib import get_close_matches
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic_core import PydanticUndefined
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -44,7 +44,12 @@ class Vehicle(_Section):
     drag_coefficient: Positive = doc("-", "aerodynamic drag coefficient c_d (eq. 2)")
     rolling_resistance: Positive = doc("-", "rolling-resistance coefficient c_r (eq. 1)")
     wheel_radius_m: Positive = doc("m", "dynamic wheel radius r: torque = force x r, wheel speed = v / r (eq. 7)")
-    air_density_kg_m3: Positive = doc("kg/m³", "air density rho (eq. 2)")
+    air_density_kg_m3: Positive = doc("kg/m³", "air density rho (eq. 2); FASTSim 3.1.0's drag uses a hard-wired 1.1728477")
+    gravity_m_s2: Positive = doc("m/s²", "gravitational acceleration g (eqs. 1, 3; the paper's 9.81, FASTSim's 9.80)", 9.81)
+    wheel_inertia_kg_m2: NonNegative = doc(
+        "kg m²", "rotational inertia of all wheels together: adds I / r² to the accelerated mass (eq. 4), not to the weight", 0.0)
+    motor_power_kw: Positive | None = doc(
+        "kW", "peak motor power of the production vehicle: the design `evopt simulate` drives when none is given", None)
 
     @model_validator(mode="after")
     def _pack_lighter_than_car(self):
@@ -70,6 +75,64 @@ class Battery(_Section):
     nominal_voltage_v: Positive = doc("V", "nominal pack voltage: current = power / voltage (eqs. 11-13)")
     usable_fraction: Fraction = doc("-", "usable share of the nominal capacity (eq. 13 and the range, eq. 18)")
     soc_initial: Unit = doc("-", "state of charge at the start of the cycle (eq. 12)")
+    efficiency: Fraction = doc(
+        "-", "one-way pack efficiency (FASTSim's res.eff_interp): chemical = terminal / efficiency while"
+        " discharging, terminal x efficiency while charging; SoC and range count chemical energy", 1.0)
+    internal_resistance_ohm: NonNegative = doc(
+        "ohm", "internal resistance R of the production pack (scales as battery_capacity_kwh / E_bat, cells in"
+        " parallel): terminal P = V_oc I - R I², chemical = V_oc I", 0.0)
+    open_circuit_voltage_v: Positive | None = doc("V", "open-circuit voltage V_oc with internal_resistance_ohm (default: nominal_voltage_v)", None)
+
+    @property
+    def has_losses(self) -> bool:
+        return self.efficiency < 1 or self.internal_resistance_ohm > 0
+
+
+class Transmission(_Section):
+    """A single-speed gear between motor and wheels (optional; the defaults are the paper's direct drive)."""
+
+    gear_ratio: Positive = doc("-", "motor speed / wheel speed: motor torque = wheel torque / (ratio x efficiency^±1)", 1.0)
+    efficiency: Fraction = doc(
+        "-", "constant gear efficiency, both directions (FASTSim's transmission.eff_interp): shaft power ="
+        " wheel power / efficiency driving, x efficiency braking", 1.0)
+    motor_inertia_kg_m2: NonNegative = doc("kg m²", "rotor inertia: adds I ratio² / r² to the accelerated mass", 0.0)
+
+    @property
+    def active(self) -> bool:
+        return self.gear_ratio != 1 or self.efficiency != 1 or self.motor_inertia_kg_m2 != 0
+
+
+class MotorMap(_Section):
+    """Motor + inverter efficiency over the fraction of peak power (FASTSim's em.eff_interp_achieved).
+
+    The table scales with P_max: at output P the efficiency is the table's at P / P_max. It
+    replaces nothing else: the eq. 8 losses and inverter_efficiency still apply (set them to 0
+    and 1 for a map that holds all motor and inverter losses, as the FASTSim importer does).
+    """
+
+    fraction: tuple[Unit, ...] = doc("-", "output power / P_max at the table points: from 0, increasing")
+    efficiency: tuple[Fraction, ...] = doc("-", "motor + inverter efficiency at those points (mechanical / electrical)")
+    interpolation: Literal["linear", "left_nearest"] = doc(
+        "-", "linear between points (held beyond the last), or left_nearest: the value of the largest point <= the"
+        " fraction (FASTSim's LeftNearest)", "linear")
+    regen: Literal["zero_fraction", "same_fraction"] = doc(
+        "-", "efficiency while braking: the table's at fraction 0 (FASTSim 3.1.0, which looks up max(P / P_max, 0))"
+        " or at |P| / P_max", "zero_fraction")
+
+    @model_validator(mode="after")
+    def _table(self):
+        xs = self.fraction
+        if len(xs) < 2 or len(xs) != len(self.efficiency):
+            raise KeyedError("motor_map.efficiency", f"needs one value per fraction (at least 2), got {len(self.efficiency)} for {len(xs)}")
+        if xs[0] != 0 or any(b <= a for a, b in zip(xs, xs[1:])):
+            raise KeyedError("motor_map.fraction", f"must start at 0 and increase, got {list(xs)}")
+        return self
+
+
+class ModelOptions(_Section):
+    acceleration: Literal["central", "backward"] = doc(
+        "-", "central: a = numpy.gradient at the samples (the paper); backward: step i covers (t[i-1], t[i]] with"
+        " a = (v[i] - v[i-1]) / dt and speed (v[i-1] + v[i]) / 2 (FASTSim)", "central")
 
 
 class Regen(_Section):
@@ -231,6 +294,9 @@ class ProblemSpec(_Section):
     powertrain: Powertrain
     battery: Battery
     regen: Regen = Regen()
+    transmission: Transmission = Transmission()
+    motor_map: MotorMap | None = doc("-", "motor efficiency map (optional section; absent: the eq. 8 losses alone)", None)
+    model: ModelOptions = ModelOptions()
     cycle: CycleRef
     costs: Costs
     requirements: Requirements

@@ -24,6 +24,11 @@ How (the physics stays in :func:`evopt.model.expressions`):
 * Designs outside that mass range, designs where the clip acts, and (with regeneration) designs
   whose motor limits the braking power below the charge limit go through an exact vectorised
   per-step evaluation (the same equations, in numpy, in chunks of bounded memory).
+* Options that make a step's battery power non-piecewise-linear in its demand, or the demand
+  non-quadratic in the mass (a motor map, battery losses, a transmission efficiency below 1)
+  send every design per step: the wheel force, affine in the mass (read off CasADi like the
+  demand), runs through the model's own :func:`~evopt.model.cycle.drive_chain` on numpy arrays.
+  Inertia, backward differences and a loss-free gear keep the demand quadratic: the table stays.
 * Construction checks the numpy power chain against the CasADi traces and the whole evaluator
   against ``Simulator``-equivalent CasADi results at a handful of designs (including clipped
   ones). Should either check fail (the model in ``model.py`` was changed in a way this module
@@ -48,7 +53,7 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.case import Case
-from .cycle import METRIC_KEYS, cycle_metrics, expressions, power_chain
+from .cycle import METRIC_KEYS, cycle_metrics, drive_chain, expressions, power_chain
 from .envelope import upper_envelope
 from .mix import combine_cycles, metric_keys, mix_expressions
 from .ops import Exact, NumpyExact
@@ -113,12 +118,17 @@ class BatchModel:
         self._charge_w = 1000 * spec.regen.max_charge_power_kw
         self._distance_km = problem.cycle.distance_km
         self._dt = np.asarray(self.vehicle.steps["dt_s"], dtype=float)
+        self._v = np.asarray(self.vehicle.steps["speed_ms"], dtype=float)
+        self._model_path = spec.motor_map is not None or spec.battery.has_losses or spec.transmission.efficiency != 1
         self.mass_range_kg = self._mass_range(mass_range_kg)
         self._build_casadi()
         self.method = method
         if method == "auto":
             self._fit_demand()
-            self._build_table()
+            if self._model_path:  # (module docstring) every design per step
+                self._fast_ok, self._bp = False, np.empty(0)
+            else:
+                self._build_table()
             failure = self._self_check()
             if failure:
                 warnings.warn(
@@ -230,9 +240,9 @@ class BatchModel:
         e, p, load = ca.SX.sym("e"), ca.SX.sym("p"), ca.SX.sym("m_load")
         ex = expressions(self.vehicle, e, p, load, Exact)
         tr, me = ex["traces"], ex["metrics"]
-        d = tr["demand_w"]
+        d, f = tr["demand_w"], tr["f_trac_n"]
         dd = ca.jacobian(d, load)  # d mass / d m_load = 1: derivatives with respect to the mass
-        self._coef_fn = ca.Function("demand_coefficients", [e, p, load], [d, dd, ca.jacobian(dd, load)])
+        self._coef_fn = ca.Function("demand_coefficients", [e, p, load], [d, dd, ca.jacobian(dd, load), f, ca.jacobian(f, load)])
         self._trace_fn = ca.Function("chain", [e, p, load], [d, tr["p_out_w"], tr["p_batt_w"]])
         x = ca.vertcat(e, p, load)
         self._metrics_fn = ca.Function("metrics", [x], [ca.vertcat(*[me[k] for k in METRIC_KEYS])])
@@ -243,8 +253,9 @@ class BatchModel:
         e0 = self.problem.spec.vehicle.battery_capacity_kwh
         load0 = 0.5 * (lo + hi) - self.vehicle.mass_kg(e0, 0.0)
         self._m_ref = float(self.vehicle.mass_kg(e0, load0))  # the mass CasADi sees at (e0, load0)
-        d, dd, ddd = (np.asarray(v, dtype=float).ravel() for v in self._coef_fn(e0, 1.0, load0))
+        d, dd, ddd, f, df = (np.asarray(v, dtype=float).ravel() for v in self._coef_fn(e0, 1.0, load0))
         self._A, self._B, self._C = 0.5 * ddd, dd, d
+        self._Fa, self._Fb = df, f  # wheel force: Fa t + Fb (affine in the mass)
         self._t_lo, self._t_hi = lo - self._m_ref, hi - self._m_ref
 
     def _regimes(self):
@@ -366,11 +377,15 @@ class BatchModel:
         for e, p, load in X[:3]:
             d_ref, out_ref, batt_ref = (np.asarray(v).ravel() for v in self._trace_fn(e, p, load))
             t = self.vehicle.mass_kg(e, load) - self._m_ref
-            d = (self._A * t + self._B) * t + self._C
             scale = max(float(np.max(np.abs(d_ref))), 1.0)
+            if self._model_path:
+                drive = self._drive(np.array([e]), np.array([p]), np.array([t]))
+                d, p_out, p_batt = drive["demand_w"][0], drive["p_out_w"], drive["p_batt_w"]
+            else:
+                d = (self._A * t + self._B) * t + self._C
+                p_out, p_batt, _ = self._chain(d[None, :], np.array([[p]]))
             if np.max(np.abs(d - d_ref)) > 1e-12 * scale:
-                return "the model's demand is not quadratic in the vehicle mass"
-            p_out, p_batt, _ = self._chain(d[None, :], np.array([[p]]))
+                return "the model's demand is not quadratic in the vehicle mass (or its force not affine)"
             worst = max(np.max(np.abs(p_out[0] - out_ref)), np.max(np.abs(p_batt[0] - batt_ref)))
             if worst > 1e-12 * scale:
                 return "the model's power chain (eqs. 9-14) differs from the batch evaluator's"
@@ -424,14 +439,19 @@ class BatchModel:
         regen_wh = (self._ra[seg] * t + self._rb[seg]) * t + self._rc[seg] if self._regen else 0.0
         # the largest output min(d_k, P_max) is min(largest d_k, P_max)
         metrics = cycle_metrics(self.vehicle, e, m, energy, peak, np.minimum(peak, 1000 * p), regen_wh)
-        for k, v in metrics.items():
-            out[k][lo:hi] = v
+        for k in METRIC_KEYS:
+            out[k][lo:hi] = metrics[k]
         return ok
 
     def _chain(self, demand_w, p_max_kw):
         """Eqs. 9-14 step by step (the model's own :func:`power_chain`, on numpy arrays)."""
         chain = power_chain(self.problem.spec, NumpyExact, demand_w, p_max_kw)
         return chain["p_out_w"], chain["p_batt_w"], chain["p_regen_w"]
+
+    def _drive(self, e, p, t):
+        """The model's whole drive chain per step from the affine wheel force (the options' path)."""
+        f = self._Fa * t[:, None] + self._Fb
+        return drive_chain(self.vehicle, NumpyExact, f, self._v, e[:, None], p[:, None])
 
     def _per_step_rows(self, X, rows, out):
         """Exact evaluation of the given rows over every step, in memory-bounded chunks."""
@@ -441,14 +461,22 @@ class BatchModel:
             idx = rows[lo:lo + size]
             e, p, load = X[idx, 0], X[idx, 1], X[idx, 2]
             m = self.vehicle.mass_kg(e, load)
-            t = (m - self._m_ref)[:, None]
-            d = (self._A * t + self._B) * t + self._C
-            p_out, p_batt, p_regen = self._chain(d, p[:, None])
-            energy = (p_batt + self._aux_w) @ self._dt / 3600  # eq. 15
+            chem = None
+            if self._model_path:
+                drive = self._drive(e, p, m - self._m_ref)
+                d, p_out, p_regen = drive["demand_w"], drive["p_out_w"], drive["p_regen_w"]
+                energy = drive["p_term_w"] @ self._dt / 3600  # eq. 15, at the terminals
+                chem = drive["p_chem_w"] @ self._dt / 3600 if self.problem.spec.battery.has_losses else None
+            else:
+                t = (m - self._m_ref)[:, None]
+                d = (self._A * t + self._B) * t + self._C
+                p_out, p_batt, p_regen = self._chain(d, p[:, None])
+                energy = (p_batt + self._aux_w) @ self._dt / 3600  # eq. 15
             regen_wh = p_regen @ self._dt / 3600 if self._regen else 0.0
-            metrics = cycle_metrics(self.vehicle, e, m, energy, NumpyExact.max_all(d), NumpyExact.max_all(p_out), regen_wh)
-            for k, v in metrics.items():
-                out[k][idx] = v
+            metrics = cycle_metrics(self.vehicle, e, m, energy, NumpyExact.max_all(d), NumpyExact.max_all(p_out),
+                                    regen_wh, chem)
+            for k in METRIC_KEYS:
+                out[k][idx] = metrics[k]
 
     def _casadi_rows(self, X, rows, out, size: int = 256):
         size = max(1, min(size, rows.size))

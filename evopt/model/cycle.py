@@ -23,12 +23,12 @@ import casadi as ca
 import numpy as np
 
 from .ops import Exact
-from .vehicle import G_MS2, Vehicle
+from .vehicle import Vehicle
 
 TRACE_KEYS = (
     "time_s", "speed_ms", "accel_ms2", "f_roll_n", "f_aero_n", "f_grade_n", "f_inert_n",
     "f_trac_n", "p_mech_w", "torque_nm", "omega_rad_s", "p_loss_w", "demand_w", "p_out_w",
-    "p_dc_w", "p_batt_w", "current_a", "soc", "distance_km", "p_regen_w",
+    "p_dc_w", "p_batt_w", "current_a", "soc", "distance_km", "p_regen_w", "p_shaft_w", "p_term_w", "p_chem_w",
 )
 METRIC_KEYS = (
     "distance_km", "energy_wh", "spec_wh_per_km", "range_km", "peak_power_kw", "peak_out_kw",
@@ -41,41 +41,66 @@ def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> 
     spec = vehicle.problem.spec
     st = vehicle.steps
     v = ca.DM(st["speed_ms"])
-    a = ca.DM(st["accel_ms2"])
     dt = ca.DM(st["dt_s"])
-    sin_theta = ca.DM(st["sin_theta"])
-    radius = spec.vehicle.wheel_radius_m
-
     m = vehicle.mass_kg(e_bat_kwh, m_load_kg)
-    f_roll = spec.vehicle.rolling_resistance * m * G_MS2 * ca.DM.ones(v.numel())  # eq. 1
-    f_aero = ca.DM(vehicle.aero_n(st["speed_ms"]))  # eq. 2
-    f_grade = m * G_MS2 * sin_theta  # eq. 3
-    f_inert = m * a  # eq. 4
-    f_trac = f_roll + f_aero + f_grade + f_inert  # eq. 5
-    p_mech = f_trac * v  # eq. 6
-    torque = f_trac * radius  # eq. 7, as P_mech / omega (defined at standstill)
-    omega = v / radius
-    p_loss = vehicle.motor_loss_w(torque, omega)  # eq. 8
-    demand = p_mech + p_loss
-    chain = power_chain(spec, ops, demand, p_max_kw)
-    p_out, p_dc, p_batt, p_regen = chain["p_out_w"], chain["p_dc_w"], chain["p_batt_w"], chain["p_regen_w"]
-    aux = spec.powertrain.aux_power_w
+    forces = road_forces(vehicle, m)
+    drive = drive_chain(vehicle, ops, forces["f_trac_n"], v, e_bat_kwh, p_max_kw)
+    p_term, p_chem = drive["p_term_w"], drive["p_chem_w"]
     v_nom = spec.battery.nominal_voltage_v
-    current = (p_batt + aux) / v_nom  # eq. 11
+    current = p_chem / v_nom  # eq. 11 (with battery losses: the chemical power, so the SoC counts it)
     q_ah = e_bat_kwh * spec.battery.usable_fraction * 1000 / v_nom  # eq. 13
     soc = spec.battery.soc_initial - ca.cumsum(current * dt) / (3600 * q_ah)  # eq. 12
-    energy_wh = ca.dot(p_batt + aux, dt) / 3600  # eq. 15 (with eq. 14's max inside p_batt)
-    traces = {
-        "time_s": ca.DM(st["time_s"]), "speed_ms": v, "accel_ms2": a, "f_roll_n": f_roll,
-        "f_aero_n": f_aero, "f_grade_n": f_grade, "f_inert_n": f_inert, "f_trac_n": f_trac,
-        "p_mech_w": p_mech, "torque_nm": torque, "omega_rad_s": omega, "p_loss_w": p_loss,
-        "demand_w": demand, "p_out_w": p_out, "p_dc_w": p_dc, "p_batt_w": p_batt,
-        "current_a": current, "soc": soc, "p_regen_w": p_regen,
-        "distance_km": ca.DM(_cumulative_km(st["speed_ms"], st["time_s"])),
-    }
-    regen_wh = ca.dot(p_regen, dt) / 3600 if spec.regen.enabled else 0 * e_bat_kwh
-    metrics = cycle_metrics(vehicle, e_bat_kwh, m, energy_wh, ops.max_all(demand), ops.max_all(p_out), regen_wh)
+    energy_wh = ca.dot(p_term, dt) / 3600  # eq. 15 (with eq. 14's max inside p_batt): at the terminals
+    chem_wh = ca.dot(p_chem, dt) / 3600 if spec.battery.has_losses else energy_wh
+    traces = {"time_s": ca.DM(st["time_s"]), "speed_ms": v, "accel_ms2": ca.DM(st["accel_ms2"]), **forces,
+              **{k: drive[k] for k in TRACE_KEYS if k in drive}, "current_a": current, "soc": soc,
+              "distance_km": ca.DM(_cumulative_km(vehicle.problem.cycle.speed_ms, st["time_s"]))}
+    regen_wh = ca.dot(drive["p_regen_w"], dt) / 3600 if spec.regen.enabled else 0 * e_bat_kwh
+    metrics = cycle_metrics(vehicle, e_bat_kwh, m, energy_wh, ops.max_all(drive["demand_w"]),
+                            ops.max_all(drive["p_out_w"]), regen_wh, chem_wh)
     return {"traces": traces, "metrics": metrics}
+
+
+def road_forces(vehicle: Vehicle, mass_kg) -> dict:
+    """Eqs. 1-5 at every step [N]: affine in the mass (CasADi column vectors)."""
+    spec = vehicle.problem.spec
+    st = vehicle.steps
+    g = vehicle.gravity_m_s2
+    a = ca.DM(st["accel_ms2"])
+    f_roll = spec.vehicle.rolling_resistance * mass_kg * g * ca.DM.ones(a.numel())  # eq. 1
+    f_aero = ca.DM(vehicle.aero_n(st["speed_ms"]))  # eq. 2
+    f_grade = mass_kg * g * ca.DM(st["sin_theta"])  # eq. 3
+    m_rot = vehicle.rotating_mass_kg
+    f_inert = (mass_kg + m_rot) * a if m_rot > 0 else mass_kg * a  # eq. 4, wheels and rotor as equivalent mass
+    f_trac = f_roll + f_aero + f_grade + f_inert  # eq. 5
+    return {"f_roll_n": f_roll, "f_aero_n": f_aero, "f_grade_n": f_grade, "f_inert_n": f_inert, "f_trac_n": f_trac}
+
+
+def drive_chain(vehicle: Vehicle, ops, f_trac_n, v_ms, e_bat_kwh, p_max_kw) -> dict:
+    """From the wheel force [N] to the battery: shaft and motor (eqs. 6-8, the transmission),
+    eqs. 9-14 (:func:`power_chain`) and the pack's terminal and chemical power [W]. Written once
+    for CasADi and for the batch evaluator's per-step numpy path (``ops`` = NumpyExact)."""
+    spec = vehicle.problem.spec
+    shaft = vehicle.shaft(f_trac_n, v_ms, ops.pos)
+    chain = power_chain(spec, ops, shaft["demand_w"], p_max_kw)
+    p_term = chain["p_batt_w"] + spec.powertrain.aux_power_w  # eq. 11: the auxiliaries at the terminals
+    p_chem = chemical_power_w(spec, ops, p_term, e_bat_kwh) if spec.battery.has_losses else p_term
+    return {**shaft, **chain, "p_term_w": p_term, "p_chem_w": p_chem}
+
+
+def chemical_power_w(spec, ops, p_term_w, e_bat_kwh):
+    """The pack's chemical power from its terminal power [W] (module docstring)."""
+    b = spec.battery
+    p = p_term_w
+    if b.internal_resistance_ohm > 0:
+        v_oc = b.open_circuit_voltage_v or b.nominal_voltage_v
+        r_ohm = b.internal_resistance_ohm * spec.vehicle.battery_capacity_kwh / e_bat_kwh
+        current = 2 * p / (v_oc + (v_oc * v_oc - 4 * r_ohm * p) ** 0.5)  # P = V_oc I - R I², the root at R -> 0
+        p = v_oc * current
+    if b.efficiency < 1:
+        p_pos = ops.pos(p)
+        p = p_pos / b.efficiency + b.efficiency * (p - p_pos)  # FASTSim: / eta discharging, x eta charging
+    return p
 
 
 def power_chain(spec, ops, demand_w, p_max_kw) -> dict:
@@ -85,11 +110,20 @@ def power_chain(spec, ops, demand_w, p_max_kw) -> dict:
     eta = spec.powertrain.inverter_efficiency
     p_out = ops.min(demand_w, 1000 * p_max_kw)  # eq. 9
     p_out_pos = ops.pos(p_out)
-    p_dc = p_out_pos / eta + eta * (p_out - p_out_pos)  # eq. 10; braking power passes the inverter the other way
+    table = spec.motor_map
+    if table is None:
+        eta_brake = eta
+        p_dc = p_out_pos / eta + eta * (p_out - p_out_pos)  # eq. 10; braking power passes the inverter the other way
+    else:  # the map's efficiency at P_out / P_max, driving and braking (module docstring)
+        p_w = 1000 * p_max_kw
+        eta_drive = map_efficiency(table, ops, p_out_pos, p_w)
+        braking = table.efficiency[0] if table.regen == "zero_fraction" else map_efficiency(table, ops, ops.pos(-p_out), p_w)
+        eta_brake = eta * braking
+        p_dc = p_out_pos / (eta * eta_drive) + eta_brake * (p_out - p_out_pos)
     p_batt = ops.pos(p_dc)  # eq. 14: no regeneration, only discharge
     regen = spec.regen
     if regen.enabled:  # (module docstring)
-        generated = ops.min_regen(ops.pos_regen(-p_dc), eta * 1000 * p_max_kw)  # the motor brakes at most at P_max
+        generated = ops.min_regen(ops.pos_regen(-p_dc), eta_brake * 1000 * p_max_kw)  # the motor brakes at most at P_max
         p_regen = ops.min_regen(regen.efficiency * generated, 1000 * regen.max_charge_power_kw)
         p_batt = p_batt - p_regen
     else:
@@ -97,24 +131,49 @@ def power_chain(spec, ops, demand_w, p_max_kw) -> dict:
     return {"p_out_w": p_out, "p_dc_w": p_dc, "p_batt_w": p_batt, "p_regen_w": p_regen}
 
 
-def cycle_metrics(vehicle: Vehicle, e_bat_kwh, mass_kg, energy_wh, peak_demand_w, peak_out_w, regen_wh) -> dict:
+def map_efficiency(table, ops, p_w, p_max_w):
+    """The motor map's efficiency at output p_w >= 0 [W] of peak p_max_w: a constant plus a sum of
+    slope changes times (p - x_i P_max)_+ (linear; held beyond the last point) or of steps
+    (left_nearest). Exact with Exact/NumpyExact, smooth with Smooth (its width in watts)."""
+    xs, ys = table.fraction, table.efficiency
+    eta = ys[0]
+    if table.interpolation == "left_nearest":
+        for i in range(1, len(xs)):
+            eta = eta + (ys[i] - ys[i - 1]) * ops.step(p_w - xs[i] * p_max_w)
+        return eta
+    slopes = [(ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]) for i in range(len(xs) - 1)] + [0.0]
+    previous = 0.0
+    for x_i, s_i in zip(xs, slopes):
+        if s_i != previous:
+            eta = eta + (s_i - previous) * ops.pos(p_w - x_i * p_max_w) / p_max_w
+        previous = s_i
+    return eta
+
+
+def cycle_metrics(vehicle: Vehicle, e_bat_kwh, mass_kg, energy_wh, peak_demand_w, peak_out_w, regen_wh,
+                  chem_wh=None) -> dict:
     """The cycle results (METRIC_KEYS) from the cycle's sums: eqs. 15-18 and the end SoC, for
-    CasADi expressions and numpy arrays alike."""
+    CasADi expressions and numpy arrays alike. ``energy_wh`` is at the battery terminals (Wh/km),
+    ``chem_wh`` the chemical energy (range, SoC; default: the same); the result also carries it
+    as ``chem_energy_wh`` (not a METRIC_KEY)."""
     battery = vehicle.problem.spec.battery
     distance_km = vehicle.problem.cycle.distance_km  # eq. 16
     usable_wh = e_bat_kwh * battery.usable_fraction * 1000
     spec_wh_km = energy_wh / distance_km  # eq. 17
+    chem_wh = energy_wh if chem_wh is None else chem_wh
+    chem_wh_km = spec_wh_km if chem_wh is energy_wh else chem_wh / distance_km
     return {
         "distance_km": distance_km + 0 * e_bat_kwh,
         "energy_wh": energy_wh,
         "spec_wh_per_km": spec_wh_km,
-        "range_km": usable_wh / spec_wh_km,  # eq. 18
+        "range_km": usable_wh / chem_wh_km,  # eq. 18
         "peak_power_kw": peak_demand_w / 1000,
         "peak_out_kw": peak_out_w / 1000,
-        "soc_end": battery.soc_initial - energy_wh / usable_wh,  # eqs. 11-13 summed over the cycle
+        "soc_end": battery.soc_initial - chem_wh / usable_wh,  # eqs. 11-13 summed over the cycle
         "mass_kg": mass_kg,
         "perf_power_kw": vehicle.perf_power_w(mass_kg) / 1000,
         "regen_wh": regen_wh,
+        "chem_energy_wh": chem_wh,
     }
 
 

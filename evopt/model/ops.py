@@ -1,8 +1,8 @@
 """The model's min/max operators (one protocol, three implementations).
 
 Every expression of the model takes an ``ops`` object with ``pos(a)`` = (a)_+, ``min(a, b)``,
-``max_all(v, unit)`` (the largest element of a vector) and the regeneration chain's
-``pos_regen`` and ``min_regen``:
+``max_all(v, unit)`` (the largest element of a vector), ``step(a)`` = 1 for a >= 0 else 0 (a
+left-nearest motor map) and the regeneration chain's ``pos_regen`` and ``min_regen``:
 
 - :class:`Exact`: ``fmax``/``fmin``/``mmax``: what DIRECT, grids and every reported number use;
 - :class:`Smooth`: their smooth approximations of a width in watts (the penalty formulation);
@@ -24,6 +24,7 @@ class Ops(Protocol):
     def pos(self, a): ...
     def min(self, a, b): ...
     def max_all(self, v, unit=1.0): ...
+    def step(self, a): ...
     def pos_regen(self, a): ...
     def min_regen(self, a, b): ...
 
@@ -42,6 +43,10 @@ class Exact:
     @staticmethod
     def max_all(v, unit=1.0):
         return ca.mmax(v)
+
+    @staticmethod
+    def step(a):
+        return ca.if_else(a >= 0, 1, 0)
 
     # the regeneration chain's (.)_+ and min (model.expressions); the same operators here, a
     # formulation that needs a one-sided bound there overrides them
@@ -71,6 +76,9 @@ class Smooth:
         shift = ca.mmax(v)  # the log-sum-exp's gradient does not depend on the shift
         return shift + width * ca.log(ca.sum1(ca.exp((v - shift) / width)))
 
+    def step(self, a):  # the derivative of pos / 1: from 0 to 1 over about the width
+        return 0.5 * (1 + a / ca.sqrt(a * a + self.width_w**2))
+
     def pos_regen(self, a):
         return self.pos(a)
 
@@ -96,6 +104,7 @@ class UpperBattery:
     def __init__(self, width):
         smooth = Smooth(width)
         self.pos = smooth.pos
+        self.step = smooth.step
         self.min_regen = smooth.min
         self._smooth = smooth
 
@@ -117,5 +126,6 @@ class NumpyExact:
     pos = staticmethod(lambda a: np.maximum(a, 0))
     min = staticmethod(np.minimum)
     max_all = staticmethod(lambda v, unit=1.0: np.max(v, axis=-1))
+    step = staticmethod(lambda a: (np.asarray(a) >= 0).astype(float))
     pos_regen = pos
     min_regen = min
