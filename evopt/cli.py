@@ -12,7 +12,7 @@ from tabulate import tabulate
 from .errors import InputError
 from .inputs.cycles import load_shipped, shipped_cycles
 from .inputs.solvers import load_solver
-from .model.simulator import Simulator
+from .model.simulator import simulate
 from .problem import load_problem
 from .report.tables import dumps
 from .solve.formulations import FORMULATIONS
@@ -55,10 +55,12 @@ def cmd_cycles(args) -> int:
 
 def cmd_simulate(args) -> int:
     problem = _load(args)
-    for flag, value, least in (("--e-bat-kwh", args.e_bat_kwh, 0.0), ("--p-max-kw", args.p_max_kw, 0.0), ("--m-load-kg", args.m_load_kg, None)):
-        if not math.isfinite(value) or (value <= least if least is not None else value < 0):
+    given = {"--e-bat-kwh": args.e_bat_kwh, "--p-max-kw": args.p_max_kw, "--m-load-kg": args.m_load_kg}
+    for flag, value in given.items():
+        least = None if flag == "--m-load-kg" else 0.0
+        if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
-    sim = Simulator(problem).simulate(args.e_bat_kwh, args.p_max_kw, args.m_load_kg)
+    sim = simulate(problem, *given.values())  # values not given: the vehicle as built
     if args.plot:
         from .report.figures import cycle_profile
 
@@ -69,6 +71,24 @@ def cmd_simulate(args) -> int:
         print(f"{problem.spec.name} on {problem.cycle.name}")
         rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
+    return EXIT_OK
+
+
+def cmd_import_fastsim(args) -> int:
+    from .inputs.fastsim import import_fastsim
+    from .inputs.case import Case
+
+    command = "evopt import-fastsim " + " ".join(args.argv)
+    imported = import_fastsim(args.vehicle, args.template, command)
+    for note in imported.notes:
+        print(f"evopt: not mapped: {note}", file=sys.stderr)
+    if args.out:
+        from .atomic import write_text
+
+        write_text(args.out, imported.text)
+        Case.from_file(args.out)  # the written file loads and validates
+    else:
+        print(imported.text, end="")
     return EXIT_OK
 
 
@@ -163,11 +183,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("simulate", help="drive one design over the cycle")
     _problem_args(p)
-    p.add_argument("--e-bat-kwh", type=float, required=True, help="battery capacity [kWh]")
-    p.add_argument("--p-max-kw", type=float, required=True, help="peak motor power [kW]")
-    p.add_argument("--m-load-kg", type=float, required=True, help="payload [kg]")
+    p.add_argument("--e-bat-kwh", type=float, help="battery capacity [kWh] (default vehicle.battery_capacity_kwh)")
+    p.add_argument("--p-max-kw", type=float, help="peak motor power [kW] (default vehicle.motor_power_kw)")
+    p.add_argument("--m-load-kg", type=float, help="payload [kg] (default 0, or variables.payload_kg when fixed)")
     p.add_argument("--plot", metavar="FILE.png", help="write speed, output power and SoC over time")
     p.set_defaults(run=cmd_simulate)
+
+    p = sub.add_parser("import-fastsim", help="a FASTSim 3.x BEV vehicle file as an evopt problem file")
+    p.add_argument("vehicle", help="FASTSim vehicle YAML, e.g. tests/data/fastsim/2022_Renault_Zoe_ZE50_R135.yaml")
+    p.add_argument("-o", "--out", metavar="PROBLEM.toml", help="write the problem file here (default: stdout)")
+    p.add_argument("--template", metavar="PROBLEM.toml",
+                   help="prices, requirements, penalties, bounds and cycle from this file (default problems/renault_zoe.toml)")
+    p.set_defaults(run=cmd_import_fastsim)
 
     p = sub.add_parser("solve", help="find the least-cost design")
     _problem_args(p)
@@ -208,6 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
+        args.argv = list(sys.argv[1:] if argv is None else argv)[1:]
         return args.run(args)
     except InputError as err:
         print(f"evopt: error: {err}", file=sys.stderr)

@@ -119,6 +119,13 @@ class MotorMap(_Section):
         "-", "efficiency while braking: the table's at fraction 0 (FASTSim 3.1.0, which looks up max(P / P_max, 0))"
         " or at |P| / P_max", "zero_fraction")
 
+    @field_validator("fraction", "efficiency", mode="before")
+    @classmethod
+    def _array(cls, value: Any):
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"must be an array of numbers, got {describe(value)}")
+        return tuple(value)
+
     @model_validator(mode="after")
     def _table(self):
         xs = self.fraction

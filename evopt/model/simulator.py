@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
 from ..inputs.case import Case
 from .cycle import TRACE_KEYS, expressions
 from .mix import metric_keys, mix_expressions
@@ -69,6 +70,21 @@ class Simulator:
         return Simulation(design, traces, self.metrics(*x))
 
 
-def simulate(problem: Case, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> Simulation:
-    """Drive one design over the problem's cycle(s) (exact model)."""
-    return Simulator(problem).simulate(e_bat_kwh, p_max_kw, m_load_kg)
+def production_design(problem: Case) -> tuple[float | None, float | None, float]:
+    """The vehicle as built: ``vehicle.battery_capacity_kwh``, ``vehicle.motor_power_kw`` (None
+    when the file has none) and the payload: ``variables.payload_kg`` when fixed, else 0."""
+    v = problem.spec.vehicle
+    load = problem.spec.variables.payload_kg
+    return v.battery_capacity_kwh, v.motor_power_kw, load if isinstance(load, float) else 0.0
+
+
+def simulate(problem: Case, e_bat_kwh: float | None = None, p_max_kw: float | None = None,
+             m_load_kg: float | None = None) -> Simulation:
+    """Drive one design over the problem's cycle(s) (exact model); values not given are the
+    vehicle as built (:func:`production_design`)."""
+    built = production_design(problem)
+    x = [b if v is None else v for v, b in zip((e_bat_kwh, p_max_kw, m_load_kg), built)]
+    if x[1] is None:
+        raise InputError(problem.source, "vehicle.motor_power_kw",
+                         "is not given: pass the peak motor power (p_max_kw, --p-max-kw) or set the key")
+    return Simulator(problem).simulate(*x)
