@@ -73,6 +73,12 @@ def _energy_scale_wh(case: Case) -> float:
     return s.vehicle.battery_capacity_kwh * s.battery.usable_fraction * 1000
 
 
+def _chem_wh_per_km(metrics: dict):
+    """Chemical Wh/km (range and SoC count it; the terminal Wh/km itself without battery losses)."""
+    chem = metrics["chem_energy_wh"]
+    return metrics["spec_wh_per_km"] if chem is metrics["energy_wh"] else chem / metrics["distance_km"]
+
+
 class Penalty:
     name = "penalty"
 
@@ -93,11 +99,11 @@ class Constrained:
         viol = violations(case, x, metrics, prm)
         usable_wh = x["battery_capacity_kwh"] * s.battery.usable_fraction * 1000
         u = _energy_scale_wh(case)
-        ranges = [(prm["range_min_km"] * parts[i]["metrics"]["spec_wh_per_km"] - usable_wh) / u  # range >= R_min
+        ranges = [(prm["range_min_km"] * _chem_wh_per_km(parts[i]["metrics"]) - usable_wh) / u  # range >= R_min
                   for i in case.range_cycles]
         demands = [pt["traces"]["demand_w"] for pt in parts]
         peaks = [(d / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW for d in demands]  # every step <= P_max
-        socs = [(pt["metrics"]["energy_wh"] - (s.battery.soc_initial - prm["soc_min"]) * usable_wh) / u  # SoC_end >= SoC_min
+        socs = [(pt["metrics"]["chem_energy_wh"] - (s.battery.soc_initial - prm["soc_min"]) * usable_wh) / u  # SoC_end >= SoC_min
                 for pt in parts]
         g = ca.vertcat(*ranges, *peaks, viol["perf"] / P_SCALE_KW, viol["c_rate"] / P_SCALE_KW, *socs)
         n_r, n_p = len(ranges), sum(d.numel() for d in demands)
@@ -117,6 +123,10 @@ class Slack:
                 " and cannot carry the recuperated power); use the penalty or constrained formulation",
             )
         s = case.spec
+        if s.motor_map is not None or s.battery.has_losses:
+            key = "motor_map" if s.motor_map is not None else "battery.efficiency"
+            raise InputError(case.source, key, "the slack formulation's battery-power slacks stand for max(demand / eta_inv, 0):"
+                             " no motor map or battery losses; use the penalty or constrained formulation")
         parts = mix_expressions(case, *(x[n] for n in VARIABLE_NAMES), Exact)["parts"]
         eta = s.powertrain.inverter_efficiency
         usable_wh = x["battery_capacity_kwh"] * s.battery.usable_fraction * 1000
