@@ -16,6 +16,7 @@ from evopt import InputError, Simulator, load_problem
 from evopt.model.batch import BatchModel
 from evopt.model.cycle import METRIC_KEYS
 from evopt.model.mix import CYCLE_METRIC_KEYS, cycle_key
+from evopt.model.vehicle import Vehicle
 from evopt.problem import Problem
 from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
 from evopt.studies import extensions
@@ -424,3 +425,59 @@ def _check_report(out, lines, cars):
     header = rows[0].split(",")
     rel = header.index("rel_to_cold")
     assert all(abs(float(r.split(",")[rel])) <= REL for r in rows[1:] if r.split(",")[rel])
+
+
+# the fidelity options: a motor map (linear, left-nearest; braking at fraction 0 or at |P| / P_max),
+# a transmission, battery efficiency and internal resistance, backward differences; the last
+# two cases make the motor and the charge limit act
+ZOE_ZE50 = ROOT / "problems" / "renault_zoe_ze50.toml"
+M3_RWD = ROOT / "problems" / "tesla_model3_rwd.toml"
+OPTION_REGEN_CASES = [
+    (ZOE_ZE50, [], (54.66, 100.0, 0.0)),
+    (M3_RWD, ["cycle.name=udds"], (54.0, 239.0, 100.0)),
+    (ZOE_ZE50, ['motor_map.regen="same_fraction"', "regen.efficiency=0.8", "regen.max_charge_power_kw=20",
+                "battery.internal_resistance_ohm=0.1"], (40.0, 120.0, 300.0)),
+    (M3_RWD, ['motor_map.regen="same_fraction"', 'model.acceleration="central"'], (60.0, 15.0, 200.0)),
+]
+
+
+def _map_by_hand(table, fraction):
+    xs, ys = np.array(table.fraction), np.array(table.efficiency)
+    if table.interpolation == "linear":
+        return np.interp(fraction, xs, ys)
+    return ys[np.searchsorted(xs, fraction, side="right") - 1]
+
+
+@pytest.mark.parametrize("path,overrides,design", OPTION_REGEN_CASES)
+def test_regen_energy_balance_with_fidelity_options(path, overrides, design):
+    """As test_regen_energy_balance, through the map, transmission and battery losses by hand:
+    chemical energy drawn equals the SoC drop times the usable energy, to 1e-9 relative."""
+    problem = load_problem(path, overrides)
+    s = problem.spec
+    e, p, _ = design
+    sim = Simulator(problem).simulate(*design)
+    tr = sim.traces
+    dt = Vehicle(problem).steps["dt_s"]
+    eta, table, p_w = s.powertrain.inverter_efficiency, s.motor_map, 1000 * p
+    p_out = tr["p_out_w"]
+    drive = _map_by_hand(table, np.maximum(p_out, 0) / p_w)
+    brake = table.efficiency[0] if table.regen == "zero_fraction" else _map_by_hand(table, np.maximum(-p_out, 0) / p_w)
+    p_dc = np.where(p_out > 0, p_out / (eta * drive), eta * brake * p_out)
+    recuperated_w = np.minimum(s.regen.efficiency * np.minimum(np.maximum(-p_dc, 0), eta * brake * p_w),
+                               1000 * s.regen.max_charge_power_kw)
+    p_term = np.maximum(p_dc, 0) + s.powertrain.aux_power_w - recuperated_w
+    b = s.battery
+    p_chem = p_term
+    if b.internal_resistance_ohm:
+        r = b.internal_resistance_ohm * s.vehicle.battery_capacity_kwh / e
+        v = b.open_circuit_voltage_v or b.nominal_voltage_v
+        p_chem = v * (v - np.sqrt(v * v - 4 * r * p_term)) / (2 * r)
+    p_chem = np.where(p_chem > 0, p_chem / b.efficiency, p_chem * b.efficiency)
+    usable_wh = e * b.usable_fraction * 1000
+    assert np.sum(recuperated_w * dt) > 0
+    np.testing.assert_allclose(tr["p_term_w"], p_term, rtol=1e-12, atol=1e-8)
+    np.testing.assert_allclose(tr["p_chem_w"], p_chem, rtol=1e-10, atol=1e-8)
+    assert np.sum(p_chem * dt) / 3600 == pytest.approx((b.soc_initial - tr["soc"][-1]) * usable_wh, rel=1e-9)
+    assert sim.metrics["energy_wh"] == pytest.approx(np.sum(p_term * dt) / 3600, rel=1e-9)
+    assert sim.metrics["regen_wh"] == pytest.approx(np.sum(recuperated_w * dt) / 3600, rel=1e-9)
+    assert sim.metrics["soc_end"] == pytest.approx(tr["soc"][-1], rel=1e-12)

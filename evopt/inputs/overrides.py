@@ -11,7 +11,7 @@ from __future__ import annotations
 import copy
 import re
 import tomllib
-from typing import Any
+from typing import Any, get_args
 
 from ..errors import InputError
 from .schema import ProblemSpec
@@ -72,6 +72,9 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
                     raise InputError(source, dotted, f"[{part}] is a section: set one of its keys, e.g. {part}.{example}=...")
                 node[part] = value
             else:
+                optional = [a for a in get_args(annotation) if a is not type(None)]  # an optional section
+                if not is_section(annotation) and len(optional) == 1 and is_section(optional[0]):
+                    annotation = optional[0]
                 if not is_section(annotation):
                     raise InputError(source, dotted, f"'{'.'.join(parts[: depth + 1])}' is a key, not a section")
                 if not isinstance(node.get(part), dict):

@@ -15,6 +15,34 @@ power before the auxiliaries are taken off it). The battery power is then
 ``max(P_dc, 0) - recuperated`` and the SoC, energy, Wh/km and range follow from it as in eqs.
 11-18 (energy and consumption are net of what is recuperated). ``regen_wh`` is the energy
 recuperated over the cycle; the trace ``p_regen_w`` the recuperated power.
+
+Fidelity options (each off by default, and then the paper's model bit for bit), as NREL FASTSim
+3.1.0 models a battery-electric vehicle:
+
+- ``[transmission]``: shaft force = f / eta_t driving, f eta_t braking; motor torque = shaft force
+  x r / G, motor speed G v / r: eq. 8 and the map see motor quantities (``p_shaft_w``).
+- ``[motor_map]``: motor + inverter efficiency eta_m at P_out / P_max. Driving P_dc = P_out /
+  (eta_inv eta_m); braking P_dc = eta_inv eta_b P_out with eta_b = eta_m(0) (``regen =
+  "zero_fraction"``, FASTSim 3.1.0, which looks up max(P / P_max, 0)) or eta_m(|P_out| / P_max)
+  (``"same_fraction"``); the motor's braking cap becomes eta_inv eta_b P_max. A linear table is a
+  constant plus slope changes times ``ops.pos(P - x_i P_max) / P_max`` (exact with Exact and
+  NumpyExact, smooth with Smooth), a left-nearest one a sum of jumps times ``ops.step``.
+- Battery: the terminal power ``p_term_w`` = battery power + auxiliaries; ``energy_wh`` and
+  Wh/km are terminal energy, auxiliaries included (FASTSim's terminal energy). The chemical power
+  ``p_chem_w``: with ``internal_resistance_ohm`` R (scaled by the production / actual capacity)
+  and V_oc, I = 2 P / (V_oc + sqrt(V_oc² - 4 R P)) and P_chem = V_oc I; then with
+  ``battery.efficiency``: / eta discharging, x eta charging. SoC, end SoC and range count the
+  chemical energy (``chem_energy_wh`` beside the metrics).
+- Rotating inertia: (I_wheels + I_rotor G²) / r² joins the accelerated mass (eq. 4) only.
+- ``[model] acceleration = "backward"``: step i covers (t[i-1], t[i]] with the interval-mean
+  speed (so drag is ½ rho c_d A v̄³), a = (v[i] - v[i-1]) / dt and dt = t[i] - t[i-1]; step 0 is
+  empty (dt = 0). Energies are then FASTSim's sums P[i] dt[i]; the distance stays eq. 16's.
+- ``vehicle.gravity_m_s2`` (9.81; FASTSim's 9.80); FASTSim's drag air density is 1.1728477
+  kg/m³ whatever its files say (``vehicle.air_density_kg_m3``). FASTSim's regeneration (every
+  braking power offered, no blending) is ``regen.efficiency = 1`` with the pack's power limit.
+
+Not modelled: FASTSim's cos(grade) on rolling resistance (level cycles here), its traction
+limit, its thermal and HVAC models (inert at its default 22 °C).
 """
 
 from __future__ import annotations
