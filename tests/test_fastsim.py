@@ -13,6 +13,7 @@ from evopt.cli import main
 from evopt.inputs.fastsim import AIR_DENSITY_KG_M3, import_fastsim
 from evopt.inputs.solvers import GridOptions, SolverConfig
 from evopt.model.batch import BatchModel
+from evopt.model.requirements import PARAM_NAMES, param_values
 from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
 from evopt.studies.fastsim_validation import CYCLES, DATA, PRESETS, compare
 
@@ -209,3 +210,18 @@ def test_preset_optimum_matches_grid(vehicle, formulation):
     if formulation == "constrained":
         for name, c in r.constraints.items():
             assert c.margin >= -FEASIBILITY_TOL * max(1.0, abs(c.limit)), name
+
+
+@pytest.mark.parametrize("vehicle", sorted(PRESETS))
+def test_smoothed_map_tends_to_exact(vehicle):
+    """The penalty NLP's smooth J (map, transmission, battery efficiency smoothed by the ops)
+    tends to the exact J as the width shrinks."""
+    problem = load_problem(PRESETS[vehicle])
+    sizer = Sizer(problem)
+    f = sizer.nlp("penalty").solver.get_function("nlp_f")
+    prm = param_values(problem)
+    z = np.random.default_rng(5).uniform(0, 1, (4, 3))
+    exact = sizer.exact(sizer.nlp("penalty").unscale(z), "penalty", prm)
+    errors = [np.max(np.abs(np.array([float(f(zi, [prm[n] for n in PARAM_NAMES] + [w])) * 1e4 for zi in z]) - exact))
+              for w in (100.0, 1.0, 0.01)]
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 1.0  # EUR
