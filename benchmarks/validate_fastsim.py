@@ -28,7 +28,7 @@ def main() -> None:
             "fastsim_wh_per_km": "FASTSim Wh/km (stored)", "diff_pct": "diff [%]", "corr": "corr P_term"}
     if live:
         cols["fastsim_live_wh_per_km"] = "FASTSim Wh/km (live)"
-    cols.update({"evopt_chem_wh_per_km": "evopt chem Wh/km", "fastsim_chem_wh_per_km": "FASTSim chem Wh/km",
+    cols.update({"evopt_chem_wh_per_km": "evopt chem Wh/km", "fastsim_chem_wh_per_km": "FASTSim chem Wh/km (off: pos(chem))",
                  "fastsim_pos_terminal_wh_per_km": "FASTSim pos(terminal) Wh/km"})
     body = [[r.get(k) for k in cols] for r in rows]
     print(tabulate(body, headers=list(cols.values()), floatfmt=".4f"))
