@@ -7,7 +7,10 @@
   only the battery's max(P_dc, 0) is smoothed, from above, so a smooth-feasible design is
   exactly feasible. With regeneration the recuperated power is smoothed from below (its (.)_+
   and its two limits), so the battery power stays an upper bound and the property holds
-  (:class:`~evopt.model.ops.UpperBattery`);
+  (:class:`~evopt.model.ops.UpperBattery`). A motor map or battery losses (the fidelity options)
+  put non-monotone smooth terms in the chain, so the one-sided bound is no longer guaranteed
+  there; range and end SoC count the chemical energy. Every reported number, and the feasibility
+  verdict, stays the exact model's;
 - :class:`Slack`: the penalty J reformulated exactly: a slack per step for max(P_dc, 0), one per
   penalty for (.)_+, the cycle peak as one constraint per step. It is exact wherever P_max covers
   the cycle's peak demand (the eq. 9 clip inactive), as it is at every optimum of the shipped
