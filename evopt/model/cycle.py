@@ -170,12 +170,12 @@ def map_efficiency(table, ops, p_w, p_max_w):
             eta = eta + (ys[i] - ys[i - 1]) * ops.step(p_w - xs[i] * p_max_w)
         return eta
     slopes = [(ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]) for i in range(len(xs) - 1)] + [0.0]
-    previous = 0.0
+    previous, kinks = 0.0, 0
     for x_i, s_i in zip(xs, slopes):
         if s_i != previous:
-            eta = eta + (s_i - previous) * ops.pos(p_w - x_i * p_max_w) / p_max_w
+            kinks = kinks + (s_i - previous) * ops.pos(p_w - x_i * p_max_w)  # [W]
         previous = s_i
-    return eta
+    return eta + kinks / p_max_w
 
 
 def cycle_metrics(vehicle: Vehicle, e_bat_kwh, mass_kg, energy_wh, peak_demand_w, peak_out_w, regen_wh,

@@ -126,6 +126,6 @@ class NumpyExact:
     pos = staticmethod(lambda a: np.maximum(a, 0))
     min = staticmethod(np.minimum)
     max_all = staticmethod(lambda v, unit=1.0: np.max(v, axis=-1))
-    step = staticmethod(lambda a: (np.asarray(a) >= 0).astype(float))
+    step = staticmethod(lambda a: np.asarray(a) >= 0)  # bool: multiplies as 0 and 1
     pos_regen = pos
     min_regen = min
