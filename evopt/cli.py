@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shlex
 import sys
 
 from tabulate import tabulate
@@ -78,7 +79,7 @@ def cmd_import_fastsim(args) -> int:
     from .inputs.fastsim import import_fastsim
     from .inputs.case import Case
 
-    command = "evopt import-fastsim " + " ".join(args.argv)
+    command = "evopt import-fastsim " + shlex.join(args.argv)
     imported = import_fastsim(args.vehicle, args.template, command)
     for note in imported.notes:
         print(f"evopt: not mapped: {note}", file=sys.stderr)

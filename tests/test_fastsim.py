@@ -108,7 +108,7 @@ def test_importer_reports_what_does_not_map(tmp_path):
 
 def test_importer_cli_and_shipped_presets_are_current(tmp_path, capsys):
     for preset in PRESETS.values():
-        command = preset.read_text().splitlines()[1].removeprefix("# Regenerate: evopt ")
+        command = preset.read_text().splitlines()[1].removeprefix("# Regenerate (from the repository root): evopt ")
         args = shlex.split(command)
         out = tmp_path / preset.name
         args[args.index("-o") + 1] = str(out)

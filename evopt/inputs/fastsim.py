@@ -234,13 +234,15 @@ def import_fastsim(path: str | Path, template: str | Path | None = None, command
         raise InputError(source, None, f"cannot read the FASTSim file: {err}") from None
     if not isinstance(y, dict):
         raise InputError(source, None, "not a FASTSim vehicle file (expected a mapping at the top)")
+    if not template.is_file():
+        raise InputError(str(template), None, "template problem file not found (give one with --template)")
     tpl = tomllib.loads(template.read_text(encoding="utf-8"))
     sections = _mapped_values(y, tpl, source)
     kind, _ = _powertrain(y, source)
     notes = _unmapped(y, kind)
     name = y.get("name") or Path(path).stem
     lines = [f"# {name}: imported from FASTSim's {Path(path).name} (FASTSim 3.1.0 semantics).",
-             f"# Regenerate: {command or f'evopt import-fastsim {path}'}",
+             f"# Regenerate (from the repository root): {command or f'evopt import-fastsim {path}'}",
              f"# Prices, requirements, penalties, bounds and the cycle: from the template {template.name}.",
              f"name = {_lit(str(name))}  # name", ""]
     for section, rows in sections.items():
