@@ -225,3 +225,16 @@ def test_smoothed_map_tends_to_exact(vehicle):
     errors = [np.max(np.abs(np.array([float(f(zi, [prm[n] for n in PARAM_NAMES] + [w])) * 1e4 for zi in z]) - exact))
               for w in (100.0, 1.0, 0.01)]
     assert errors[0] > errors[1] > errors[2] and errors[2] < 1.0  # EUR
+
+
+def test_every_problem_key_has_a_unit_and_a_meaning():
+    from evopt.inputs.schema import ProblemSpec
+    from evopt.inputs.validation import inner_model, is_section
+
+    def keys(model, prefix=""):
+        for name, f in model.model_fields.items():
+            inner = inner_model(f.annotation)
+            yield from keys(inner, f"{prefix}{name}.") if is_section(inner) else [(prefix + name, f)]
+
+    for key, f in keys(ProblemSpec):
+        assert f.description and (f.json_schema_extra or {}).get("unit"), key

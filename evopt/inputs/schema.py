@@ -80,7 +80,7 @@ class Battery(_Section):
         " discharging, terminal x efficiency while charging; SoC and range count chemical energy", 1.0)
     internal_resistance_ohm: NonNegative = doc(
         "ohm", "internal resistance R of the production pack (scales as battery_capacity_kwh / E_bat, cells in"
-        " parallel): terminal P = V_oc I - R I², chemical = V_oc I", 0.0)
+        " parallel): terminal P = V_oc I - R I², chemical = V_oc I (P must stay below V_oc² / 4R)", 0.0)
     open_circuit_voltage_v: Positive | None = doc("V", "open-circuit voltage V_oc with internal_resistance_ohm (default: nominal_voltage_v)", None)
 
     @property
