@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shlex
 import sys
 
 from .errors import InputError
@@ -130,14 +131,15 @@ def _print_rows(rows: list[dict], as_json: bool) -> None:
 
 
 def cmd_simulate(args) -> int:
-    from .model.simulator import Simulator
+    from .model.simulator import simulate
 
     problem = _load(args)
-    flags = (("--e-bat-kwh", args.e_bat_kwh, 0.0), ("--p-max-kw", args.p_max_kw, 0.0), ("--m-load-kg", args.m_load_kg, None))
-    for flag, value, least in flags:
-        if not math.isfinite(value) or (value <= least if least is not None else value < 0):
+    given = {"--e-bat-kwh": args.e_bat_kwh, "--p-max-kw": args.p_max_kw, "--m-load-kg": args.m_load_kg}
+    for flag, value in given.items():
+        least = None if flag == "--m-load-kg" else 0.0
+        if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
-    sim = Simulator(problem).simulate(args.e_bat_kwh, args.p_max_kw, args.m_load_kg)
+    sim = simulate(problem, *given.values())  # values not given: the vehicle as built
     if args.plot:
         from .report.figures import cycle_profile
 
@@ -150,6 +152,24 @@ def cmd_simulate(args) -> int:
         print(f"{problem.spec.name} on {problem.cycle.name}")
         rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
+    return EXIT_OK
+
+
+def cmd_import_fastsim(args) -> int:
+    from .inputs.case import Case
+    from .inputs.fastsim import import_fastsim
+
+    command = "evopt import-fastsim " + shlex.join(args.argv)
+    imported = import_fastsim(args.vehicle, args.template, command)
+    for note in imported.notes:
+        print(f"evopt: not mapped: {note}", file=sys.stderr)
+    if args.out:
+        from .atomic import write_text
+
+        write_text(args.out, imported.text)
+        Case.from_file(args.out)  # the written file loads and validates
+    else:
+        print(imported.text, end="")
     return EXIT_OK
 
 
@@ -286,10 +306,17 @@ def _add_listings(sub) -> None:
 
 def _add_solving(sub) -> None:
     p = _add(sub, "simulate", "drive one design over the cycle", cmd_simulate)
-    p.add_argument("--e-bat-kwh", type=float, required=True, help="battery capacity [kWh]")
-    p.add_argument("--p-max-kw", type=float, required=True, help="peak motor power [kW]")
-    p.add_argument("--m-load-kg", type=float, required=True, help="payload [kg]")
+    p.add_argument("--e-bat-kwh", type=float, help="battery capacity [kWh] (default vehicle.battery_capacity_kwh)")
+    p.add_argument("--p-max-kw", type=float, help="peak motor power [kW] (default vehicle.motor_power_kw)")
+    p.add_argument("--m-load-kg", type=float, help="payload [kg] (default 0, or variables.payload_kg when fixed)")
     p.add_argument("--plot", metavar="FILE.png", help="write speed, output power and SoC over time")
+
+    p = _add(sub, "import-fastsim", "a FASTSim 3.x BEV vehicle file as an evopt problem file", cmd_import_fastsim,
+             problem=False)
+    p.add_argument("vehicle", help="FASTSim vehicle YAML, e.g. tests/data/fastsim/2022_Renault_Zoe_ZE50_R135.yaml")
+    p.add_argument("-o", "--out", metavar="PROBLEM.toml", help="write the problem file here (default: stdout)")
+    p.add_argument("--template", metavar="PROBLEM.toml",
+                   help="prices, requirements, penalties, bounds and cycle from this file (default: the paper's Zoe)")
 
     p = _add(sub, "solve", "find the least-cost design", cmd_solve)
     _solver_arg(p)
@@ -339,6 +366,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = build_parser().parse_args(argv)
+        args.argv = argv[1:]
         return args.run(args)
     except InputError as err:
         print(f"evopt: error: {err}", file=sys.stderr)

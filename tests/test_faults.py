@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from evopt import InputError
-
 from evopt.cli import main
 from evopt.inputs.solvers import DirectOptions, IpoptOptions, SolverConfig
 from evopt.solve.sizer import Sizer
