@@ -15,7 +15,11 @@ from typing import Any, get_args
 
 from ..errors import InputError
 from .schema import ProblemSpec
+from .toml import MAX_NESTING
+from .toml import depth as nesting_depth
 from .validation import field_info, is_section, is_string, unknown
+
+MAX_VALUE_CHARS = 100_000
 
 
 def parse_override(text: str, source: str = "--set") -> tuple[list[str], Any]:
@@ -35,10 +39,16 @@ def parse_override(text: str, source: str = "--set") -> tuple[list[str], Any]:
     if info is not None and is_string(info.annotation):
         quoted = len(raw) > 1 and raw[0] == raw[-1] and raw[0] in "\"'"
         return parts, raw[1:-1] if quoted else raw  # a string key takes the text as it is
+    if len(raw) > MAX_VALUE_CHARS:
+        raise InputError(source, ".".join(parts), f"value of {len(raw):,} characters: at most {MAX_VALUE_CHARS:,}")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw
+    except RecursionError:
+        value = None
+    if value is None or nesting_depth(value) > MAX_NESTING:
+        raise InputError(source, ".".join(parts), f"tables or arrays nested more than {MAX_NESTING} deep")
     return parts, value
 
 

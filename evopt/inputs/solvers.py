@@ -8,12 +8,11 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..errors import InputError
+from .shipped import solver_file
 from .toml import read_toml
 from .validation import validate
 
 STRATEGIES = ("direct", "ipopt", "direct_ipopt", "grid")
-from .shipped import solver_file
-
 PosInt = Annotated[int, Field(gt=0, strict=True)]
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
@@ -24,7 +23,7 @@ class _Section(BaseModel):
 
 class DirectOptions(_Section):
     algorithm: Literal["GN_DIRECT", "GN_DIRECT_L"] = "GN_DIRECT"
-    max_evaluations: PosInt = 2000
+    max_evaluations: Annotated[int, Field(gt=0, le=10_000_000, strict=True)] = 2000
     # DIRECT for the constrained formulation minimises CAPEX + OPEX plus this many EUR per
     # scaled unit of violation (100 km, 100 kW, 0.1 SoC): an exact L1 penalty
     violation_eur: PosFloat = 1e6
@@ -32,15 +31,15 @@ class DirectOptions(_Section):
 
 class IpoptOptions(_Section):
     tol: PosFloat = 1e-9
-    max_iter: PosInt = 500
-    starts: PosInt = 1  # 1: from the given start (or the box centre); more: Halton points too
-    widths_w: tuple[PosFloat, ...] = (100.0, 1.0)  # smoothing continuation [W], one IPOPT solve each
+    max_iter: Annotated[int, Field(gt=0, le=100_000, strict=True)] = 500  # IPOPT's counter is a C int
+    starts: Annotated[int, Field(gt=0, le=1000, strict=True)] = 1  # 1: from the given start (or the box centre); more: Halton points too
+    widths_w: Annotated[tuple[PosFloat, ...], Field(min_length=1, max_length=20)] = (100.0, 1.0)  # smoothing continuation [W], one IPOPT solve each
     print_level: Annotated[int, Field(ge=0, le=12, strict=True)] = 0
 
 
 class GridOptions(_Section):
-    points_per_axis: Annotated[int, Field(ge=3, strict=True)] = 21
-    zoom_levels: Annotated[int, Field(ge=0, strict=True)] = 12
+    points_per_axis: Annotated[int, Field(ge=3, le=1000, strict=True)] = 21  # and points_per_axis ** dimension <= 1e7
+    zoom_levels: Annotated[int, Field(ge=0, le=100, strict=True)] = 12
 
 
 class SolverConfig(_Section):

@@ -8,10 +8,15 @@ from pathlib import Path
 
 from ..errors import InputError
 
+MAX_FILE_BYTES = 1_000_000  # a problem or solver file is a few kB
+MAX_NESTING = 10  # tables and arrays within each other
+
 
 def read_text(path: Path) -> str:
     if not path.is_file():
         raise InputError(str(path), None, "problem file not found" if not path.is_dir() else "is a directory, not a problem file")
+    if path.stat().st_size > MAX_FILE_BYTES:
+        raise InputError(str(path), None, f"is {path.stat().st_size:,} bytes: a problem or solver file is at most {MAX_FILE_BYTES:,}")
     try:
         return path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError:
@@ -22,9 +27,22 @@ def read_text(path: Path) -> str:
 
 def parse_toml(text: str, source: str) -> dict:
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise InputError(*_syntax_error(str(err), text, source)) from None
+    except RecursionError:
+        data = None
+    if data is None or depth(data) > MAX_NESTING:
+        raise InputError(source, None, f"tables or arrays nested more than {MAX_NESTING} deep")
+    return data
+
+
+def depth(value, limit: int = MAX_NESTING + 1) -> int:
+    """How deep tables and arrays nest in a parsed TOML value (counting stops past ``limit``)."""
+    if limit <= 0 or not isinstance(value, (dict, list)):
+        return 0
+    children = value.values() if isinstance(value, dict) else value
+    return 1 + max((depth(v, limit - 1) for v in children), default=0)
 
 
 def _syntax_error(msg: str, text: str, source: str) -> tuple[str, None, str]:

@@ -160,6 +160,10 @@ def validate(model: type[BaseModel], data: Any, source: str, prefer: Iterable[st
             msg += f" (a fraction: {value / 100:g} for {value:g} %)"
     elif kind == "string_too_short":
         msg = "must not be empty"
+    elif kind in ("too_short", "too_long"):
+        ctx = e.get("ctx", {})
+        msg = (f"needs at least {ctx.get('min_length')} value(s)" if kind == "too_short" else
+               f"takes at most {ctx.get('max_length')} values") + f", got {show(value)}"
     else:
         msg = e["msg"].removeprefix("Value error, ")
         if kind != "value_error" and "input" in e and not isinstance(value, dict):

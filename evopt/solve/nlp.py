@@ -7,7 +7,10 @@ parameter, and so is the smoothing width [W].
 
 from __future__ import annotations
 
+import os
+import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import casadi as ca
@@ -29,6 +32,23 @@ class IpoptOutcome:
     iterations: int
     wall_s: float
     lam_p: dict[str, float]  # d(optimal objective)/d(parameter) [EUR per parameter unit]
+
+
+@contextmanager
+def _stdout_to_stderr(active: bool):
+    """IPOPT's own printing (print_level > 0) goes to stderr: stdout carries only evopt's output."""
+    if not active:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 class NLP:
@@ -60,6 +80,7 @@ class NLP:
         opts.update({f"ipopt.{key}": value for key, value in (ipopt_options or {}).items()})
         nlp = {"x": ca.vertcat(z, built.extra), "p": ca.vertcat(p, width), "f": built.f, "g": built.g}
         self.solver = ca.nlpsol(f"evopt_{formulation}", "ipopt", nlp, opts)
+        self.verbose = opts["ipopt.print_level"] > 0
         self._extra_guess = ca.Function("guess", [z, p], [built.guess]) if self.n_extra else None
         self.build_s = time.perf_counter() - t0
 
@@ -89,7 +110,8 @@ class NLP:
         lam_x, lam_g = np.zeros(w0.size), np.zeros(self.ng)
         iterations, status, sol = 0, "not_run", None
         for width in (widths_w if self.smoothed else widths_w[-1:]):
-            sol = self.solver(x0=w0, p=p + [width], lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=0, lam_x0=lam_x, lam_g0=lam_g)
+            with _stdout_to_stderr(self.verbose):
+                sol = self.solver(x0=w0, p=p + [width], lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=0, lam_x0=lam_x, lam_g0=lam_g)
             stats = self.solver.stats()
             status = stats["return_status"]
             iterations += int(stats.get("iter_count", 0))

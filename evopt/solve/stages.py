@@ -14,8 +14,10 @@ from dataclasses import dataclass
 import nlopt
 import numpy as np
 
+from ..errors import InputError
 from .result import Stage, status_of
 
+MAX_GRID_POINTS = 10_000_000  # designs per grid level (memory: about 1 kB each)
 NLOPT_CODES = {
     1: "success", 2: "stopval_reached", 3: "ftol_reached", 4: "xtol_reached",
     5: "maxeval_reached", 6: "maxtime_reached", -1: "failure", -2: "invalid_args",
@@ -107,6 +109,9 @@ def grid(sizer, formulation: str, prm: dict, start) -> StageRun:
     t0 = time.perf_counter()
     g = sizer.config.grid
     bounds = np.array(sizer.problem.bounds, dtype=float)
+    if g.points_per_axis ** len(bounds) > MAX_GRID_POINTS:
+        raise InputError(sizer.config.label, "grid.points_per_axis", f"{g.points_per_axis} points on each of {len(bounds)} axes"
+                         f" is {g.points_per_axis ** len(bounds):,} designs per level: at most {MAX_GRID_POINTS:,}")
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
     best_x, best_f, count = None, np.inf, 0
     for _ in range(g.zoom_levels + 1):
