@@ -236,7 +236,7 @@ def test_resume_of_a_finished_sweep_solves_nothing(serial, tmp_path, monkeypatch
     def no_solve(self, task):
         raise AssertionError(f"point {task.point} solved again")
 
-    monkeypatch.setattr("evopt.studies.sweep._Worker.solve", no_solve)
+    monkeypatch.setattr("evopt.studies.sweep.executors.Worker.solve", no_solve)
     again = run_sweep(load_problem(ZOE), {"variables.payload_kg": PAYLOADS}, FORMS, chain=CHAIN, out=out, resume=True)
     assert_same_rows(again, rows, rel=0)
     assert out.read_text() == text

@@ -1,30 +1,40 @@
-"""Figures (matplotlib, Agg backend): each function takes data and a path, writes one PNG."""
+"""Figures: each function takes data (rows, arrays) and a path and writes one PNG.
+
+Drawn on :class:`matplotlib.figure.Figure` with the Agg canvas, never through pyplot, so that
+drawing (or importing evopt) never changes the backend of a notebook or another program. The
+PNGs carry no date or version metadata, so the same data give the same bytes.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from ..atomic import atomic_path  # noqa: E402
-from ..model.simulator import Simulation  # noqa: E402
+from ..atomic import atomic_path
 
 
-def save(fig, path: str | Path) -> Path:
+def figure(nrows: int = 1, ncols: int = 1, figsize=(8, 6), **kwargs):
+    """A new Figure on an Agg canvas and its axes (as ``pyplot.subplots`` gives them)."""
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(nrows, ncols, **kwargs)
+
+
+def save(fig: Figure, path: str | Path) -> Path:
     path = Path(path)
     with atomic_path(path) as tmp:  # creates the folder
-        fig.savefig(tmp, dpi=120, bbox_inches="tight", format="png")
-    plt.close(fig)
+        fig.savefig(tmp, dpi=120, bbox_inches="tight", format="png", metadata={"Software": None})
     return path
 
 
-def cycle_profile(sim: Simulation, title: str, path: str | Path) -> Path:
-    """Speed, output power and SoC over time (the paper's Figs. 5 and 8)."""
+def cycle_profile(sim, title: str, path: str | Path) -> Path:
+    """Speed, output power and SoC over time (the paper's Figs. 5 and 8); ``sim`` has ``traces``,
+    ``design`` and ``metrics`` (a Simulation, or the same read back from CSV)."""
     t = sim.traces["time_s"]
-    fig, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True)
+    fig, axes = figure(3, 1, figsize=(9, 7.5), sharex=True)
     axes[0].plot(t, sim.traces["speed_ms"] * 3.6, color="tab:blue", lw=1)
     axes[0].set_ylabel("speed [km/h]")
     axes[1].plot(t, sim.traces["p_out_w"] / 1000, color="tab:red", lw=0.8, label="P_out")
@@ -45,7 +55,7 @@ def cycle_profile(sim: Simulation, title: str, path: str | Path) -> Path:
     return save(fig, path)
 
 
-# -- the paper's figures and the studies (issue 4): data in, one PNG out --------------------------
+# -- the paper's figures and the studies: data in, one PNG out --------------------------
 LABELS = {"battery_capacity_kwh": "E_bat", "peak_power_kw": "P_max", "payload_kg": "payload"}
 UNITS = {"battery_capacity_kwh": "kWh", "peak_power_kw": "kW", "payload_kg": "kg"}
 VAR_COLORS = {"battery_capacity_kwh": "tab:blue", "peak_power_kw": "tab:red", "payload_kg": "tab:green"}
@@ -55,7 +65,7 @@ def speed_profile(time_s, speed_kmh, title: str, path: str | Path, phases: dict[
     """A drive cycle's speed over time (the paper's Fig. 2), its phases shaded."""
     import numpy as np
 
-    fig, ax = plt.subplots(figsize=(9, 3.6))
+    fig, ax = figure(figsize=(9, 3.6))
     ax.plot(time_s, speed_kmh, color="tab:blue", lw=1, label="speed")
     for i, (name, (t0, t1)) in enumerate((phases or {}).items()):
         ax.axvspan(t0, t1, color="0.5", alpha=0.08 if i % 2 else 0.0)
@@ -75,7 +85,7 @@ def local_sensitivity(rows: list[dict], title: str, path: str | Path) -> Path:
     the curves (left, symmetric-log scale) and the changes at the span's ends (right)."""
     import numpy as np
 
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.4), gridspec_kw={"width_ratios": [1.5, 1]})
+    fig, (ax, bx) = figure(1, 2, figsize=(12, 4.4), gridspec_kw={"width_ratios": [1.5, 1]})
     names = list(dict.fromkeys(r["variable"] for r in rows))
     ends = {}
     for name in names:
@@ -125,7 +135,7 @@ def objective_contours(grids: list[dict], title: str, path: str | Path, range_mi
     import numpy as np
     from matplotlib.colors import LogNorm
 
-    fig, axes = plt.subplots(1, len(grids), figsize=(7.2 * len(grids), 6), squeeze=False)
+    fig, axes = figure(1, len(grids), figsize=(7.2 * len(grids), 6), squeeze=False)
     handles = []
     for k, (ax, grid) in enumerate(zip(axes[0], grids)):
         E, P, J = grid["e_kwh"], grid["p_kw"], grid["objective_eur"]
@@ -151,9 +161,9 @@ def objective_contours(grids: list[dict], title: str, path: str | Path, range_mi
         ax.set_xlabel("battery capacity E_bat [kWh]")
         ax.set_ylabel("peak motor power P_max [kW]")
         ax.set_title(grid.get("label", ""), fontsize=9)
-    handles = [plt.Line2D([], [], color="red", lw=2, label=f"range = R_min = {range_min_km:.0f} km (met to the right)"),
-               plt.Line2D([], [], color="orange", ls="--", lw=1.6, label="P_max = P_perf, the performance point (met above)")] + (
-        [plt.Line2D([], [], color="magenta", ls=":", lw=1.8, label="C-rate limit P_max = C_max eta E_bat (met below)")]
+    handles = [Line2D([], [], color="red", lw=2, label=f"range = R_min = {range_min_km:.0f} km (met to the right)"),
+               Line2D([], [], color="orange", ls="--", lw=1.6, label="P_max = P_perf, the performance point (met above)")] + (
+        [Line2D([], [], color="magenta", ls=":", lw=1.8, label="C-rate limit P_max = C_max eta E_bat (met below)")]
         if c_rate_kw_per_kwh else []) + handles
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, bbox_to_anchor=(0.5, -0.01))
     fig.suptitle(f"{title}, payload fixed at {grids[0]['payload_kg']:.0f} kg", fontsize=10)
@@ -169,7 +179,7 @@ def objective_profile(curves: dict[str, list[dict]], title: str, path: str | Pat
     (x, y) series drawn as markers; ``zoom`` = (lo, hi) adds a right panel over that range."""
     import numpy as np
 
-    fig, axes = plt.subplots(1, 2 if zoom else 1, figsize=(13 if zoom else 8.5, 6.2), squeeze=False)
+    fig, axes = figure(1, 2 if zoom else 1, figsize=(13 if zoom else 8.5, 6.2), squeeze=False)
     styles = ["-", "--", "-.", ":"]
     unit = UNITS.get(variable, "")
     for ai, ax in enumerate(axes[0]):
@@ -204,9 +214,9 @@ def objective_profile(curves: dict[str, list[dict]], title: str, path: str | Pat
     return save(fig, path)
 
 
-def soc_distance(sims: dict[str, Simulation], title: str, path: str | Path, soc_min: float | None = None) -> Path:
+def soc_distance(sims: dict, title: str, path: str | Path, soc_min: float | None = None) -> Path:
     """State of charge against driven distance over the cycle (Figs. 10, 12)."""
-    fig, ax = plt.subplots(figsize=(8.5, 4.5))
+    fig, ax = figure(figsize=(8.5, 4.5))
     for i, (label, sim) in enumerate(sims.items()):
         d = sim.design
         ax.plot(sim.traces["distance_km"], sim.traces["soc"], lw=1.6, ls=["-", "--", "-.", ":"][i % 4],
@@ -234,7 +244,7 @@ def payload_sweep(rows: list[dict], path: str | Path, infeasible_from: dict[str,
     panels = [("x.battery_capacity_kwh", "optimal E_bat [kWh]"), ("x.peak_power_kw", "optimal P_max [kW]"),
               ("goal_eur", "J (penalty) or CAPEX+OPEX (constrained) [kEUR]"), ("metrics.range_km", "range [km]"),
               ("metrics.spec_wh_per_km", "specific consumption [Wh/km]")]
-    fig, axes = plt.subplots(2, 3, figsize=(14, 8))
+    fig, axes = figure(2, 3, figsize=(14, 8))
     axes = axes.ravel()
     problems = list(dict.fromkeys(r["problem"] for r in rows))
     m_max = max(r["fixed.payload_kg"] for r in rows)
@@ -268,7 +278,7 @@ def capacity_sweep(rows: list[dict], path: str | Path, range_min_km: dict[str, f
     """J, range and the cheapest feasible motor against battery capacity, per problem."""
     import numpy as np
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+    fig, axes = figure(1, 3, figsize=(15, 4.8))
     problems = list(dict.fromkeys(r["problem"] for r in rows))
     for pi, prob in enumerate(problems):
         sub = [r for r in rows if r["problem"] == prob]
@@ -309,7 +319,7 @@ def cost_sensitivity(rows: list[dict], path: str | Path,
     widths = [1.6, 1.6, 4.0, 1.4]  # electricity price and distance scale OPEX alike: a wide line under a thin one
     alphas = [1.0, 1.0, 0.35, 1.0]
     markers = ["o", "s", "D", "x"]
-    fig, axes = plt.subplots(len(problems), 3, figsize=(14, 3.8 * len(problems)), squeeze=False)
+    fig, axes = figure(len(problems), 3, figsize=(14, 3.8 * len(problems)), squeeze=False)
     for pi, prob in enumerate(problems):
         for ci, price in enumerate(prices):
             for form, ls in (("penalty", "-"), ("constrained", "--")):

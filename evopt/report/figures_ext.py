@@ -1,5 +1,5 @@
-"""Figures of the extensions beyond the paper (evopt.extensions): each function takes result
-rows and a path and writes one PNG through :func:`evopt.figures.save`."""
+"""Figures of the extensions beyond the paper: each function takes result rows and a path and
+writes one PNG through :func:`evopt.report.figures.save`."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .figures import plt, save
+from .figures import figure, save
 
 CAR_NAMES = {"zoe": "Renault Zoe", "tesla": "Tesla Model 3", "van": "Light van"}
 REGEN_COLORS = {"off": "tab:gray", "on": "tab:green"}
@@ -29,7 +29,7 @@ def _bars(ax, groups: list[str], series: dict[str, list[float]], colors: dict[st
 
 def regen_comparison(at_paper: list[dict], optima: list[dict], path: str | Path) -> Path:
     """(a) WLTC consumption at the paper's designs, (b) the optimal battery, regeneration off and on."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    fig, axes = figure(1, 2, figsize=(12, 4.6))
     cars = list(dict.fromkeys(r["car"] for r in at_paper))
     series = {lab: [next(r["spec_wh_per_km"] for r in at_paper if r["car"] == c and r["regen"] == lab) for c in cars]
               for lab in ("off", "on")}
@@ -53,7 +53,7 @@ def regen_comparison(at_paper: list[dict], optima: list[dict], path: str | Path)
 
 def multicycle_comparison(rows: list[dict], path: str | Path, cycles=("wltc_class3b", "udds", "hwfet")) -> Path:
     """(a) each cycle's consumption at the WLTC-alone optimum, (b) the optimal battery per variant."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    fig, axes = figure(1, 2, figsize=(12, 4.6))
     cars = list(dict.fromkeys(r["car"] for r in rows))
     base = {c: next(r for r in rows if r["car"] == c and r["variant"] == "WLTC 3b alone" and r["formulation"] == "constrained")
             for c in cars}
@@ -110,7 +110,7 @@ def _checks(ax, checks, param, scale=1.0):
 def pareto_fronts(range_rows: list[dict], payload_rows: list[dict], checks: list[dict], title: str, path: str | Path,
                   paper_bounds: tuple[float, float], range_min_km: float) -> Path:
     """Cost and the optimal battery and motor against the required range (left) and payload (right)."""
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharex="col")
+    fig, axes = figure(2, 2, figsize=(12, 8), sharex="col")
     ok = [r for r in range_rows if r["success"]]
     xs = [r["range_min_km"] for r in ok]
     ax = axes[0, 0]
@@ -148,7 +148,7 @@ def pareto_fronts(range_rows: list[dict], payload_rows: list[dict], checks: list
 
 def van_payload(rows: list[dict], path: str | Path, range_min_km: float) -> Path:
     """The van's cost, design and range against its payload, constrained and penalty formulations."""
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    fig, axes = figure(1, 3, figsize=(15, 4.6))
     style = {"constrained": dict(color="tab:green", marker="o"), "penalty": dict(color="tab:purple", marker="s")}
     for f, st in style.items():
         rs = [r for r in rows if r["formulation"] == f and r["success"]]

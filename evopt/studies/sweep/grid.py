@@ -1,0 +1,127 @@
+"""The sweep's points: ``--vary`` specs, the axes (an NLP parameter or a rebuilt problem), the
+Cartesian grid, the base problem and the warm-start chains."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...errors import InputError
+from ...inputs.overrides import apply_overrides, lists
+from ...inputs.schema import VARIABLE_NAMES, ProblemSpec
+from ...inputs.validation import validate
+from ...model.requirements import PARAM_NAMES
+from ...problem import Problem
+
+DEFAULT_CHAIN = 10  # points per warm-start chain (the first of each is solved cold)
+PARAM_SECTIONS = ("costs", "requirements", "penalties")  # their keys named in PARAM_NAMES are NLP parameters
+SPEC_EXAMPLE = "e.g. variables.payload_kg=0:600:7"
+
+
+def parse_vary(spec: str, source: str = "--vary") -> tuple[str, np.ndarray]:
+    """``'KEY=START:STOP:COUNT'`` -> (KEY, numpy.linspace(START, STOP, COUNT)); the key's syntax
+    only (:func:`run_sweep` checks it against the problem)."""
+    if "=" not in spec:
+        raise InputError(source, spec, f"expected KEY=START:STOP:COUNT, {SPEC_EXAMPLE}")
+    key, rng = (s.strip() for s in spec.split("=", 1))
+    if not key:
+        raise InputError(source, spec, f"empty key: expected KEY=START:STOP:COUNT, {SPEC_EXAMPLE}")
+    parts = [p.strip() for p in rng.split(":")]
+    if len(parts) != 3:
+        raise InputError(source, key, f"expected START:STOP:COUNT after '=', got {rng!r} ({SPEC_EXAMPLE})")
+    ends = []
+    for what, text in zip(("START", "STOP"), parts[:2]):
+        try:
+            value = float(text)
+        except ValueError:
+            raise InputError(source, key, f"{what} must be a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise InputError(source, key, f"{what} must be finite, got {text!r}")
+        ends.append(value)
+    try:
+        count = int(parts[2])
+    except ValueError:
+        raise InputError(source, key, f"COUNT must be a positive integer, got {parts[2]!r}") from None
+    if count < 1:
+        raise InputError(source, key, f"COUNT must be a positive integer, got {parts[2]!r}")
+    return key, np.linspace(ends[0], ends[1], count)
+
+
+@dataclass(frozen=True)
+class Axis:
+    key: str  # section.key
+    values: tuple[float, ...]
+    param: str | None  # the NLP parameter it sets, or None: the point needs its own problem
+
+
+def axis(problem: Problem, key: str, values, source: str) -> Axis:
+    apply_overrides({}, {key: 0.0}, source)  # unknown section or key: InputError with the nearest name
+    parts = key.split(".")
+    if len(parts) != 2:
+        raise InputError(source, key, "expected section.key, " + SPEC_EXAMPLE)
+    section, name = parts
+    current = getattr(getattr(problem.spec, section), name)
+    if isinstance(current, bool) or not isinstance(current, (int, float, tuple)):
+        raise InputError(source, key, f"is not a numeric key (it holds {current!r}); vary a number, {SPEC_EXAMPLE}")
+    try:
+        vals = tuple(float(v) for v in np.asarray(values, dtype=float).ravel())
+    except (TypeError, ValueError):
+        raise InputError(source, key, f"values must be numbers, got {values!r}") from None
+    if not vals:
+        raise InputError(source, key, "needs at least one value")
+    if not all(math.isfinite(v) for v in vals):
+        raise InputError(source, key, "values must be finite")
+    is_param = section == "variables" or (section in PARAM_SECTIONS and name in PARAM_NAMES)
+    return Axis(key, vals, name if is_param else None)
+
+
+def grid_points(vary: Mapping[str, Sequence[float]]) -> list[dict[str, float]]:
+    """Every combination of the varied values, the last key varying fastest."""
+    keys = list(vary)
+    return [dict(zip(keys, map(float, combo))) for combo in itertools.product(*(vary[k] for k in keys))]
+
+# -- warm-start chains ------------------------------------------------------------------------
+@dataclass
+class Chain:
+    points: list[int]
+    formulation: str
+    pos: int = 0
+    history: list = field(default_factory=list)  # (last key's value, optimum) of the last <= 2 points
+
+    def start(self, value: float) -> tuple[float, ...] | None:
+        """The warm start of the next point (at ``value`` of the last key): the previous
+        optimum, moved along the secant through the two before it (None: solve cold)."""
+        if not self.history:
+            return None
+        v1, x1 = self.history[-1]
+        if len(self.history) < 2 or self.history[0][0] == v1:
+            return tuple(x1)
+        v0, x0 = self.history[0]
+        t = (value - v1) / (v1 - v0)
+        return tuple(float(b + t * (b - a)) for a, b in zip(x0, x1))
+
+
+def base_problem(problem: Problem, axes: list[Axis], points: list[dict]) -> Problem:
+    """Validate every point; fix the varied variables (at their first values) so they are parameters."""
+    data = lists(problem.spec.model_dump(mode="python"))
+    keys = [a.key for a in axes]
+    for values in points:
+        validate(ProblemSpec, apply_overrides(data, values, "--vary"), "--vary", prefer=keys)
+    fixed = {a.key: a.values[0] for a in axes if a.key.startswith("variables.")}
+    if fixed and len(set(problem.decision_names) - {k.split(".", 1)[1] for k in fixed}) == 0:
+        raise InputError("--vary", None, "varies every decision variable; keep at least one of "
+                         f"{', '.join(VARIABLE_NAMES)} as [lower, upper] bounds to optimise")
+    return problem.with_overrides(fixed) if fixed else problem
+
+
+def chains(axes: list[Axis], n_points: int, formulations: list[str], chain: int) -> list[Chain]:
+    """Runs of at most ``chain`` consecutive points along the last key, per formulation."""
+    line = len(axes[-1].values)
+    starts = [i for i in range(n_points) if (i % line) % chain == 0]
+    runs = [list(range(s, min(s + chain, (s // line + 1) * line))) for s in starts]
+    return [Chain(run, f) for run in runs for f in formulations]
+

@@ -1,0 +1,180 @@
+"""``run_sweep``: the points of a grid solved in warm-start chains, on any executor, written as
+they finish and sorted at the end (see the package docstring)."""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import uuid
+from collections import deque
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from ...atomic import write_text
+from ...errors import InputError
+from ...inputs.solvers import SolverConfig, load_solver
+from ...problem import Problem
+from ...solve.formulations import FORMULATIONS
+from .executors import Task, executor
+from .grid import DEFAULT_CHAIN, SPEC_EXAMPLE, Chain, axis, base_problem, chains, grid_points
+from .store import Output, check_resumed, to_csv_text
+
+
+class _Plan:
+    """A sweep's points, chains and finished rows: which task comes next on a chain."""
+
+    def __init__(self, problem: Problem, vary: Mapping[str, Sequence[float]], formulations: list[str],
+                 config: SolverConfig, chain: int):
+        axes = [axis(problem, key, values, "--vary") for key, values in vary.items()]
+        self.points = grid_points({a.key: a.values for a in axes})
+        self.base = base_problem(problem, axes, self.points)
+        if "slack" in formulations and self.base.spec.regen.enabled:
+            raise InputError("--formulation", "slack", "needs regen.enabled = false; use penalty or constrained")
+        self.token = uuid.uuid4().hex
+        self.keys = [a.key for a in axes]
+        self.params_of = {a.key: a.param for a in axes if a.param is not None}
+        self.wanted = {(i, f) for i in range(len(self.points)) for f in formulations}
+        self.chains = chains(axes, len(self.points), formulations, chain)
+        self.last = self.keys[-1]  # chains run along the last key
+        self.done: dict[tuple[int, str], dict] = {}
+
+    def next_task(self, c: Chain) -> Task | None:
+        while c.pos < len(c.points):
+            i = c.points[c.pos]
+            if (i, c.formulation) not in self.done:
+                values = self.points[i]
+                return Task(self.token, i, c.formulation, tuple(values.items()),
+                            tuple((k, v) for k, v in values.items() if k not in self.params_of),
+                            tuple((self.params_of[k], v) for k, v in values.items() if k in self.params_of),
+                            c.start(values[self.last]))
+            self.advance(c, self.done[(i, c.formulation)])
+        return None
+
+    def advance(self, c: Chain, row: dict) -> None:
+        c.pos += 1
+        if row["success"]:
+            x = tuple(float(row[f"x.{n}"]) for n in self.base.decision_names)
+            c.history = [*c.history[-1:], (row[self.last], x)]
+        else:
+            c.history = []
+
+    def sorted_rows(self) -> list[dict]:
+        order = {f: FORMULATIONS.index(f) for f in FORMULATIONS}
+        return sorted((self.done[k] for k in self.wanted), key=lambda r: (r["point"], order[r["formulation"]]))
+
+
+def _checked_formulations(vary, formulations, workers, chain, resume, out) -> list[str]:
+    if not vary:
+        raise InputError("--vary", None, f"give at least one key to vary, {SPEC_EXAMPLE}")
+    formulations = list(dict.fromkeys(formulations or ("penalty",)))
+    for f in formulations:
+        if f not in FORMULATIONS:
+            raise InputError("--formulation", f, f"unknown formulation (choose from {', '.join(FORMULATIONS)})")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError("--workers", None, f"must be a positive integer, got {workers!r}")
+    if isinstance(chain, bool) or not isinstance(chain, int) or chain < 1:
+        raise InputError("--chain", None, f"must be a positive integer, got {chain!r}")
+    if resume and out is None:
+        raise InputError("--resume", None, "needs an output file (--out FILE.csv) to resume")
+    return formulations
+
+
+def _drive(plan: _Plan, pool, output: Output, bar, guard: "_CtrlC") -> None:
+    """Submit chains' next points as capacity allows, depth first, until every point is done."""
+    ready = deque(c for c in plan.chains if plan.next_task(c) is not None)
+    running: dict = {}
+    while ready or running:
+        while ready and len(running) < pool.capacity:
+            c = ready.popleft()
+            running[pool.submit(plan.next_task(c))] = c
+        for fut in pool.wait(running):
+            c = running.pop(fut)
+            row = fut.result()
+            guard.check()  # a solve that Ctrl-C cut short is not a result
+            plan.done[(row["point"], row["formulation"])] = row
+            output.append(row)
+            bar.update(1)
+            plan.advance(c, row)
+            if plan.next_task(c) is not None:
+                ready.appendleft(c)  # depth first: a chain goes on while its Sizer is warm
+
+
+def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulations: Sequence[str] = ("penalty",),
+              solver: str | Path | SolverConfig | None = None, workers: int = 1, scheduler=None,
+              out: str | Path | None = None, resume: bool = False, progress: bool = False,
+              chain: int = DEFAULT_CHAIN) -> list[dict]:
+    """Solve ``problem`` at every point of the grid over ``vary`` (``{'section.key': values}``) in
+    each formulation; return the rows sorted by (point, formulation) and, with ``out``, write
+    them to a CSV as they finish (see the package docstring for warm starts, ``resume`` and the
+    parallel runs). ``progress``: a tqdm bar on stderr when stderr is a terminal."""
+    formulations = _checked_formulations(vary, formulations, workers, chain, resume, out)
+    config = load_solver(solver)
+    plan = _Plan(problem, vary, formulations, config, chain)
+    output = Output(Path(out) if out is not None else None, resume)
+    for row in output.rows:
+        check_resumed(row, plan.keys, plan.points, formulations, config.label, output.path)
+        plan.done.setdefault((row["point"], row["formulation"]), row)
+    remaining = sum(1 for key in plan.wanted if key not in plan.done)
+    pool = executor(plan.base, config, workers, scheduler) if remaining else None
+    bar = _progress(progress, len(plan.wanted), len(plan.wanted) - remaining)
+    interrupted = True
+    guard = _CtrlC().install()
+    try:
+        if pool is not None:
+            _drive(plan, pool, output, bar, guard)
+        interrupted = False
+    finally:
+        guard.uninstall()
+        bar.close()
+        output.close()
+        if pool is not None:
+            pool.close(cancel=interrupted)
+    rows = plan.sorted_rows()
+    if output.path is not None:
+        write_text(output.path, to_csv_text(output.columns or (list(rows[0]) if rows else []), rows))
+    return rows
+
+
+class _CtrlC:
+    """Ctrl-C during a serial sweep. CasADi catches it inside IPOPT and ends that solve with a
+    failed status instead of raising; this handler also notes it, so the sweep stops (with
+    KeyboardInterrupt) instead of recording the cut-short solve and going on. It is installed
+    only over Python's default handler, in the main thread."""
+
+    def __init__(self):
+        self.hit, self.previous = False, None
+
+    def install(self) -> "_CtrlC":
+        if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self.previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def _handler(self, signum, frame):
+        self.hit = True
+        raise KeyboardInterrupt
+
+    def check(self) -> None:
+        if self.hit:
+            raise KeyboardInterrupt
+
+    def uninstall(self) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+            self.previous = None
+
+
+class _NoBar:
+    def update(self, n: int = 1) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress(progress: bool, total: int, initial: int):
+    if not (progress and sys.stderr.isatty()):
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="solve", desc="evopt sweep", file=sys.stderr, dynamic_ncols=True)

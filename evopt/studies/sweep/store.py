@@ -1,0 +1,136 @@
+"""The sweep's output file: one CSV line per finished point (flushed and fsynced), read back
+typed for ``resume``, and rewritten sorted at the end (see the package docstring)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from pathlib import Path
+
+from ...atomic import write_text
+from ...errors import InputError
+
+_INT_COLUMNS = ("point", "evaluations", "iterations")
+_STR_COLUMNS = ("formulation", "start", "solver", "status", "solver_status", "message")
+
+
+def to_csv(rows: list[dict]) -> str:
+    """Rows -> CSV text (the union of their keys, in first-seen order; None as an empty field)."""
+    keys = list(dict.fromkeys(k for row in rows for k in row))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows({k: ("" if row.get(k) is None else row.get(k)) for k in keys} for row in rows)
+    return buf.getvalue()
+
+
+def _line(row: dict, columns: list[str]) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(["" if row.get(k) is None else row[k] for k in columns])
+    return buf.getvalue()
+
+
+def _typed(column: str, text: str):
+    if column in _STR_COLUMNS:
+        return text
+    if text == "":
+        return None
+    if column in _INT_COLUMNS:
+        return int(text)
+    if column == "success" or column.endswith(".active"):
+        if text not in ("True", "False"):
+            raise ValueError(f"{column} is {text!r}")
+        return text == "True"
+    return float(text)
+
+
+def read_rows(path: str | Path) -> tuple[list[str], list[dict], bool]:
+    """A sweep CSV -> (columns, typed rows, whether a partial last line was dropped)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return [], [], False
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputError(str(path), None, f"cannot read the sweep file to resume ({err})") from None
+    partial = bool(text) and not text.endswith("\n")
+    if partial:  # killed mid-write: the line has no newline yet
+        text = text[: text.rfind("\n") + 1]
+    records = list(csv.reader(io.StringIO(text)))
+    if not records:
+        return [], [], partial
+    columns, rows = records[0], []
+    for line_no, rec in enumerate(records[1:], 2):
+        if len(rec) != len(columns):
+            raise InputError(f"{path}:{line_no}", None, f"has {len(rec)} fields, the header {len(columns)}: "
+                             "not a sweep file of this sweep (run without --resume to start over)")
+        try:
+            rows.append({k: _typed(k, v) for k, v in zip(columns, rec)})
+        except ValueError as err:
+            raise InputError(f"{path}:{line_no}", None, f"unreadable value ({err}); run without --resume to start over") from None
+    return columns, rows, partial
+
+
+class Output:
+    """The CSV that grows by one flushed line per finished point."""
+
+    def __init__(self, path: Path | None, resume: bool):
+        self.path, self.columns, self.file = path, [], None
+        self.rows: list[dict] = []
+        if path is None:
+            return
+        if resume:
+            self.columns, self.rows, partial = read_rows(path)
+            if partial or not self.columns:  # cut the partial line off before appending
+                write_text(path, to_csv_text(self.columns, self.rows))
+        else:
+            write_text(path, "")
+
+    def append(self, row: dict) -> None:
+        if self.path is None:
+            return
+        if not self.columns:
+            self.columns = list(row)
+            head = _line(dict(zip(self.columns, self.columns)), self.columns)
+        else:
+            head = ""
+            if list(row) != self.columns:
+                raise InputError(str(self.path), None, "its columns differ from this sweep's rows "
+                                 "(written by another version or sweep); run without --resume to start over")
+        if self.file is None:
+            self.file = open(self.path, "a", encoding="utf-8", newline="")
+        self.file.write(head + _line(row, self.columns))
+        self.file.flush()
+        os.fsync(self.file.fileno())
+
+    def close(self) -> None:
+        if self.file is not None:
+            self.file.close()
+            self.file = None
+
+
+def to_csv_text(columns: list[str], rows: list[dict]) -> str:
+    if not columns:
+        return ""
+    return to_csv([{k: row.get(k) for k in columns} for row in rows]) if rows else _line(dict(zip(columns, columns)), columns)
+
+
+def check_resumed(row: dict, keys: list[str], points: list[dict], formulations: list[str], solver: str, path) -> None:
+    start_over = "run without --resume to start over"
+    missing = [k for k in ("point", "formulation", "success", "solver", *keys) if k not in row]
+    if missing:
+        raise InputError(str(path), None, f"has no column {missing[0]!r}: not a file of this sweep; {start_over}")
+    i, f = row["point"], row["formulation"]
+    if i is None or not 0 <= i < len(points):
+        raise InputError(str(path), None, f"has point {i}, outside this sweep's {len(points)} points; {start_over}")
+    if f not in formulations:
+        raise InputError(str(path), None, f"has rows of formulation {f!r}, which this sweep does not run; {start_over}")
+    if row["solver"] != solver:
+        raise InputError(str(path), None, f"was solved with {row['solver']!r}, this sweep uses {solver!r}; {start_over}")
+    for k in keys:
+        want = points[i][k]
+        if row[k] is None or not math.isclose(row[k], want, rel_tol=1e-12, abs_tol=1e-12):
+            raise InputError(str(path), k, f"point {i} has {row[k]!r} in the file, {want!r} in this sweep's grid; {start_over}")
+
