@@ -105,21 +105,39 @@ def format_result(problem, r) -> str:
 
 
 def cmd_compare(args) -> int:
-    from .report.comparison import write_comparison
+    from pathlib import Path
+
+    from .atomic import write_text
+    from .report.comparison import comparison_markdown
+    from .report.reading import read_csv
+    from .report.tables import write_rows
+    from .studies.compare import comparison_rows
+    from .studies.progress import QUIET, Progress
 
     problem = _load(args)
-    paths = write_comparison(problem, args.out, progress=not args.json)
+    stem, out = Path(problem.source).stem, Path(args.out)
+    rows = comparison_rows(problem, QUIET if args.json else Progress("evopt compare"))
+    table = write_rows(rows, out / f"comparison_{stem}.csv")
+    text = comparison_markdown(read_csv(table, ("message", "status", "solver_status")))  # the report reads the CSV
+    paths = [write_text(out / f"comparison_{stem}.md", text), table]
     if args.json:
         print(dumps({"written": [str(p) for p in paths]}))
     return EXIT_OK
 
 
 def cmd_reproduce(args) -> int:
-    from .reproduce import reproduce
+    from .reproduce import report_only, reproduce
+    from .studies.progress import Progress
 
     if args.jobs is not None and args.jobs < 1:
         raise InputError("command line", "--jobs", f"must be at least 1, got {args.jobs}")
-    paths = reproduce(args.out, fast=args.fast, jobs=args.jobs, progress=True)
+    if args.report_only and (args.fast or args.jobs is not None):
+        raise InputError("command line", "--report-only", "solves nothing: it takes no --fast or --jobs")
+    progress = Progress("evopt reproduce")  # one clock for the whole run, passed down
+    if args.report_only:
+        paths = report_only(args.out, progress)
+    else:
+        paths = reproduce(args.out, fast=args.fast, jobs=args.jobs, progress=progress)
     if args.json:
         print(dumps({"written": [str(p) for p in paths]}))
     return EXIT_OK
@@ -200,6 +218,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results", help="folder for the reports, CSVs and figures/ (default results/)")
     p.add_argument("--fast", action="store_true", help="reduced grids and sweeps (about 20-30 s; for tests)")
     p.add_argument("--jobs", type=int, default=None, help="processes, one vehicle each (default: up to 2, by the CPU count)")
+    p.add_argument("--report-only", action="store_true",
+                   help="rebuild every report and figure from the CSVs in --out, without solving")
     p.add_argument("--json", action="store_true", help="print the written paths as one JSON object")
     p.set_defaults(run=cmd_reproduce)
     return parser

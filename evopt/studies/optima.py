@@ -132,7 +132,7 @@ def active_set(problem: Problem, r: SizingResult) -> str:
     return ",".join(names)
 
 
-def _shift_row(problem: Problem, b: SizingResult, r: SizingResult, base_active: str, base_rank: str, **keys) -> dict:
+def _shift_row(p: Problem, b: SizingResult, r: SizingResult, base_active: str, base_rank: str, keys: dict) -> dict:
     row = dict(keys)
     for n in VARIABLE_NAMES:
         row[f"x.{n}"] = r.x[n]
@@ -141,8 +141,8 @@ def _shift_row(problem: Problem, b: SizingResult, r: SizingResult, base_active: 
         row[f"elasticity.{n}"] = row[f"rel_shift.{n}"] / keys["factor"]
     penalty = r.formulation == "penalty"
     row.update(goal_eur=goal(r), rel_shift_goal=goal(r) / goal(b) - 1, range_km=r.metrics["range_km"],
-               active_set=active_set(problem, r), same_active_set=active_set(problem, r) == base_active,
-               ranking=ranking_text(problem, r.x) if penalty else "", success=r.success, status=r.status)
+               active_set=active_set(p, r), same_active_set=active_set(p, r) == base_active,
+               ranking=ranking_text(p, r.x) if penalty else "", success=r.success, status=r.status)
     row["same_ranking"] = row["ranking"] == base_rank if penalty else None
     return row
 
@@ -164,8 +164,9 @@ def cost_sensitivity(problem: Problem, base: dict[str, SizingResult], prices=PRI
             for f in factors:
                 value = prm0[price] * (1 + f)
                 r, _ = resolve(cold, warm, formulation, decision(problem, b), {price: value})
-                rows.append(_shift_row(problem, b, r, base_active, base_rank, problem=problem.spec.name,
-                                       formulation=formulation, price=price, factor=f, base_value=prm0[price], value=value))
+                keys = {"problem": problem.spec.name, "formulation": formulation, "price": price, "factor": f,
+                        "base_value": prm0[price], "value": value}
+                rows.append(_shift_row(problem, b, r, base_active, base_rank, keys))
         for price in prices[:checks]:
             f = factors[-1]
             r = cold.solve(formulation, **{price: prm0[price] * (1 + f)})
