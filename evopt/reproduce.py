@@ -23,7 +23,7 @@ from .studies.paper import FAST, FULL, VEHICLES, VehicleStudy, vehicle_study
 from .studies.progress import Progress
 
 DATA = "data"  # figure-only arrays
-COMPACT = {"contours": "{:.6g}", "traces": "{:.6g}", "profiles": "{:.7g}"}  # their printed digits
+COMPACT = {"contours": "{:.5g}", "traces": "{:.6g}", "profiles": "{:.7g}"}  # their printed digits
 
 
 def _study(stem: str, fast: bool, progress: Progress, started: float) -> VehicleStudy:
@@ -118,6 +118,7 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
 def report_only(out_dir: str | Path = "results", progress: Progress | None = None) -> list[Path]:
     """Rebuild every report and figure from the CSVs in ``out_dir``, solving nothing."""
     progress = progress or Progress("evopt reproduce")
+    report.check_inputs(out_dir)
     progress.say(f"figures and reports from the CSVs in {out_dir}/")
     written = report.write_reports(Path(out_dir))
     progress.say(f"wrote {len(written)} files to {out_dir}/")

@@ -1,9 +1,9 @@
-"""Beyond the paper (issue 7): regenerative braking, several drive cycles, Pareto fronts, the light
+"""Beyond the paper: regenerative braking, several drive cycles, Pareto fronts, the light
 van and the extensions report.
 
 Expected values come from the model's own traces recombined by hand (the regen energy balance),
 from single-cycle Simulator runs combined by hand (the mix), and from the brute-force ``grid``
-strategy (optima: the formulation's exact objective within 0.05 %, issue 3's tolerance).
+strategy (optima: the formulation's exact objective within 0.05 %).
 """
 
 import math
@@ -19,14 +19,15 @@ from evopt.model.mix import CYCLE_METRIC_KEYS, cycle_key
 from evopt.problem import Problem
 from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
 from evopt.studies import extensions
-from evopt.studies.extensions import WARM, front
+from evopt.solve.resolve import WARM_NAME
+from evopt.studies.extensions import front
 
 from .conftest import ROOT, TESLA, ZOE
 
 ZOE_MIX = ROOT / "problems" / "renault_zoe_multicycle.toml"
 TESLA_MIX = ROOT / "problems" / "tesla_model3_multicycle.toml"
 VAN = ROOT / "problems" / "light_van.toml"
-REL = 5e-4  # issue 3: an optimum within 0.05 % of the best the grid finds
+REL = 5e-4  # an optimum within 0.05 % of the best the grid finds
 
 
 def goal(r):
@@ -248,7 +249,7 @@ def test_range_front_matches_grid():
                          study="pareto_range", car="zoe")
     assert [r["range_min_km"] for r in rows] == [200.0, 300.0, 450.0, 600.0]
     assert all(r["success"] for r in rows)
-    assert [r["solver"] for r in rows] == ["direct_ipopt"] + [WARM.label] * 3  # one cold start, then warm
+    assert [r["solver"] for r in rows] == ["direct_ipopt"] + [WARM_NAME] * 3  # one cold start, then warm
     costs = [r["cost_eur"] for r in rows]
     assert all(b > a for a, b in zip(costs, costs[1:]))
     for r in rows:  # range active along the front, met to the feasibility tolerance
@@ -392,35 +393,24 @@ def test_mix_from_files_and_per_cycle(tmp_path):
 
 # ------------------------------------------------------------------------------ the report
 
-def test_extension_report_small(tmp_path, monkeypatch):
-    """The report's plumbing on small studies (one car, two-point fronts): files and sections."""
-    monkeypatch.setattr(extensions, "CARS", {"zoe": "renault_zoe"})
-    monkeypatch.setattr(extensions, "RANGE_FRONTS_KM", {"zoe": (250.0, 300.0)})
-    monkeypatch.setattr(extensions, "CAR_PAYLOADS_KG", (0.0, 100.0))
-    monkeypatch.setattr(extensions, "VAN_PAYLOADS_KG", (0.0, 1200.0))
-    _check_report(tmp_path, extensions.extension_report(tmp_path, fast=True), cars=("zoe",))
-
-
 @pytest.mark.slow
-def test_extension_report_fast_writes_its_files(tmp_path):
-    _check_report(tmp_path, extensions.extension_report(tmp_path, fast=True), cars=("zoe", "tesla"))
+def test_extension_tables_fast_give_a_full_report(tmp_path):
+    """The studies' tables (fast) written and reported: every section, table and figure."""
+    from evopt.report import extensions as report
+    from evopt.report.tables import write_rows
 
-
-def _check_report(out, lines, cars):
-    text = "\n".join(lines)
-    assert lines[0] == "## Extensions beyond the paper"
+    for name, rows in extensions.extension_tables(fast=True).items():
+        write_rows(rows, tmp_path / name)
+    report.write_report(tmp_path, fast=True)
+    text = (tmp_path / "extensions.md").read_text()
     for heading in ("### Regenerative braking", "### Several drive cycles", "### Pareto fronts", "### A light commercial van",
                     "### Checks"):
         assert heading in text
-    csvs = ["ext_regen_at_paper.csv", "ext_regen_optima.csv", "ext_multicycle.csv", "ext_pareto_range.csv",
-            "ext_pareto_payload.csv", "ext_van_payload.csv", "ext_checks.csv"]
-    pngs = ["ext_regen.png", "ext_multicycle.png", "ext_van_payload.png"] + [f"ext_pareto_{c}.png" for c in cars]
-    for name in csvs:
-        assert (out / name).read_text().count("\n") >= 2, name
-    for name in pngs:
-        assert (out / "figures" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    for name in ["ext_regen.png", "ext_multicycle.png", "ext_van_payload.png", "ext_pareto_zoe.png", "ext_pareto_tesla.png"]:
+        assert (tmp_path / "figures" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
         assert f"(figures/{name})" in text
-    rows = (out / "ext_checks.csv").read_text().splitlines()
+    rows = (tmp_path / "ext_checks.csv").read_text().splitlines()
     header = rows[0].split(",")
     rel = header.index("rel_to_cold")
     assert all(abs(float(r.split(",")[rel])) <= REL for r in rows[1:] if r.split(",")[rel])
+    assert "point_wall_s" not in (tmp_path / "ext_pareto_range.csv").read_text()

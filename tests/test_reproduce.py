@@ -1,9 +1,9 @@
 """``evopt reproduce --fast``: run once for the module, then check what it wrote.
 
-Expected values: the paper's printed numbers come from evopt.reproduce.PAPER (typed from
-paper.txt, Sections 3 and 4); the tolerances are the issue's (shadow prices within 2 % of
-finite differences for active requirements) and design.md's (the paper's cycle results at its
-reported points within about 1 %).
+Expected values: the paper's printed numbers come from evopt.report.paper_data.PAPER (typed
+from the paper's Sections 3 and 4); the tolerances: shadow prices within 2 % of finite
+differences for active requirements, the paper's cycle results at its reported points within
+about 1 %.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import math
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -18,7 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from evopt.reproduce import FAST, PAPER, VEHICLES, _agreement, merged_quotes
+from evopt.report.paper_data import PAPER, VEHICLES, merged_quotes
+from evopt.report.paper_numbers import agreement as _agreement
+from evopt.studies.paper import FAST
 
 PNG = b"\x89PNG\r\n\x1a\n"
 NAMES = {"renault_zoe": "Renault Zoe", "tesla_model3": "Tesla Model 3"}
@@ -94,7 +97,7 @@ def test_every_paper_number_in_the_report(run):
 
 
 def test_cycle_results_at_the_papers_points_within_1_percent(run):
-    """design.md section 1: the model reproduces Sections 3.1 and 3.2 within about 1 %."""
+    """The model reproduces Sections 3.1 and 3.2 within about 1 %."""
     table = rows(run["out"] / "paper_reproduction.csv")
     for r in table:
         if r["sections"].startswith("3.") and r["quantity"] in ("spec_wh_per_km", "range_km", "peak_out_kw", "soc_end"):
@@ -107,7 +110,7 @@ def test_explanations_are_computed(run):
     assert "68,940 EUR > 17,246 EUR" in j  # 120*52 + 570*110: CAPEX alone exceeds the reported J
     perf = table[("Tesla Model 3", "peak_power_kw", "128")]["explanation"]
     needed = float(re.search(r"needs ([\d.]+) kW at the paper's point", perf).group(1))
-    assert needed > 128  # design.md's performance point: about 139 kW
+    assert needed > 128  # the assumed performance point: about 139 kW
     assert needed == pytest.approx(139, abs=1)
     for vehicle in NAMES.values():
         load = next(r for k, r in table.items() if k[0] == vehicle and k[1] == "payload_kg")
@@ -193,3 +196,35 @@ def test_agreement_wording():
     assert _agreement({"decimals": 2, "value": 23.26, "approx": False}, 23.2663).startswith("agrees when truncated")
     assert _agreement({"decimals": 0, "value": 196.0, "approx": False}, 197.1).startswith("within 0.56 %")
     assert _agreement({"decimals": 0, "value": 100.0, "approx": False}, 110.0) == "differs by +10.0 %"
+
+
+def test_wall_times_only_in_timings(run):
+    out = run["out"]
+    stages = rows(out / "timings.csv")
+    assert {"total", "extensions"} <= {r["stage"] for r in stages}
+    for path in out.rglob("*"):
+        if path.suffix == ".csv" and path.name != "timings.csv":
+            head = path.read_text().split("\n", 1)[0]
+            assert "wall_s" not in head and "wall [s]" not in head, path
+        if path.suffix == ".md":
+            text = path.read_text()
+            assert "Run time" not in text and not re.search(r"in \d+\.\d s", text), path
+            assert "design.md" not in text and not re.search(r"issues? \d", text), path
+
+
+def test_report_only_rebuilds_the_same_files(run, tmp_path):
+    """--report-only from the CSVs alone gives the same reports and figures, byte for byte."""
+    copy = tmp_path / "results"
+    shutil.copytree(run["out"], copy)
+    built = [p for p in copy.rglob("*") if p.suffix in (".md", ".png") or p.name in ("paper_reproduction.csv", "paper_claims.csv")]
+    for p in built:
+        p.unlink()
+    r = subprocess.run([sys.executable, "-m", "evopt.cli", "reproduce", "--report-only", "--out", str(copy)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    for p in built:
+        original = run["out"] / p.relative_to(copy)
+        if p.name == "README.md":  # names its folder
+            assert p.read_text().replace(str(copy), str(run["out"])) == original.read_text()
+        else:
+            assert p.read_bytes() == original.read_bytes(), p

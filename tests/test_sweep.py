@@ -1,4 +1,4 @@
-"""evopt sweep / evopt.sweep.run_sweep (issues 4-6): grid, rows, re-solves, parallel, Dask, resume.
+"""evopt sweep / evopt.studies.sweep.run_sweep: grid, rows, re-solves, parallel, Dask, resume.
 
 Expected values come from independent solves: a fresh problem with the point's values set by
 ``--set`` (``Sizer(load_problem(ZOE, overrides)).solve``), and the serial run for the parallel,

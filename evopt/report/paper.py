@@ -214,13 +214,19 @@ def _comparisons(vs: dict, out: Path) -> list[Path]:
     return written
 
 
-def write_reports(out: str | Path) -> list[Path]:
-    """Every report, figure and the index from the CSVs in ``out``; returns the paths written."""
+def check_inputs(out: str | Path) -> None:
+    """Raise one InputError naming the first file the reports need that ``out`` lacks."""
     out = Path(out)
     missing = missing_files(out) + extensions.missing_files(out)
     if missing:
         raise InputError(str(out / missing[0]), None, "needed to write the reports but missing "
                          "(run evopt reproduce without --report-only to compute it)")
+
+
+def write_reports(out: str | Path) -> list[Path]:
+    """Every report, figure and the index from the CSVs in ``out``; returns the paths written."""
+    out = Path(out)
+    check_inputs(out)
     vs = load_vehicles(out)
     ctx = _context(vs, out)
     written = [write_rows(ctx["repro_rows"], out / "paper_reproduction.csv"), write_rows(ctx["claim_rows"], out / "paper_claims.csv")]
@@ -264,7 +270,7 @@ def _description(name: str, vs: dict) -> str:
     if name.startswith("comparison_") and (stem := name.split(".")[0][len("comparison_"):]) in vs:
         return DESCRIPTIONS[name].format(v=vs[stem]["short"])
     if name.startswith("ext_"):
-        return "a table of extensions.md"
+        return "the problem values extensions.md quotes (key, value)" if name == "ext_facts.csv" else "a table of extensions.md"
     if name.startswith("data/"):
         kind = name.split("/")[1].split("_")[0]
         return {"contours": "the contour grids of J and range (figure data)", "traces": "per-step cycle traces (figure data)",
@@ -279,9 +285,14 @@ def _index(vs: dict, out: Path, fast: bool, figs: list[tuple[Path, str]]) -> lis
           "[paper_reproduction.md](paper_reproduction.md). Every report and figure is built from the CSVs below "
           "(`evopt reproduce --report-only` rebuilds them without solving); wall-clock times are in timings.csv only.", "",
           "| file | contents |", "| --- | --- |"]
-    names = ["paper_reproduction.md"] + sorted({p.relative_to(out).as_posix() for p in out.glob("*.csv")} | {"timings.csv"})
-    names += [n for n in ("comparison.md", *(f"comparison_{s}.md" for s in vs), "extensions.md") if n not in names]
-    names += sorted(p.relative_to(out).as_posix() for p in (out / "data").glob("*.csv"))
+    known = [n for n in DESCRIPTIONS if not n.startswith("comparison_")]
+    order = known[:known.index("comparison.md")] + [f"comparison_{s}.{e}" for s in vs for e in ("md", "csv")] + known[known.index("comparison.md"):]
+    present = {p.relative_to(out).as_posix() for pattern in ("*.md", "*.csv", "data/*.csv") for p in out.glob(pattern)}
+    present = (present | {"paper_reproduction.md", "comparison.md", "extensions.md", "timings.csv"}) - {"README.md"}
+    ext = sorted(n for n in present if n.startswith("ext_"))
+    i = order.index("extensions.md") + 1
+    order = order[:i] + ext + order[i:]
+    names = [n for n in order if n in present] + sorted(present - set(order))
     md += [f"| [{n}]({n}) | {_description(n, vs)} |" for n in names]
     md += [f"| [figures/{Path(p).name}](figures/{Path(p).name}) | {what} |" for p, what in figs]
     return md

@@ -15,7 +15,7 @@ TEXT_COLUMNS = ("active_set", "ranking", "message", "status", "solver_status")
 KEY_VALUE = ("paper_facts.csv", "run.csv")  # key, value rows: each value typed on its own
 # the files the paper's report reads, in results/ (and data/ for figure-only arrays)
 PAPER_FILES = ("paper_facts.csv", "paper_optima.csv", "local_sensitivity.csv", "payload_sweep.csv", "capacity_sweep.csv",
-               "cost_sensitivity.csv", "shadow_prices.csv", "warm_start_checks.csv", "comparison.csv", "data/paper_lines.csv",
+               "cost_sensitivity.csv", "shadow_prices.csv", "warm_start_checks.csv", "data/paper_lines.csv",
                "run.csv")
 VEHICLE_FILES = ("comparison_{stem}.csv", "data/contours_{stem}.csv", "data/traces_{stem}.csv", "data/profiles_{stem}.csv")
 
