@@ -16,6 +16,7 @@ a cold DIRECT -> IPOPT solve where that fails; a few points are checked against 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,6 +37,16 @@ MODERATE = 0.15  # a "moderate" price change (the paper's Section 5 claim), as a
 SHADOW_REL_TOL = 0.02  # active requirements: |multiplier / FD - 1| <= 2 %
 SHADOW_ABS_TOL = 0.01  # inactive requirements: |multiplier - FD| <= 0.01 EUR per unit
 CHECK_REL_TOL = 1e-6  # warm-started against cold optima (relative, on the objective)
+
+
+@dataclass(frozen=True)
+class StudyRows:
+    """A re-solve study's CSV rows, its warm-against-cold checks and (cost sensitivity) the
+    base optima's active sets and rankings."""
+
+    rows: list
+    checks: list
+    base: list = field(default_factory=list)
 
 
 def sizers(problem: Problem, sizer: Sizer | None = None) -> tuple[Sizer, Sizer]:
@@ -63,7 +74,7 @@ def _check_row(mine: dict, cold: SizingResult, **keys) -> dict:
 
 
 def _fixed_sweep(problem: Problem, variable: str, values: Sequence[float], formulations: Sequence[str],
-                 checks: Sequence[float], study: str, progress: Progress, **param_changes: float) -> dict:
+                 checks: Sequence[float], study: str, progress: Progress, **param_changes: float) -> StudyRows:
     """Re-solve with ``variable`` fixed at each value (one NLP per formulation, warm-started)."""
     fixed = problem.with_overrides([f"variables.{variable}={float(values[0])}"])
     cold, warm = sizers(fixed)
@@ -81,17 +92,17 @@ def _fixed_sweep(problem: Problem, variable: str, values: Sequence[float], formu
             mine = next(row for row in rows if row["formulation"] == formulation and row[f"fixed.{variable}"] == float(value))
             check_rows.append(_check_row(mine, r, problem=problem.spec.name, study=study, formulation=formulation,
                                          **{f"fixed.{variable}": float(value)}))
-    return {"rows": rows, "checks": check_rows}
+    return StudyRows(rows, check_rows)
 
 
 def payload_sweep(problem: Problem, payloads: Sequence[float], formulations=("penalty", "constrained"),
-                  checks: Sequence[float] = (), progress: Progress = QUIET) -> dict:
+                  checks: Sequence[float] = (), progress: Progress = QUIET) -> StudyRows:
     """Battery and motor re-optimised with the payload fixed at each value (varying loads)."""
     return _fixed_sweep(problem, "payload_kg", payloads, formulations, checks, "payload", progress)
 
 
 def capacity_sweep(problem: Problem, capacities: Sequence[float], checks: Sequence[float] = (),
-                   progress: Progress = QUIET) -> dict:
+                   progress: Progress = QUIET) -> StudyRows:
     """With the battery fixed at each capacity: the penalty optimum (J, range) and the cheapest
     feasible motor, i.e. the constrained optimum with the range requirement released
     (range_min_km = 0), so that P_max is the least one meeting the perf, power and C-rate
@@ -103,7 +114,7 @@ def capacity_sweep(problem: Problem, capacities: Sequence[float], checks: Sequen
     c_max = problem.spec.requirements.c_rate_max_per_h
     r_min = problem.spec.requirements.range_min_km
     rows = []
-    for pen, mot in zip(penalty["rows"], motor["rows"]):
+    for pen, mot in zip(penalty.rows, motor.rows):
         e = pen["fixed.battery_capacity_kwh"]
         need = max(mot["metrics.perf_power_kw"], mot["metrics.peak_power_kw"])
         rows.append({
@@ -117,7 +128,7 @@ def capacity_sweep(problem: Problem, capacities: Sequence[float], checks: Sequen
             "motor.range_km": mot["metrics.range_km"], "motor.meets_range": bool(mot["metrics.range_km"] >= r_min - 1e-6),
             "motor.success": mot["success"], "motor.status": mot["status"],
         })
-    return {"rows": rows, "raw": penalty["rows"] + motor["rows"], "checks": penalty["checks"] + motor["checks"]}
+    return StudyRows(rows, penalty.checks + motor.checks)
 
 
 def active_set(problem: Problem, r: SizingResult) -> str:
@@ -148,7 +159,7 @@ def _shift_row(p: Problem, b: SizingResult, r: SizingResult, base_active: str, b
 
 
 def cost_sensitivity(problem: Problem, base: dict[str, SizingResult], prices=PRICES, factors=PRICE_FACTORS,
-                     checks: int = 0, sizer: Sizer | None = None, progress: Progress = QUIET) -> dict:
+                     checks: int = 0, sizer: Sizer | None = None, progress: Progress = QUIET) -> StudyRows:
     """The optimum (per formulation, ``base`` maps formulation -> result) re-solved with each
     price scaled by 1 + f; shifts relative to the base optimum, elasticities, the active set and
     the local-sensitivity ranking at each shifted penalty optimum. ``checks`` cold solves per
@@ -177,7 +188,7 @@ def cost_sensitivity(problem: Problem, base: dict[str, SizingResult], prices=PRI
                                "agree": bool(abs(rel) <= CHECK_REL_TOL)})
     base_rows = [{"problem": problem.spec.name, "formulation": f, "active_set": active_set(problem, b),
                   "ranking": ranking_text(problem, b.x) if f == "penalty" else ""} for f, b in base.items()]
-    return {"rows": rows, "checks": check_rows, "base": base_rows}
+    return StudyRows(rows, check_rows, base_rows)
 
 
 def robustness_verdict(rows: list[dict], moderate: float = MODERATE) -> dict:

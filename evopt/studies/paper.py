@@ -170,11 +170,11 @@ def _resolve_studies(problem: Problem, sizer: Sizer, results: dict, settings: Se
     cost = optima.cost_sensitivity(problem, {"penalty": pen, "constrained": con}, checks=settings.cost_checks,
                                    sizer=sizer, progress=progress)
     shadow = optima.shadow_prices(problem, con, sizer=sizer, progress=progress)
-    facts = {**_flat("verdict", optima.robustness_verdict(cost["rows"])),
+    facts = {**_flat("verdict", optima.robustness_verdict(cost.rows)),
              **_flat("envelope", optima.penalty_range_envelope(problem, pen, sizer=sizer)),
-             **{f"cost_base.{b['formulation']}.{k}": b[k] for b in cost["base"] for k in ("active_set", "ranking")}}
-    return {"facts": facts, "payload": payload["rows"], "capacity": capacity["rows"], "cost": cost["rows"],
-            "shadow": shadow, "checks": payload["checks"] + capacity["checks"] + cost["checks"]}
+             **{f"cost_base.{b['formulation']}.{k}": b[k] for b in cost.base for k in ("active_set", "ranking")}}
+    return {"facts": facts, "payload": payload.rows, "capacity": capacity.rows, "cost": cost.rows,
+            "shadow": shadow, "checks": payload.checks + capacity.checks + cost.checks}
 
 
 def vehicle_study(stem: str, settings: Settings = FULL, progress: Progress = QUIET) -> VehicleStudy:
