@@ -42,8 +42,8 @@ def _header(vs: dict, ctx: dict) -> list[str]:
 
 def _numbers(vs: dict, ctx: dict) -> list[str]:
     md = ["## 1 The paper's numbers", "",
-           "Every number of the paper's Sections 3 and 4, with the section that prints it, beside evopt's value at the paper's "
-           "reported point and at evopt's own optima. Δ is evopt at the paper's point relative to the paper.", ""]
+          "Every number of the paper's Sections 3 and 4, with the section that prints it, beside evopt's value at the paper's "
+          "reported point and at evopt's own optima. Δ is evopt at the paper's point relative to the paper.", ""]
     for v in vs.values():
         md += reproduction_markdown(v, [r for r in ctx["repro_rows"] if r["vehicle"] == v["short"]])
     return md
@@ -73,10 +73,10 @@ def _figures(vs: dict, ctx: dict) -> list[str]:
 
 def _loads(vs: dict, ctx: dict) -> list[str]:
     md = ["## 4 Varying loads", "",
-           "The payload fixed at each value (`variables.payload_kg` fixed, re-solved through its NLP parameter), battery and motor "
-           "re-optimised; points after the first warm-started from the previous optimum (IPOPT alone) and checked against cold "
-           "DIRECT -> IPOPT solves (warm_start_checks.csv). CSV: payload_sweep.csv.", "",
-           f"![payload sweep](figures/{ctx['study_figs']['payload'].name})", ""]
+          "The payload fixed at each value (`variables.payload_kg` fixed, re-solved through its NLP parameter), battery and motor "
+          "re-optimised; points after the first warm-started from the previous optimum (IPOPT alone) and checked against cold "
+          "DIRECT -> IPOPT solves (warm_start_checks.csv). CSV: payload_sweep.csv.", "",
+          f"![payload sweep](figures/{ctx['study_figs']['payload'].name})", ""]
     for v in vs.values():
         md += [f"### {v['short']}", ""] + payload_trends(v) + [""] + payload_table(v) + [""]
     md += checks_md(vs, "payload", ctx["check_rel_tol"])
@@ -85,11 +85,11 @@ def _loads(vs: dict, ctx: dict) -> list[str]:
 
 def _capacities(vs: dict, ctx: dict) -> list[str]:
     md = ["## 5 Varying capacities", "",
-           "The battery fixed at each capacity. J*: the penalty optimum over P_max and payload. The least feasible P_max: the "
-           "constrained optimum with the range requirement released, i.e. the cheapest motor that meets the performance, cycle-power "
-           "and C-rate requirements with that battery (the C-rate caps P_max at C_max eta_inv E_bat; where the performance power "
-           "exceeds that cap no motor is feasible). CSV: capacity_sweep.csv.", "",
-           f"![capacity sweep](figures/{ctx['study_figs']['capacity'].name})", ""]
+          "The battery fixed at each capacity. J*: the penalty optimum over P_max and payload. The least feasible P_max: the "
+          "constrained optimum with the range requirement released, i.e. the cheapest motor that meets the performance, cycle-power "
+          "and C-rate requirements with that battery (the C-rate caps P_max at C_max eta_inv E_bat; where the performance power "
+          "exceeds that cap no motor is feasible). CSV: capacity_sweep.csv.", "",
+          f"![capacity sweep](figures/{ctx['study_figs']['capacity'].name})", ""]
     for v in vs.values():
         md += [f"### {v['short']}", ""] + capacity_trends(v) + [""] + capacity_table(v) + [""]
     md += checks_md(vs, "capacity", ctx["check_rel_tol"])
@@ -98,10 +98,10 @@ def _capacities(vs: dict, ctx: dict) -> list[str]:
 
 def _cost(vs: dict, ctx: dict) -> list[str]:
     md = ["## 6 Cost sensitivity", "",
-           f"Each price moved by {', '.join(f'{100 * f:+.0f} %' for f in ctx['price_factors'])}, the others at the problem's values; "
-           "shifts relative to the base optimum of each formulation (warm-started re-solves). 'Same active set': the same binding "
-           "requirements and variables at a bound; 'same ranking': the same local-sensitivity order of the variables. CSV: "
-           "cost_sensitivity.csv.", "", f"![cost sensitivity](figures/{ctx['study_figs']['cost'].name})", ""]
+          f"Each price moved by {', '.join(f'{100 * f:+.0f} %' for f in ctx['price_factors'])}, the others at the problem's values; "
+          "shifts relative to the base optimum of each formulation (warm-started re-solves). 'Same active set': the same binding "
+          "requirements and variables at a bound; 'same ranking': the same local-sensitivity order of the variables. CSV: "
+          "cost_sensitivity.csv.", "", f"![cost sensitivity](figures/{ctx['study_figs']['cost'].name})", ""]
     for v in vs.values():
         ver = v["verdict"]
         w = ver["all"]["worst"]
@@ -131,11 +131,11 @@ def _cost(vs: dict, ctx: dict) -> list[str]:
 
 def _shadow(vs: dict, ctx: dict) -> list[str]:
     md = ["## 7 Shadow prices", "",
-           "The constrained optimum's multipliers (IPOPT's parametric sensitivities: EUR of CAPEX + OPEX per unit of tightening "
-           "of each requirement: per km of range, per kW of performance, cycle-power or C-rate tightening, per unit of SoC) "
-           "against central finite differences (C(p + h) - C(p - h)) / 2h of re-solved problems (warm-started). Active "
-           f"requirements must agree within {100 * ctx['shadow_rel_tol']:.0f} % (relative), inactive ones within "
-           f"{ctx['shadow_abs_tol']:g} EUR per unit (absolute). CSV: shadow_prices.csv.", ""] + shadow_table(vs) + [""]
+          "The constrained optimum's multipliers (IPOPT's parametric sensitivities: EUR of CAPEX + OPEX per unit of tightening "
+          "of each requirement: per km of range, per kW of performance, cycle-power or C-rate tightening, per unit of SoC) "
+          "against central finite differences (C(p + h) - C(p - h)) / 2h of re-solved problems (warm-started). Active "
+          f"requirements must agree within {100 * ctx['shadow_rel_tol']:.0f} % (relative), inactive ones within "
+          f"{ctx['shadow_abs_tol']:g} EUR per unit (absolute). CSV: shadow_prices.csv.", ""] + shadow_table(vs) + [""]
     for v in vs.values():
         e = v["envelope"]
         md.append(f"- {v['short']}, penalty formulation: dJ*/dR_min by finite differences {e['fd_eur_per_km']:.4f} EUR/km against "
@@ -147,8 +147,8 @@ def _shadow(vs: dict, ctx: dict) -> list[str]:
 
 def _formulations(vs: dict, ctx: dict) -> list[str]:
     md = ["## 8 Formulations and solvers", "",
-           "Every formulation (penalty, constrained, slack) with every strategy (DIRECT, multistart IPOPT, DIRECT -> IPOPT, grid), "
-           "DIRECT alone against its refinement, and the penalty-weight study: [comparison.md](comparison.md) (CSV: comparison.csv).", ""]
+          "Every formulation (penalty, constrained, slack) with every strategy (DIRECT, multistart IPOPT, DIRECT -> IPOPT, grid), "
+          "DIRECT alone against its refinement, and the penalty-weight study: [comparison.md](comparison.md) (CSV: comparison.csv).", ""]
     for v in vs.values():
         pen, con, d = (v["results"][k] for k in ("penalty", "constrained", "direct"))
         for r in (pen, con):
