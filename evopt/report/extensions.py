@@ -4,7 +4,8 @@ extension studies wrote (:mod:`evopt.studies.extensions`).
 Conventions of the studies, stated again in the section each belongs to: every optimum is a
 DIRECT -> IPOPT solve, except along a front, where one NLP is re-solved through its parameter,
 warm-started; fronts use the constrained formulation with the battery bounds widened to
-:data:`FRONT_BATTERY_BOUNDS_KWH` (the paper's box is drawn on the figures).
+``front_battery_*`` of ``ext_facts.csv`` (the paper's box, ``paper_battery_*``, is drawn on the
+figures). The tolerance of the checks is ``check_rel`` of the same file.
 """
 
 from __future__ import annotations
@@ -17,9 +18,6 @@ from .reading import read_csv
 from .tables import markdown_table
 
 CAR_NAMES = {"zoe": "Renault Zoe", "tesla": "Tesla Model 3", "van": "Light van"}
-CHECK_REL = 5e-4  # the tolerance the checks are held to (the studies' CHECK_REL)
-FRONT_BATTERY_BOUNDS_KWH = (20.0, 250.0)
-PAPER_BATTERY_BOUNDS_KWH = (50.0, 150.0)
 TABLES = ("ext_regen_at_paper.csv", "ext_regen_optima.csv", "ext_multicycle.csv", "ext_pareto_range.csv",
           "ext_pareto_payload.csv", "ext_van_payload.csv", "ext_checks.csv", "ext_facts.csv")
 TEXT = ("car", "regen", "variant", "formulation", "point", "study", "motor_set_by", "range_binding_cycle", "peak_cycle",
@@ -53,7 +51,8 @@ def draw(t: dict[str, list[dict]], facts: dict, fig_dir: Path) -> None:
             [r for r in t["pareto_range"] if r["car"] == car], [r for r in t["pareto_payload"] if r["car"] == car],
             [c for c in t["checks"] if c["car"] == car and c["study"].startswith("pareto")],
             f"{CAR_NAMES[car]}: least cost with every requirement met (WLTC 3b, constrained formulation)",
-            fig_dir / f"ext_pareto_{car}.png", PAPER_BATTERY_BOUNDS_KWH, facts[f"range_min_km.{car}"])
+            fig_dir / f"ext_pareto_{car}.png", (facts["paper_battery_lower_kwh"], facts["paper_battery_upper_kwh"]),
+            facts[f"range_min_km.{car}"])
     figures_ext.van_payload(t["van_payload"], fig_dir / "ext_van_payload.png", facts["range_min_km.van"])
 
 
@@ -68,7 +67,8 @@ def write_report(out: Path, fast: bool) -> list[Path]:
 
 def markdown(t: dict[str, list[dict]], facts: dict, fast: bool) -> list[str]:
     return (_intro(fast) + _regen(t["regen_at_paper"], t["regen_optima"]) + _multicycle(t["multicycle"])
-            + _pareto(t["pareto_range"], t["pareto_payload"]) + _van(t["van_payload"], facts) + _checks(t["checks"], fast))
+            + _pareto(t["pareto_range"], t["pareto_payload"], facts) + _van(t["van_payload"], facts)
+            + _checks(t["checks"], fast, facts["check_rel"]))
 
 
 def _intro(fast: bool) -> list[str]:
@@ -168,11 +168,10 @@ def _crossing(xs, ys, level):
     return None
 
 
-def _front_summary(car: str, range_rows: list[dict], payload_rows: list[dict]) -> str:
+def _front_summary(car: str, range_rows: list[dict], payload_rows: list[dict], cap: float) -> str:
     ok = [r for r in range_rows if r["success"]]
     active = [r for r in ok if r["constraints.range.margin"] <= 1e-3 * r["range_min_km"]]
     slope = [r["constraints.range.multiplier"] for r in active if r["constraints.range.multiplier"] is not None]
-    cap = PAPER_BATTERY_BOUNDS_KWH[1]
     r_cap = _crossing([r["range_min_km"] for r in ok], [r["x.battery_capacity_kwh"] for r in ok], cap)
     p_ok = [r for r in payload_rows if r["success"]]
     m_cap = _crossing([r["payload_kg"] for r in p_ok], [r["x.battery_capacity_kwh"] for r in p_ok], cap)
@@ -193,14 +192,14 @@ def _front_summary(car: str, range_rows: list[dict], payload_rows: list[dict]) -
     return text
 
 
-def _pareto(range_rows: list[dict], payload_rows: list[dict]) -> list[str]:
+def _pareto(range_rows: list[dict], payload_rows: list[dict], facts: dict) -> list[str]:
     L: list[str] = []
     add = L.append
     add("### Pareto fronts: cost against required range and payload")
     add("")
     add(f"The constrained problem re-solved over `range_min_km` (payload free, it settles at its lower bound) and, at "
         f"the file's range, over the payload (fixed at each value). Battery bounds widened to "
-        f"{FRONT_BATTERY_BOUNDS_KWH[0]:g}-{FRONT_BATTERY_BOUNDS_KWH[1]:g} kWh (the paper's 50-150 kWh are marked on "
+        f"{facts['front_battery_lower_kwh']:g}-{facts['front_battery_upper_kwh']:g} kWh (the paper's 50-150 kWh are marked on "
         "the figures). The range's shadow price (the multiplier, EUR per km) is the front's slope.")
     add("")
     cols = {"range_min_km": "R_min [km]", "x.battery_capacity_kwh": "E_bat [kWh]", "x.peak_power_kw": "P_max [kW]",
@@ -219,7 +218,8 @@ def _pareto(range_rows: list[dict], payload_rows: list[dict]) -> list[str]:
         add("")
         add(f"![Pareto fronts, {CAR_NAMES[car]}](figures/ext_pareto_{car}.png)")
         add("")
-        add("- " + _front_summary(car, [r for r in range_rows if r["car"] == car], [r for r in payload_rows if r["car"] == car]))
+        add("- " + _front_summary(car, [r for r in range_rows if r["car"] == car], [r for r in payload_rows if r["car"] == car],
+                                  facts["paper_battery_upper_kwh"]))
         add("")
     return L
 
@@ -266,14 +266,14 @@ def _van(van_rows: list[dict], facts: dict) -> list[str]:
     return L
 
 
-def _checks(checks: list[dict], fast: bool) -> list[str]:
+def _checks(checks: list[dict], fast: bool, check_rel: float) -> list[str]:
     L: list[str] = []
     add = L.append
     add("### Checks")
     add("")
     add("Warm-started front points against cold DIRECT -> IPOPT solves" + ("" if fast else " and the grid strategy")
         + f", and the multi-cycle optima against the grid (relative difference of the formulation's exact objective; "
-        f"tolerance {CHECK_REL:.2%}):")
+        f"tolerance {check_rel:.2%}):")
     add("")
     add(markdown_table(checks, {"study": "study", "car": "vehicle", "variant": "variant", "formulation": "formulation",
                                 "point": "point", "goal_eur": "objective [EUR]", "cold_goal_eur": "cold [EUR]",

@@ -38,7 +38,6 @@ from .paper import PAPER_POINTS
 from .progress import QUIET, Progress
 
 CARS = {"zoe": "renault_zoe", "tesla": "tesla_model3"}
-CAR_NAMES = {"zoe": "Renault Zoe", "tesla": "Tesla Model 3", "van": "Light van"}
 CHECK_REL = 5e-4  # a warm point against cold direct_ipopt and grid: the objective within 0.05 %
 FRONT_BATTERY_BOUNDS_KWH = (20.0, 250.0)
 PAPER_BATTERY_BOUNDS_KWH = (50.0, 150.0)
@@ -226,6 +225,11 @@ def extension_facts() -> list[dict]:
     rows = [{"key": f"range_min_km.{car}", "value": _problem(stem).spec.requirements.range_min_km} for car, stem in CARS.items()]
     rows.append({"key": "range_min_km.van", "value": van.requirements.range_min_km})
     rows.append({"key": "van.battery_kg_per_kwh", "value": van.vehicle.battery_mass_kg / van.vehicle.battery_capacity_kwh})
+    rows += [{"key": "check_rel", "value": CHECK_REL},
+             {"key": "front_battery_lower_kwh", "value": FRONT_BATTERY_BOUNDS_KWH[0]},
+             {"key": "front_battery_upper_kwh", "value": FRONT_BATTERY_BOUNDS_KWH[1]},
+             {"key": "paper_battery_lower_kwh", "value": PAPER_BATTERY_BOUNDS_KWH[0]},
+             {"key": "paper_battery_upper_kwh", "value": PAPER_BATTERY_BOUNDS_KWH[1]}]
     return rows
 
 
