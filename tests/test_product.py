@@ -163,3 +163,11 @@ def test_json_error_object_on_stdout(capsys):
     err = json.loads(captured.out)
     assert err["key"] == "vehicle.curb_mas_kg" and err["source"] == "--set" and "curb_mass_kg" in err["error"]
     assert len(captured.err.strip().splitlines()) == 1
+
+
+def test_pyproject_lists_every_package():
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "evopt").rglob("__init__.py")}
+    assert listed == found | {"evopt.data.problems", "evopt.data.solvers"}

@@ -1,4 +1,4 @@
-"""evopt sweep / evopt.sweep.run_sweep: grid, rows, re-solves, parallel, Dask, resume.
+"""evopt sweep / evopt.studies.sweep.run_sweep: grid, rows, re-solves, parallel, Dask, resume.
 
 Expected values come from independent solves: a fresh problem with the point's values set by
 ``--set`` (``Sizer(load_problem(ZOE, overrides)).solve``), and the serial run for the parallel,
@@ -236,7 +236,7 @@ def test_resume_of_a_finished_sweep_solves_nothing(serial, tmp_path, monkeypatch
     def no_solve(self, task):
         raise AssertionError(f"point {task.point} solved again")
 
-    monkeypatch.setattr("evopt.studies.sweep._Worker.solve", no_solve)
+    monkeypatch.setattr("evopt.studies.sweep.executors.Worker.solve", no_solve)
     again = run_sweep(load_problem(ZOE), {"variables.payload_kg": PAYLOADS}, FORMS, chain=CHAIN, out=out, resume=True)
     assert_same_rows(again, rows, rel=0)
     assert out.read_text() == text
