@@ -19,6 +19,7 @@ _API = {
     "Problem": "problem", "load_problem": "problem",
     "Requirement": "solve.result", "SizingResult": "solve.result", "Stage": "solve.result",
     "Sizer": "solve.sizer", "solve": "solve.sizer",
+    "sweep": "studies.sweep.run", "run_sweep": "studies.sweep.run",
 }
 __all__ = sorted(_API) + ["__version__"]
 

@@ -263,7 +263,7 @@ def cmd_sweep(args) -> int:
             raise InputError("--set", key, "is also varied with --vary: give it once")
     problem = _load(args)
     rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers,
-                     args.scheduler, args.out, args.resume, progress=True, chain=args.chain)
+                     args.scheduler, args.out, args.resume, progress=sys.stderr.isatty(), chain=args.chain)
     if args.json:
         print(dumps({**problem_header(problem, args.overrides), "rows": [nested_row(r, list(vary)) for r in rows]}))
     elif args.out is None:

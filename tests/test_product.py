@@ -5,6 +5,7 @@ import argparse
 import inspect
 import json
 import pickle
+import re
 import subprocess
 import sys
 from importlib import resources
@@ -67,6 +68,19 @@ def test_every_exception_type_pickles_to_an_equal_one():
         err = cls(*values[-len(required):])
         back = pickle.loads(pickle.dumps(err))
         assert back == err and str(back) == str(err) and type(back) is cls
+
+
+def test_no_mention_of_outside_documents_or_issue_numbers():
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    banned = re.compile("design" + r"\.md|" + "shared" + r"/|\bissues? #?\d|\(issue", re.IGNORECASE)
+    hits = []
+    for name in files:
+        path = ROOT / name
+        if not path.is_file() or path.suffix in (".png", ".gz", ".pdf", ".svg"):
+            continue
+        text = path.read_text(errors="ignore")
+        hits += [f"{name}: {m.group(0)}" for m in banned.finditer(text)]
+    assert not hits, hits[:20]
 
 
 def test_problem_file_reference_is_up_to_date():

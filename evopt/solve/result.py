@@ -144,7 +144,7 @@ class SizingResult:
         design = ", ".join(f"{k} = {v:.4g}" for k, v in self.x.items())
         cost = (f"J = {self.objective_eur:,.2f} EUR (CAPEX {self.capex_eur:,.2f}, OPEX {self.opex_eur:,.2f},"
                 f" penalties {self.penalty_eur:,.2f})")
-        binding = [f"{n} ({'' if c.multiplier is None else f'{c.multiplier:,.4g} EUR per '}{c.unit})"
+        binding = [n if c.multiplier is None else f"{n} ({c.multiplier:,.4g} EUR per {c.unit})"
                    for n, c in self.constraints.items() if c.active]
         lines = [head, f"  x: {design}", f"  {cost}", f"  binding: {', '.join(binding) or 'none'}"]
         return "\n".join(lines + ([f"  {self.message}"] if self.message else []))

@@ -8,7 +8,7 @@ import sys
 import threading
 import uuid
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from ...atomic import write_text
@@ -80,7 +80,7 @@ def _checked_formulations(vary, formulations, workers, chain, resume, out) -> li
     return formulations
 
 
-def _drive(plan: _Plan, pool, output: Output, bar, guard: "_CtrlC") -> None:
+def _drive(plan: _Plan, pool, output: Output, bar, guard: "_CtrlC", callback) -> None:
     """Submit chains' next points as capacity allows, depth first, until every point is done."""
     ready = deque(c for c in plan.chains if plan.next_task(c) is not None)
     running: dict = {}
@@ -95,6 +95,8 @@ def _drive(plan: _Plan, pool, output: Output, bar, guard: "_CtrlC") -> None:
             plan.done[(row["point"], row["formulation"])] = row
             output.append(row)
             bar.update(1)
+            if callback is not None:
+                callback(row)
             plan.advance(c, row)
             if plan.next_task(c) is not None:
                 ready.appendleft(c)  # depth first: a chain goes on while its Sizer is warm
@@ -103,11 +105,12 @@ def _drive(plan: _Plan, pool, output: Output, bar, guard: "_CtrlC") -> None:
 def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulations: Sequence[str] = ("penalty",),
               solver: str | Path | SolverConfig | None = None, workers: int = 1, scheduler=None,
               out: str | Path | None = None, resume: bool = False, progress: bool = False,
-              chain: int = DEFAULT_CHAIN) -> list[dict]:
+              chain: int = DEFAULT_CHAIN, callback: Callable[[dict], None] | None = None) -> list[dict]:
     """Solve ``problem`` at every point of the grid over ``vary`` (``{'section.key': values}``) in
     each formulation; return the rows sorted by (point, formulation) and, with ``out``, write
     them to a CSV as they finish (see the package docstring for warm starts, ``resume`` and the
-    parallel runs). ``progress``: a tqdm bar on stderr when stderr is a terminal."""
+    parallel runs). ``progress``: a tqdm bar (a terminal's or a notebook's); ``callback(row)``
+    is called with each row as it arrives (in completion order)."""
     formulations = _checked_formulations(vary, formulations, workers, chain, resume, out)
     config = load_solver(solver)
     plan = _Plan(problem, vary, formulations, config, chain)
@@ -122,7 +125,7 @@ def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulation
     guard = _CtrlC().install()
     try:
         if pool is not None:
-            _drive(plan, pool, output, bar, guard)
+            _drive(plan, pool, output, bar, guard, callback)
         interrupted = False
     finally:
         guard.uninstall()
@@ -173,8 +176,26 @@ class _NoBar:
 
 
 def _progress(progress: bool, total: int, initial: int):
-    if not (progress and sys.stderr.isatty()):
+    if not progress:
         return _NoBar()
-    from tqdm import tqdm
+    from tqdm.auto import tqdm  # a notebook widget in Jupyter, text on a terminal
 
     return tqdm(total=total, initial=initial, unit="solve", desc="evopt sweep", file=sys.stderr, dynamic_ncols=True)
+
+
+def sweep(problem: Problem | str | Path, vary: Mapping[str, Sequence[float]], formulation: str | Sequence[str] = "constrained",
+          solver: str | Path | SolverConfig | None = "direct_ipopt", workers: int = 1, scheduler=None,
+          out: str | Path | None = None, resume: bool = False, progress: bool = True, chain: int = DEFAULT_CHAIN,
+          callback: Callable[[dict], None] | None = None):
+    """:func:`run_sweep` as a ``pandas.DataFrame`` (needs pandas): one row per point and
+    formulation, the same rows and columns as ``evopt sweep --out``. ``problem``: a Problem, a
+    problem file or a shipped name; ``formulation``: one or several."""
+    from ...frames import pandas
+    from ...problem import load_problem
+
+    pd = pandas()
+    if not isinstance(problem, Problem):
+        problem = load_problem(problem)
+    formulations = [formulation] if isinstance(formulation, str) else list(formulation)
+    rows = run_sweep(problem, vary, formulations, solver, workers, scheduler, out, resume, progress, chain, callback)
+    return pd.DataFrame(rows)
