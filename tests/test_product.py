@@ -72,7 +72,8 @@ def test_every_exception_type_pickles_to_an_equal_one():
 
 def test_no_mention_of_outside_documents_or_issue_numbers():
     files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
-    banned = re.compile("design" + r"\.md|" + "shared" + r"/|\bissues? #?\d|\(issue", re.IGNORECASE)
+    # (spelt in pieces so that this file does not match itself)
+    banned = re.compile("design" + r"\.md|" + "shared" + r"/|\b" + "issue" + r"s? #?\d|\(" + "issue", re.IGNORECASE)
     hits = []
     for name in files:
         path = ROOT / name
