@@ -19,7 +19,7 @@ from scipy.optimize import direct, minimize
 
 from evopt import load_problem
 from evopt.model.requirements import param_values
-from evopt.solve.sizer import Sizer
+from evopt.optimize.sizer import Sizer
 
 ROOT = Path(__file__).resolve().parents[1]
 

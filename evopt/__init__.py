@@ -17,8 +17,8 @@ _API = {
     "shipped_problems": "inputs.shipped",
     "Simulation": "model.simulator", "Simulator": "model.simulator", "simulate": "model.simulator",
     "Problem": "problem", "load_problem": "problem",
-    "Requirement": "solve.result", "SizingResult": "solve.result", "Stage": "solve.result",
-    "Sizer": "solve.sizer", "solve": "solve.sizer",
+    "Requirement": "optimize.result", "SizingResult": "optimize.result", "Stage": "optimize.result",
+    "Sizer": "optimize.sizer", "solve": "optimize.sizer",
     "sweep": "studies.sweep.run", "run_sweep": "studies.sweep.run",
 }
 __all__ = sorted(_API) + ["__version__"]

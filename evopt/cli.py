@@ -1,7 +1,8 @@
 """The ``evopt`` command line.
 
 Exit codes: 0 success; 2 bad input (one line on stderr; with ``--json`` also an error object on
-stdout); 3 the solver did not succeed (the result is still printed); 130 interrupted.
+stdout); 3 the solver did not succeed (the result is still printed); 130 interrupted (Ctrl-C);
+143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
@@ -14,8 +15,8 @@ import sys
 
 from .errors import InputError
 
-EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED = 0, 2, 3, 130
-FORMULATION_CHOICES = ("penalty", "constrained", "slack")  # evopt.solve.formulations.FORMULATIONS
+EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
+FORMULATION_CHOICES = ("penalty", "constrained", "slack")  # evopt.optimize.formulations.FORMULATIONS
 DEFAULT_FORMULATION = "constrained"  # its optimum meets every requirement (or says it cannot)
 
 
@@ -134,6 +135,7 @@ def cmd_simulate(args) -> int:
     from .model.simulator import simulate
 
     problem = _load(args)
+    plot = _plot_path(args.plot, problem) if args.plot else None
     given = {"--e-bat-kwh": args.e_bat_kwh, "--p-max-kw": args.p_max_kw, "--m-load-kg": args.m_load_kg}
     for flag, value in given.items():
         least = None if flag == "--m-load-kg" else 0.0
@@ -141,9 +143,9 @@ def cmd_simulate(args) -> int:
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
     sim = simulate(problem, *given.values())  # values not given: the vehicle as built
     if args.plot:
-        from .report.figures import cycle_profile
+        from .report.figures import FigureFormat, cycle_profile
 
-        cycle_profile(sim, problem.spec.name, args.plot)
+        cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
     if args.json:
         print(dumps({**problem_header(problem, args.overrides), "design": sim.design, **sim.metrics}))
     else:
@@ -155,6 +157,16 @@ def cmd_simulate(args) -> int:
     return EXIT_OK
 
 
+def _plot_path(given: str, problem):
+    from pathlib import Path
+
+    from .atomic import check_output
+
+    if Path(given).suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise InputError("--plot", given, "a figure is written as .png, .svg or .pdf: name the file with one of them")
+    return check_output(given, inputs=problem.input_files(), what="--plot")
+
+
 def cmd_import_fastsim(args) -> int:
     from .inputs.case import Case
     from .inputs.fastsim import import_fastsim
@@ -164,9 +176,10 @@ def cmd_import_fastsim(args) -> int:
     for note in imported.notes:
         print(f"evopt: not mapped: {note}", file=sys.stderr)
     if args.out:
-        from .atomic import write_text
+        from .atomic import check_output, write_text
 
-        write_text(args.out, imported.text)
+        inputs = [args.vehicle] + ([args.template] if args.template else [])
+        write_text(check_output(args.out, inputs=inputs, what="-o"), imported.text)
         Case.from_file(args.out)  # the written file loads and validates
     else:
         print(imported.text, end="")
@@ -174,7 +187,7 @@ def cmd_import_fastsim(args) -> int:
 
 
 def cmd_solve(args) -> int:
-    from .solve.sizer import solve
+    from .optimize.sizer import solve
 
     problem = _load(args)
     result = solve(problem, args.solver, args.formulation)
@@ -236,11 +249,17 @@ def cmd_reproduce(args) -> int:
         raise InputError("command line", "--jobs", f"must be at least 1, got {args.jobs}")
     if args.report_only and (args.fast or args.jobs is not None):
         raise InputError("command line", "--report-only", "solves nothing: it takes no --fast or --jobs")
+    from .atomic import check_output, output_lock
+    from .report.figures import FigureFormat
+
+    fmt = FigureFormat(args.format, args.dpi)
+    out = check_output(args.out, folder=True)
     progress = Progress("evopt reproduce")  # one clock for the whole run, passed down
-    if args.report_only:
-        paths = report_only(args.out, progress)
-    else:
-        paths = reproduce(args.out, fast=args.fast, jobs=args.jobs, progress=progress)
+    with output_lock(out, folder=True):
+        if args.report_only:
+            paths = report_only(out, progress, fmt)
+        else:
+            paths = reproduce(out, fast=args.fast, jobs=args.jobs, progress=progress, fmt=fmt)
     if args.json:
         print(dumps({"written": [str(p) for p in paths]}))
     return EXIT_OK
@@ -327,7 +346,8 @@ def _add_solving(sub) -> None:
     p.add_argument("--e-bat-kwh", type=float, help="battery capacity [kWh] (default vehicle.battery_capacity_kwh)")
     p.add_argument("--p-max-kw", type=float, help="peak motor power [kW] (default vehicle.motor_power_kw)")
     p.add_argument("--m-load-kg", type=float, help="payload [kg] (default 0, or variables.payload_kg when fixed)")
-    p.add_argument("--plot", metavar="FILE.png", help="write speed, output power and SoC over time")
+    p.add_argument("--plot", metavar="FILE.png", help="write speed, output power and SoC over time (.png, .svg or .pdf)")
+    p.add_argument("--dpi", type=int, default=120, help="resolution of a PNG figure")
 
     p = _add(sub, "import-fastsim", "a FASTSim 3.x BEV vehicle file as an evopt problem file", cmd_import_fastsim,
              problem=False)
@@ -368,6 +388,8 @@ def _add_studies(sub) -> None:
     p.add_argument("--jobs", type=int, default=None, help="processes, one vehicle each (default: up to 2, by the CPU count)")
     p.add_argument("--report-only", action="store_true",
                    help="rebuild every report and figure from the CSVs in --out, without solving")
+    p.add_argument("--format", default="png", choices=("png", "svg", "pdf"), help="file format of the figures")
+    p.add_argument("--dpi", type=int, default=120, help="resolution of PNG figures")
     p.add_argument("--json", action="store_true", help="print the written paths as one JSON object")
 
 
@@ -382,12 +404,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is (so that the same clean-up as for Ctrl-C runs)."""
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other.args == self.args
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.args))
+
+
+def _terminate(signum, frame):
+    raise Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    handlers = _install_signals()
     try:
         args = build_parser().parse_args(argv)
         args.argv = argv[1:]
-        return args.run(args)
+        code = args.run(args)
+        if handlers.get("interrupted"):  # CasADi ended a solve on Ctrl-C instead of raising
+            raise KeyboardInterrupt
+        return code
     except InputError as err:
         print(f"evopt: error: {err}", file=sys.stderr)
         if "--json" in argv:
@@ -396,9 +436,39 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. piped into head
         sys.stderr.close()
         return EXIT_OK
+    except Terminated:
+        print("evopt: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print("evopt: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        _restore_signals(handlers)
+
+
+def _install_signals() -> dict:
+    """SIGTERM raises Terminated; Ctrl-C is noted as well as raised (CasADi may swallow it)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    state: dict = {}
+
+    def interrupt(signum, frame):
+        state["interrupted"] = True
+        raise KeyboardInterrupt
+
+    state["previous"] = (signal.signal(signal.SIGINT, interrupt), signal.signal(signal.SIGTERM, _terminate))
+    return state
+
+
+def _restore_signals(state: dict) -> None:
+    import signal
+
+    if "previous" in state:
+        signal.signal(signal.SIGINT, state["previous"][0])
+        signal.signal(signal.SIGTERM, state["previous"][1])
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from .report import paper as report
+from .report.figures import FigureFormat
 from .report.tables import write_rows
 from .studies.extensions import extension_tables
 from .studies.paper import FAST, FULL, VEHICLES, VehicleStudy, vehicle_study
@@ -91,7 +92,7 @@ def write_tables(out: Path, tables: dict[str, list[dict]]) -> list[Path]:
 
 
 def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | None = None,
-              progress: Progress | None = None) -> list[Path]:
+              progress: Progress | None = None, fmt: FigureFormat = FigureFormat()) -> list[Path]:
     """Run every study, write its rows, then the reports and figures; returns the paths written."""
     progress = progress or Progress("evopt reproduce")
     out = Path(out_dir)
@@ -105,7 +106,7 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
     t2 = time.perf_counter()
     written = write_tables(out, {**vehicle_tables(vs), **ext, "run.csv": [{"key": "fast", "value": fast}]})
     progress.say("figures and reports from the CSVs")
-    written += report.write_reports(out)
+    written += report.write_reports(out, fmt)
     t3 = time.perf_counter()
     timings = [{"stage": f"paper study, {v.stem}", "wall_s": v.wall_s} for v in vs]
     timings += [{"stage": "paper studies (both vehicles)", "wall_s": t1 - t0}, {"stage": "extensions", "wall_s": t2 - t1},
@@ -115,12 +116,13 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
     return written
 
 
-def report_only(out_dir: str | Path = "results", progress: Progress | None = None) -> list[Path]:
+def report_only(out_dir: str | Path = "results", progress: Progress | None = None,
+                fmt: FigureFormat = FigureFormat()) -> list[Path]:
     """Rebuild every report and figure from the CSVs in ``out_dir``, solving nothing."""
     progress = progress or Progress("evopt reproduce")
     report.check_inputs(out_dir)
     progress.say(f"figures and reports from the CSVs in {out_dir}/")
-    written = report.write_reports(Path(out_dir))
+    written = report.write_reports(Path(out_dir), fmt)
     progress.say(f"wrote {len(written)} files to {out_dir}/")
     return written
 

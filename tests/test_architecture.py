@@ -16,7 +16,7 @@ LAYERS = (
     ("inputs",),
     ("model",),
     ("problem",),
-    ("solve",),
+    ("optimize",),
     ("studies",),
     ("report",),
     ("reproduce",),

@@ -17,9 +17,9 @@ from evopt.model.batch import BatchModel
 from evopt.model.cycle import METRIC_KEYS
 from evopt.model.mix import CYCLE_METRIC_KEYS, cycle_key
 from evopt.model.vehicle import Vehicle
+from evopt.optimize.resolve import WARM_NAME
+from evopt.optimize.sizer import FEASIBILITY_TOL, Sizer
 from evopt.problem import Problem
-from evopt.solve.resolve import WARM_NAME
-from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
 from evopt.studies import extensions
 from evopt.studies.extensions import front
 

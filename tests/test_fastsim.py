@@ -14,7 +14,7 @@ from evopt.inputs.fastsim import AIR_DENSITY_KG_M3, import_fastsim
 from evopt.inputs.solvers import GridOptions, SolverConfig
 from evopt.model.batch import BatchModel
 from evopt.model.requirements import PARAM_NAMES, param_values
-from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
+from evopt.optimize.sizer import FEASIBILITY_TOL, Sizer
 from evopt.studies.fastsim_validation import CYCLES, DATA, PRESETS, compare
 
 from .conftest import ROOT, TESLA, ZOE

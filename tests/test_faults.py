@@ -8,7 +8,7 @@ import pytest
 from evopt import InputError
 from evopt.cli import main
 from evopt.inputs.solvers import DirectOptions, IpoptOptions, SolverConfig
-from evopt.solve.sizer import Sizer
+from evopt.optimize.sizer import Sizer
 
 from .conftest import ZOE
 

@@ -64,7 +64,10 @@ def test_every_exception_type_pickles_to_an_equal_one():
     assert evopt.InputError in types
     values = ["problems/x.toml:3", "vehicle.curb_mass_kg", "must be positive (> 0), got -1"]
     for cls in types:
-        required = [p for p in inspect.signature(cls).parameters.values() if p.default is inspect.Parameter.empty]
+        try:
+            required = [p for p in inspect.signature(cls).parameters.values() if p.default is inspect.Parameter.empty]
+        except ValueError:  # a builtin exception's signature (e.g. Terminated, a KeyboardInterrupt): any args
+            required = values
         err = cls(*values[-len(required):])
         back = pickle.loads(pickle.dumps(err))
         assert back == err and str(back) == str(err) and type(back) is cls

@@ -9,8 +9,8 @@ import pytest
 from evopt.cli import main
 from evopt.inputs.solvers import IpoptOptions, SolverConfig
 from evopt.model.requirements import PARAM_NAMES, param_values
-from evopt.solve.formulations import FORMULATIONS
-from evopt.solve.sizer import FEASIBILITY_TOL, Sizer
+from evopt.optimize.formulations import FORMULATIONS
+from evopt.optimize.sizer import FEASIBILITY_TOL, Sizer
 
 from .conftest import ZOE
 

@@ -16,6 +16,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,11 +24,12 @@ import pytest
 from evopt import load_problem
 from evopt.cli import main
 from evopt.errors import InputError
-from evopt.solve.sizer import Sizer
+from evopt.optimize.sizer import Sizer
 from evopt.studies.sweep import parse_vary, read_rows, run_sweep
 
 from .conftest import ROOT, ZOE
 
+SERIAL_RECORD: list = []  # the serial fixture's record of the run
 FORMS = ("penalty", "constrained")
 PAYLOAD_SPEC = "variables.payload_kg=0:600:8"
 PAYLOADS = np.linspace(0, 600, 8)
@@ -53,8 +55,16 @@ def assert_same_rows(rows, expected, rel=REL):
 def serial(tmp_path_factory):
     """The reference: the payload sweep, serial, written to a CSV."""
     out = tmp_path_factory.mktemp("serial") / "serial.csv"
+    SERIAL_RECORD[:] = [out.parent / ".serial.csv.run.json"]
     rows = run_sweep(load_problem(ZOE), {"variables.payload_kg": PAYLOADS}, FORMS, chain=CHAIN, out=out)
     return rows, out.read_text()
+
+
+def _copy_run(text: str, out):
+    """A finished sweep's file and its record of the run (the fingerprint --resume checks)."""
+    out.write_text(text)
+    run = Path(str(SERIAL_RECORD[0]))
+    (out.parent / f".{out.name}.run.json").write_text(run.read_text())
 
 
 def test_grid_of_two_specs_gives_one_row_per_point_and_formulation(tmp_path, capsys):
@@ -189,11 +199,12 @@ def test_kill_and_resume(serial, tmp_path, sig, workers):
     seed = random.randrange(10**6)
     kill_after = random.Random(seed).randint(1, 10)  # of 16 rows
     out = tmp_path / "killed.csv"
+    partial_file = tmp_path / ".killed.csv.partial"  # finished points go here; out appears complete, at the end
     proc = subprocess.Popen(_cli("--out", str(out), "--workers", str(workers)), cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, start_new_session=True)
     try:
         deadline = time.monotonic() + 120
-        while _lines(out) < kill_after + 1 and proc.poll() is None and time.monotonic() < deadline:
+        while _lines(partial_file) < kill_after + 1 and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.002)
         assert proc.poll() is None, f"finished before the kill (seed {seed}): {proc.stderr.read().decode()}"
         os.killpg(proc.pid, sig) if sig == signal.SIGINT else os.kill(proc.pid, sig)  # Ctrl-C reaches the group
@@ -212,11 +223,12 @@ def test_kill_and_resume(serial, tmp_path, sig, workers):
         while _live_in_group(proc.pid) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert not _live_in_group(proc.pid)
-    done = read_rows(out)[1]
+    assert not out.exists()  # an interrupted sweep writes no output file
+    done = read_rows(partial_file)[1]
     assert kill_after <= len(done) < len(rows), f"seed {seed}"
     by_key = {(r["point"], r["formulation"]): r for r in rows}
     assert_same_rows(done, [by_key[(r["point"], r["formulation"])] for r in done])  # nothing cut short was kept
-    with open(out, "a") as f:  # a process killed mid-write leaves a line without its newline
+    with open(partial_file, "a") as f:  # a process killed mid-write leaves a line without its newline
         f.write("7,600.0,penalty,warm,65.5")
     r = subprocess.run(_cli("--out", str(out), "--resume"), cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -226,12 +238,13 @@ def test_kill_and_resume(serial, tmp_path, sig, workers):
     assert sorted((x["point"], x["formulation"]) for x in resumed) == sorted((i, f) for i in range(8) for f in FORMS)
     assert_same_rows(resumed, rows)
     assert out.read_text() == text, f"seed {seed}"
+    assert not partial_file.exists()
 
 
 def test_resume_of_a_finished_sweep_solves_nothing(serial, tmp_path, monkeypatch):
     rows, text = serial
     out = tmp_path / "done.csv"
-    out.write_text(text)
+    _copy_run(text, out)
 
     def no_solve(self, task):
         raise AssertionError(f"point {task.point} solved again")
@@ -245,10 +258,13 @@ def test_resume_of_a_finished_sweep_solves_nothing(serial, tmp_path, monkeypatch
 def test_resume_rejects_another_sweeps_file(serial, tmp_path):
     _, text = serial
     out = tmp_path / "other.csv"
-    out.write_text(text)
-    with pytest.raises(InputError, match="grid"):
-        run_sweep(load_problem(ZOE), {"variables.payload_kg": np.linspace(0, 500, 8)}, FORMS, out=out, resume=True)
-    with pytest.raises(InputError, match="formulation 'constrained'"):
+    _copy_run(text, out)
+    with pytest.raises(InputError, match=r"grid \(--vary\)"):
+        run_sweep(load_problem(ZOE), {"variables.payload_kg": np.linspace(0, 500, 8)}, FORMS, chain=CHAIN, out=out, resume=True)
+    with pytest.raises(InputError, match="problem costs.battery_eur_per_kwh: is 120.0 in the run that wrote the file, 200.0"):
+        run_sweep(load_problem(ZOE, ["costs.battery_eur_per_kwh=200"]), {"variables.payload_kg": PAYLOADS}, FORMS,
+                  chain=CHAIN, out=out, resume=True)
+    with pytest.raises(InputError, match="formulations"):
         run_sweep(load_problem(ZOE), {"variables.payload_kg": PAYLOADS}, ["penalty"], out=out, resume=True)
 
 
@@ -305,15 +321,19 @@ def test_missing_dask_is_a_clear_input_error(monkeypatch):
         run_sweep(load_problem(ZOE), {"costs.motor_eur_per_kw": [500.0]}, ["penalty"], scheduler="local")
 
 
-def test_progress_bar_only_on_a_terminal(monkeypatch):
+def test_progress_bar_when_asked_and_on_the_cli_only_on_a_terminal(monkeypatch, capsys):
     class Terminal(io.StringIO):
         def isatty(self):
             return True
 
-    for stream, shown in ((io.StringIO(), False), (Terminal(), True)):
+    for progress, shown in ((False, False), (True, True)):  # the API: tqdm's auto bar (a notebook's in Jupyter)
+        stream = io.StringIO()
         monkeypatch.setattr(sys, "stderr", stream)
-        run_sweep(load_problem(ZOE), {"costs.motor_eur_per_kw": [500.0, 600.0]}, ["penalty"], progress=True)
-        assert ("evopt sweep" in stream.getvalue()) is shown
+        run_sweep(load_problem(ZOE), {"costs.motor_eur_per_kw": [500.0, 600.0]}, ["penalty"], progress=progress)
+        assert ("2/2" in stream.getvalue()) is shown
+    for stream, shown in ((io.StringIO(), False), (Terminal(), True)):  # the CLI: a bar on a terminal only
+        monkeypatch.setattr(sys, "stderr", stream)
+        assert main(["sweep", str(ZOE), "--vary", "costs.motor_eur_per_kw=500:600:2", "--formulation", "penalty"]) == 0
         assert ("2/2" in stream.getvalue()) is shown
 
 

@@ -122,6 +122,14 @@ class Case:
         return out
 
 
+    def input_files(self) -> list[Path]:
+        """The files this case was read from: the problem file and its cycle CSVs."""
+        source = Path(self.source)
+        files = [source] if source.is_file() else []
+        base = source.parent if source.is_file() else Path.cwd()
+        refs = self.spec.cycle.mix or (self.spec.cycle,)
+        return files + [Path(r.file) if Path(r.file).is_absolute() else base / r.file for r in refs if r.file]
+
     def with_overrides(self, overrides: list[str] | dict):
         data, keys = apply_with_keys(lists(self.spec.model_dump(mode="python")), overrides)
         if Path(self.source).is_file():

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ..atomic import write_text
 from . import figures_ext
+from .figures import FigureFormat
 from .reading import read_csv
 from .tables import markdown_table
 
@@ -33,36 +34,36 @@ def missing_files(out: Path) -> list[str]:
     return [n for n in TABLES if not (Path(out) / n).is_file()]
 
 
-def figure_paths(out: Path) -> list[Path]:
+def figure_paths(out: Path, fmt: FigureFormat = FigureFormat()) -> list[Path]:
     names = ["ext_regen.png", "ext_multicycle.png", "ext_van_payload.png"]
     names += [f"ext_pareto_{car}.png" for car in cars(read_csv(Path(out) / "ext_pareto_range.csv", TEXT))]
-    return sorted(Path(out) / "figures" / n for n in names)
+    return sorted(fmt.target(Path(out) / "figures" / n).path for n in names)
 
 
 def read_tables(out: Path) -> dict[str, list[dict]]:
     return {name.removesuffix(".csv").removeprefix("ext_"): read_csv(Path(out) / name, TEXT) for name in TABLES}
 
 
-def draw(t: dict[str, list[dict]], facts: dict, fig_dir: Path) -> None:
-    figures_ext.regen_comparison(t["regen_at_paper"], t["regen_optima"], fig_dir / "ext_regen.png")
-    figures_ext.multicycle_comparison(t["multicycle"], fig_dir / "ext_multicycle.png")
+def draw(t: dict[str, list[dict]], facts: dict, fig_dir: Path, fmt: FigureFormat = FigureFormat()) -> None:
+    figures_ext.regen_comparison(t["regen_at_paper"], t["regen_optima"], fmt.target(fig_dir / "ext_regen.png"))
+    figures_ext.multicycle_comparison(t["multicycle"], fmt.target(fig_dir / "ext_multicycle.png"))
     for car in cars(t["pareto_range"]):
         figures_ext.pareto_fronts(
             [r for r in t["pareto_range"] if r["car"] == car], [r for r in t["pareto_payload"] if r["car"] == car],
             [c for c in t["checks"] if c["car"] == car and c["study"].startswith("pareto")],
             f"{CAR_NAMES[car]}: least cost with every requirement met (WLTC 3b, constrained formulation)",
-            fig_dir / f"ext_pareto_{car}.png", (facts["paper_battery_lower_kwh"], facts["paper_battery_upper_kwh"]),
+            fmt.target(fig_dir / f"ext_pareto_{car}.png"), (facts["paper_battery_lower_kwh"], facts["paper_battery_upper_kwh"]),
             facts[f"range_min_km.{car}"])
-    figures_ext.van_payload(t["van_payload"], fig_dir / "ext_van_payload.png", facts["range_min_km.van"])
+    figures_ext.van_payload(t["van_payload"], fmt.target(fig_dir / "ext_van_payload.png"), facts["range_min_km.van"])
 
 
-def write_report(out: Path, fast: bool) -> list[Path]:
+def write_report(out: Path, fast: bool, fmt: FigureFormat = FigureFormat()) -> list[Path]:
     """Draw the figures and write ``extensions.md`` (a section, figure links relative to ``out``)."""
     t = read_tables(out)
     facts = {r["key"]: r["value"] for r in t["facts"]}
-    draw(t, facts, Path(out) / "figures")
+    draw(t, facts, Path(out) / "figures", fmt)
     md = markdown(t, facts, fast)
-    return [write_text(Path(out) / "extensions.md", "\n".join(md) + "\n")]
+    return [write_text(Path(out) / "extensions.md", fmt.links("\n".join(md) + "\n"))]
 
 
 def markdown(t: dict[str, list[dict]], facts: dict, fast: bool) -> list[str]:

@@ -7,13 +7,17 @@ PNGs carry no date or version metadata, so the same data give the same bytes.
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ..atomic import atomic_path
+from ..errors import InputError
 
 
 def figure(nrows: int = 1, ncols: int = 1, figsize=(8, 6), **kwargs):
@@ -23,10 +27,53 @@ def figure(nrows: int = 1, ncols: int = 1, figsize=(8, 6), **kwargs):
     return fig, fig.subplots(nrows, ncols, **kwargs)
 
 
-def save(fig: Figure, path: str | Path) -> Path:
-    path = Path(path)
+PRICE_NAMES = {"battery_eur_per_kwh": "battery price", "motor_eur_per_kw": "motor price",
+               "electricity_eur_per_kwh": "electricity price", "distance_km": "lifetime distance"}
+
+
+FORMATS = ("png", "svg", "pdf")
+
+
+@dataclass(frozen=True)
+class FigureFormat:
+    """How figures are written: ``ext`` one of FORMATS, ``dpi`` for PNG."""
+
+    ext: str = "png"
+    dpi: int = 120
+
+    def __post_init__(self):
+        if self.ext not in FORMATS:
+            raise InputError("--format", None, f"must be one of {', '.join(FORMATS)}, got {self.ext!r}")
+        if not 10 <= self.dpi <= 2400:
+            raise InputError("--dpi", None, f"must be within 10 and 2400, got {self.dpi}")
+
+    def target(self, path: str | Path) -> "Target":
+        """``path`` (named with .png in the reports) in this format."""
+        return Target(Path(path).with_suffix(f".{self.ext}"), self.dpi)
+
+    def links(self, markdown: str) -> str:
+        """A report's figure links in this format."""
+        return markdown if self.ext == "png" else re.sub(r"(\(figures/[^)\s]+)\.png\)", rf"\1.{self.ext})", markdown)
+
+
+class Target(NamedTuple):
+    path: Path
+    dpi: int
+
+
+# what the formats embed: no dates or versions, so that the same figure is the same file
+_METADATA = {"png": {"Software": None}, "svg": {"Date": None, "Creator": None}, "pdf": {"CreationDate": None, "Creator": None,
+                                                                                      "Producer": None}}
+
+
+def save(fig: Figure, target: "str | Path | Target") -> Path:
+    """Write ``fig`` to ``target``: a path (PNG, SVG or PDF by its suffix, 120 dpi) or a Target."""
+    path, dpi = (target.path, target.dpi) if isinstance(target, Target) else (Path(target), 120)
+    ext = path.suffix.lstrip(".").lower()
+    if ext not in FORMATS:
+        raise InputError(str(path), None, f"a figure is written as {', '.join('.' + f for f in FORMATS)}; got '{path.suffix}'")
     with atomic_path(path) as tmp:  # creates the folder
-        fig.savefig(tmp, dpi=120, bbox_inches="tight", format="png", metadata={"Software": None})
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=ext, metadata=_METADATA[ext])
     return path
 
 
@@ -198,7 +245,7 @@ def objective_profile(curves: dict[str, list[dict]], title: str, path: str | Pat
         for i, (label, value) in enumerate((marks or {}).items()):
             ax.axvline(value, color=["tab:olive", "tab:brown", "tab:cyan"][i % 3], ls=":", lw=1.4, label=label)
         ax.set_xlabel(f"{LABELS.get(variable, variable)} [{unit}]")
-        ax.set_ylabel("[kEUR]")
+        ax.set_ylabel("J and its parts [kEUR]")
         ax.grid(alpha=0.3)
         if ai == 1:
             lo = min(float(np.min(v)) for v in inside if v.size)
@@ -291,7 +338,7 @@ def capacity_sweep(rows: list[dict], path: str | Path, range_min_km: dict[str, f
         axes[1].axhline(range_min_km[prob], color=c, ls=":", lw=1.2, label=f"{short}: R_min = {range_min_km[prob]:.0f} km")
         axes[2].plot(e, [r["motor.peak_power_kw"] for r in sub], color=c, marker="o", ms=3, label=f"{short}: least feasible P_max")
         axes[2].plot(e, [r["motor.c_rate_cap_kw"] for r in sub], color=c, ls=":", lw=1.2, label=f"{short}: C-rate cap C_max eta E_bat")
-    axes[0].set_ylabel("[kEUR]")
+    axes[0].set_ylabel("J or CAPEX + OPEX [kEUR]")
     axes[1].set_ylabel("range [km]")
     axes[2].set_ylabel("P_max [kW]")
     finite = [r["motor.peak_power_kw"] for r in rows if np.isfinite(r["motor.peak_power_kw"])]
@@ -332,7 +379,7 @@ def cost_sensitivity(rows: list[dict], path: str | Path,
                 for ax, (key, label) in zip(axes[pi], keys):
                     y = np.array([0.0] + [r[key] for r in sub]) * 100
                     ax.plot(f[order], y[order], color=f"C{ci}", ls=ls, lw=widths[ci % 4], alpha=alphas[ci % 4],
-                            marker=markers[ci % 4], ms=4, label=f"{price}, {form}")
+                            marker=markers[ci % 4], ms=4, label=f"{PRICE_NAMES.get(price, price)}, {form}")
         for ax, (key, label) in zip(axes[pi], keys):
             ax.set_title(f"{prob.split(',')[0]}: {label.split(' [')[0]}", fontsize=9)
             ax.set_xlabel("price change [%]")

@@ -170,7 +170,7 @@ def van_payload(rows: list[dict], path: str | Path, range_min_km: float) -> Path
     tw.plot([r["payload_kg"] for r in rs], [r["metrics.spec_wh_per_km"] for r in rs], color="tab:gray", lw=1,
             label="Wh/km (constrained)")
     tw.set_ylabel("WLTC 3b consumption [Wh/km]", color="tab:gray")
-    axes[0].set_ylabel("[kEUR]")
+    axes[0].set_ylabel("CAPEX + OPEX [kEUR]")
     axes[0].set_title("(a) cost against payload", fontsize=10)
     axes[1].set_ylabel("E_bat [kWh], P_max [kW]")
     axes[1].set_title("(b) optimal battery and motor", fontsize=10)

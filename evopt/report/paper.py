@@ -19,6 +19,7 @@ from ..inputs.shipped import PROBLEM_DIR
 from . import extensions
 from .claims import claims
 from .comparison import comparison_markdown, comparison_sections
+from .figures import FigureFormat
 from .format import cell, num, pct
 from .paper_data import VEHICLES, load_vehicles, missing_files, run_settings
 from .paper_figures import study_figures, vehicle_figures
@@ -190,7 +191,7 @@ def assumptions(stem: str, regen_enabled: bool = False) -> list[str]:
 SECTIONS = (_header, _numbers, _claims, _figures, _loads, _capacities, _cost, _shadow, _formulations, _assumptions_section)
 
 
-def _context(vs: dict, out: Path) -> dict:
+def _context(vs: dict, out: Path, fmt: FigureFormat) -> dict:
     """What the sections share besides the vehicles: the run's settings, the studies' tolerances
     (read from the results), the reports' own rows and the figures."""
     first = next(iter(vs.values()))
@@ -199,8 +200,8 @@ def _context(vs: dict, out: Path) -> dict:
            **{k: first[k] for k in ("moderate", "check_rel_tol", "shadow_rel_tol", "shadow_abs_tol")}}
     ctx["repro_rows"] = [r for v in vs.values() for r in reproduction_rows(v)]
     ctx["claim_rows"] = claims(vs)
-    ctx["figures"] = {stem: vehicle_figures(v, out) for stem, v in vs.items()}
-    ctx["study_figs"] = study_figures(vs, out)
+    ctx["figures"] = {stem: vehicle_figures(v, out, fmt) for stem, v in vs.items()}
+    ctx["study_figs"] = study_figures(vs, out, fmt)
     return ctx
 
 
@@ -223,22 +224,22 @@ def check_inputs(out: str | Path) -> None:
                          "(run evopt reproduce without --report-only to compute it)")
 
 
-def write_reports(out: str | Path) -> list[Path]:
-    """Every report, figure and the index from the CSVs in ``out``; returns the paths written."""
+def write_reports(out: str | Path, fmt: FigureFormat = FigureFormat()) -> list[Path]:
+    """Every report, figure (in ``fmt``) and the index from the CSVs in ``out``; returns the paths written."""
     out = Path(out)
     check_inputs(out)
     vs = load_vehicles(out)
-    ctx = _context(vs, out)
+    ctx = _context(vs, out, fmt)
     written = [write_rows(ctx["repro_rows"], out / "paper_reproduction.csv"), write_rows(ctx["claim_rows"], out / "paper_claims.csv")]
     written += _comparisons(vs, out)
-    written += extensions.write_report(out, ctx["fast"])
+    written += extensions.write_report(out, ctx["fast"], fmt)
     md = [line for section in SECTIONS for line in section(vs, ctx)]
-    written.append(write_text(out / "paper_reproduction.md", "\n".join(md) + "\n"))
+    written.append(write_text(out / "paper_reproduction.md", fmt.links("\n".join(md) + "\n")))
     figs = [(out / f["path"], f["caption"] + f" ({vs[stem]['short']})") for stem in vs for f in ctx["figures"][stem]]
     figs += [(ctx["study_figs"]["payload"], "varying loads: optimal E_bat, P_max, J, range and Wh/km against payload"),
              (ctx["study_figs"]["capacity"], "varying capacities: J, range and the cheapest feasible motor against E_bat"),
              (ctx["study_figs"]["cost"], "cost sensitivity: the optimum's shift per price change")]
-    figs += [(p, "extension beyond the paper, see extensions.md") for p in extensions.figure_paths(out)]
+    figs += [(p, "extension beyond the paper, see extensions.md") for p in extensions.figure_paths(out, fmt)]
     written.append(write_text(out / "README.md", "\n".join(_index(vs, out, ctx["fast"], figs)) + "\n"))
     return written + [p for p, _ in figs]
 

@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from . import figures
+from .figures import FigureFormat
 from .paper_data import PAPER
 from .reading import read_csv
 
@@ -76,7 +77,7 @@ def _profile(v: dict, profiles: list[dict], path: Path) -> Path:
         parts=at_pen, zoom=(max(50.0, min(e_pen, e_paper) - 15), min(150.0, max(e_pen, e_paper) + 15)))
 
 
-def vehicle_figures(v: dict, out: Path) -> list[dict]:
+def vehicle_figures(v: dict, out: Path, fmt: FigureFormat = FigureFormat()) -> list[dict]:
     """The paper's figures of one vehicle; returns their paths (relative to ``out``) and captions."""
     stem, short, num = v["stem"], v["short"], PAPER[v["stem"]]["figures"]
     fig_dir, data = out / "figures", out / "data"
@@ -86,39 +87,42 @@ def vehicle_figures(v: dict, out: Path) -> list[dict]:
     def add(path, caption):
         figs.append({"path": f"figures/{Path(path).name}", "caption": caption})
 
+    def at(name: str):
+        return fmt.target(fig_dir / name)
+
     c, tr = v["cycle"], sims["penalty"].traces
     phases = WLTC3_PHASES if c["name"].startswith("wltc_class3") else None
     add(figures.speed_profile(tr["time_s"], tr["speed_ms"] * 3.6, f"{short}: {c['name']} speed profile ({v['distance_km']:.3f} km, "
                               f"{c['duration_s']:.0f} s, top speed {v['max_speed_kmh']:.1f} km/h)",
-                              fig_dir / fig_name(num["speed"] or 2, "wltc_speed", stem), phases),
+                              at(fig_name(num["speed"] or 2, "wltc_speed", stem)), phases),
         f"Fig. 2{'' if num['speed'] else ' (the paper draws it for the Zoe only)'}: the drive cycle's speed profile")
     add(figures.local_sensitivity(v["sens"], f"{short}: local sensitivity of J around evopt's penalty optimum "
-                                  f"(each variable +-20 %, the others fixed)", fig_dir / fig_name(num["sensitivity"], "sensitivity", stem)),
+                                  f"(each variable +-20 %, the others fixed)", at(fig_name(num["sensitivity"], "sensitivity", stem))),
         f"Fig. {num['sensitivity']}: relative change of J for each variable varied +-20 % around the penalty optimum")
-    add(_contours(v, read_grids(data / f"contours_{stem}.csv"), fig_dir / fig_name(num["contours"], "contours", stem)),
+    add(_contours(v, read_grids(data / f"contours_{stem}.csv"), at(fig_name(num["contours"], "contours", stem))),
         f"Fig. {num['contours']}: J over (E_bat, P_max) at the optimum payload, the range-limit line and the optima")
     add(figures.cycle_profile(sims["penalty"], f"{short}: WLTC traces at evopt's penalty optimum",
-                              fig_dir / fig_name(num["cycle"], "cycle_profile", stem)),
+                              at(fig_name(num["cycle"], "cycle_profile", stem))),
         f"Fig. {num['cycle']}: speed, output power and SoC over time at the penalty optimum")
-    add(_profile(v, read_csv(data / f"profiles_{stem}.csv"), fig_dir / fig_name(num["profile"], "j_vs_ebat", stem)),
+    add(_profile(v, read_csv(data / f"profiles_{stem}.csv"), at(fig_name(num["profile"], "j_vs_ebat", stem))),
         f"Fig. {num['profile']}: J against E_bat with the other variables fixed"
         + (f" ({note})" if (note := PAPER[stem].get("figure_notes", {}).get("profile")) else ""))
     add(figures.soc_distance({"evopt penalty optimum": sims["penalty"], "evopt constrained optimum": sims["constrained"],
                               "paper's point": sims["paper_point"]}, f"{short}: SoC against driven distance over the WLTC",
-                             fig_dir / fig_name(num["soc"], "soc_distance", stem), v["prm"]["soc_min"]),
+                             at(fig_name(num["soc"], "soc_distance", stem)), v["prm"]["soc_min"]),
         f"Fig. {num['soc']}: SoC against distance")
     return figs
 
 
-def study_figures(vs: dict[str, dict], out: Path) -> dict[str, Path]:
+def study_figures(vs: dict[str, dict], out: Path, fmt: FigureFormat = FigureFormat()) -> dict[str, Path]:
     """Varying loads, varying capacities and cost sensitivity, both vehicles in each."""
     fig_dir = out / "figures"
     payload = [{**r, "fixed.payload_kg": r["payload_kg"], "x.battery_capacity_kwh": r["battery_capacity_kwh"],
                 "x.peak_power_kw": r["peak_power_kw"]} for v in vs.values() for r in v["payload"]["rows"]]
     return {
-        "payload": figures.payload_sweep(payload, fig_dir / "payload_sweep.png",
+        "payload": figures.payload_sweep(payload, fmt.target(fig_dir / "payload_sweep.png"),
                                          {v["name"]: v["range_limited_payload_kg"] for v in vs.values()}),
-        "capacity": figures.capacity_sweep([r for v in vs.values() for r in v["capacity"]["rows"]], fig_dir / "capacity_sweep.png",
+        "capacity": figures.capacity_sweep([r for v in vs.values() for r in v["capacity"]["rows"]], fmt.target(fig_dir / "capacity_sweep.png"),
                                            {v["name"]: v["range_min_km"] for v in vs.values()}),
-        "cost": figures.cost_sensitivity([r for v in vs.values() for r in v["cost"]["rows"]], fig_dir / "cost_sensitivity.png"),
+        "cost": figures.cost_sensitivity([r for v in vs.values() for r in v["cost"]["rows"]], fmt.target(fig_dir / "cost_sensitivity.png")),
     }

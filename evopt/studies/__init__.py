@@ -8,5 +8,5 @@
 - :mod:`.sweep`: ``evopt sweep`` over any problem keys;
 - :mod:`.progress`: the progress reporter a command passes down.
 
-Every warm-started re-solve goes through :func:`evopt.solve.resolve.resolve`.
+Every warm-started re-solve goes through :func:`evopt.optimize.resolve.resolve`.
 """

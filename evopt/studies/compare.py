@@ -4,10 +4,10 @@
 from __future__ import annotations
 
 from ..inputs.solvers import STRATEGIES
+from ..optimize.formulations import FORMULATIONS
+from ..optimize.result import SizingResult, result_row
+from ..optimize.sizer import Sizer
 from ..problem import Problem
-from ..solve.formulations import FORMULATIONS
-from ..solve.result import SizingResult, result_row
-from ..solve.sizer import Sizer
 from .progress import QUIET, Progress
 
 RANGE_WEIGHTS_EUR_PER_KM2 = (0.01, 0.1, 1.0, 10.0, 100.0, 1000.0)

@@ -12,7 +12,7 @@ Conventions of the studies (each stated again in the section it belongs to):
 - every optimum is a ``direct_ipopt`` solve (DIRECT seeds IPOPT), except along a front, where
   one NLP per front is built once and re-solved through its parameters (``range_min_km`` or
   ``payload_kg``), each point warm-started from the previous optimum with IPOPT alone, or solved
-  cold where that fails (:func:`evopt.solve.resolve.resolve`); a few points of every front are checked against cold ``direct_ipopt`` solves
+  cold where that fails (:func:`evopt.optimize.resolve.resolve`); a few points of every front are checked against cold ``direct_ipopt`` solves
   and, unless ``fast``, against the brute-force ``grid`` strategy (objective within
   :data:`CHECK_REL`);
 - fronts use the constrained formulation (CAPEX + OPEX with every requirement met), so their
@@ -29,10 +29,10 @@ from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.shipped import PROBLEM_DIR
 from ..model.mix import cycle_key
 from ..model.simulator import Simulator
+from ..optimize.resolve import WARM_NAME, resolve
+from ..optimize.result import SizingResult, result_row
+from ..optimize.sizer import Sizer
 from ..problem import Problem, load_problem
-from ..solve.resolve import WARM_NAME, resolve
-from ..solve.result import SizingResult, result_row
-from ..solve.sizer import Sizer
 from .optima import COLD, decision, sizers
 from .paper import PAPER_POINTS
 from .progress import QUIET, Progress
@@ -161,7 +161,7 @@ def front(problem: Problem, param: str, values, formulation: str = "constrained"
     """Re-solve one NLP along ``param`` (a ``model.requirements.PARAM_NAMES`` name), warm-started.
 
     The first point is a cold ``direct_ipopt`` solve; the rest start from the previous optimum
-    with IPOPT alone, all through one NLP (:func:`evopt.solve.resolve.resolve`). Every
+    with IPOPT alone, all through one NLP (:func:`evopt.optimize.resolve.resolve`). Every
     ``check_every``-th point (and the last; none for 0) is checked against a cold solve and, with
     ``grid``, the grid strategy. ``sizer``: a ``direct_ipopt`` Sizer of ``problem`` to reuse.
     """

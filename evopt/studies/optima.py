@@ -7,9 +7,9 @@
 - :func:`shadow_prices`: the constrained optimum's multipliers against central finite
   differences of re-solved problems; :func:`penalty_range_envelope` likewise for the penalty J.
 
-Every re-solve goes through :func:`evopt.solve.resolve.resolve`: one Sizer per problem variant
+Every re-solve goes through :func:`evopt.optimize.resolve.resolve`: one Sizer per problem variant
 (each NLP built once, re-solved through its parameters), each point after the first
-warm-started from the previous optimum with IPOPT alone (:func:`~evopt.solve.resolve.warm_config`),
+warm-started from the previous optimum with IPOPT alone (:func:`~evopt.optimize.resolve.warm_config`),
 a cold DIRECT -> IPOPT solve where that fails; a few points are checked against cold solves.
 """
 
@@ -23,10 +23,10 @@ import numpy as np
 from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.solvers import load_solver
 from ..model.requirements import TABLE, param_values
+from ..optimize.resolve import resolve, warm_config
+from ..optimize.result import SizingResult, result_row
+from ..optimize.sizer import Sizer
 from ..problem import Problem
-from ..solve.resolve import resolve, warm_config
-from ..solve.result import SizingResult, result_row
-from ..solve.sizer import Sizer
 from .local import LABELS, ranking_text
 from .progress import QUIET, Progress
 

@@ -18,9 +18,9 @@ from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.shipped import PROBLEM_DIR
 from ..model.requirements import param_values
 from ..model.simulator import Simulator
+from ..optimize.result import result_row
+from ..optimize.sizer import Sizer
 from ..problem import Problem, load_problem
-from ..solve.result import result_row
-from ..solve.sizer import Sizer
 from . import local, optima
 from .compare import comparison_rows
 from .progress import QUIET, Progress

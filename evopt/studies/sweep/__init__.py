@@ -4,7 +4,7 @@ A sweep re-solves one problem over the full grid of one or more varied keys (``s
 e.g. ``variables.payload_kg``, ``costs.battery_eur_per_kwh``, ``vehicle.curb_mass_kg``), in one
 or more formulations, and gives one row per (point, formulation): the varied values, the
 optimum x, J and its parts (CAPEX, OPEX, each penalty), the metrics, each requirement's margin
-and multiplier, the solver facts, ``success`` and ``status`` (:meth:`evopt.solve.result.SizingResult.to_dict`,
+and multiplier, the solver facts, ``success`` and ``status`` (:meth:`evopt.optimize.result.SizingResult.to_dict`,
 plus the columns ``point``, one per varied key, ``start``, ``penalty.*`` and ``message``).
 
 Points
@@ -16,7 +16,7 @@ Points
 Re-solving, not rebuilding
     Keys that are NLP parameters (``costs.*``, ``penalties.*``, ``requirements.range_min_km``,
     ``requirements.c_rate_max_per_h``, ``requirements.soc_min`` and every ``variables.*``) are
-    re-solved on one :class:`~evopt.solve.sizer.Sizer` through ``param_changes``: the NLP is
+    re-solved on one :class:`~evopt.optimize.sizer.Sizer` through ``param_changes``: the NLP is
     built once per formulation (per worker). A varied variable given as bounds in the problem is
     first fixed (at its first grid value, with ``Problem.with_overrides``) so that it becomes a
     parameter; its bounds no longer apply, so ``variables.payload_kg=0:600:7`` is valid. Every
@@ -32,7 +32,7 @@ Warm starts, and why the results do not depend on the workers
     is solved warm: IPOPT alone (one start, the configuration's final smoothing width) from the
     previous point's optimum, moved along the secant through the two optima before it (from the
     third point of a chain on); if that does not succeed (and did not prove the requirements
-    infeasible), the point is solved cold instead (:func:`evopt.solve.resolve.resolve`). The
+    infeasible), the point is solved cold instead (:func:`evopt.optimize.resolve.resolve`). The
     ``start`` column says which: ``cold``, ``warm`` or ``cold-after-warm``. Strategies without
     an IPOPT stage (``direct``, ``grid``) solve every point cold. Solves keep no other state, so
     every point's result is fixed by the chain structure alone: the serial run, ``workers=N``,
@@ -73,7 +73,7 @@ The output file
     (one without its newline: a process killed mid-write), checks that the rows belong to this
     sweep (the same columns, grid values, formulations and solver; else an InputError), keeps
     them and solves only the missing (point, formulation) pairs. At the end the rows are sorted
-    by point and formulation (in the order of ``evopt.solve.formulations.FORMULATIONS``) and the file
+    by point and formulation (in the order of ``evopt.optimize.formulations.FORMULATIONS``) and the file
     is rewritten atomically, so it is identical whatever the order of completion. The rows hold
     no wall times for the same reason. Two sweeps must not write the same file at once.
 

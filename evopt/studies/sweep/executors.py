@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 from ...errors import InputError
 from ...inputs.solvers import SolverConfig
+from ...optimize.resolve import resolve, warm_config
+from ...optimize.result import SizingResult
+from ...optimize.sizer import Sizer
 from ...problem import Problem
-from ...solve.resolve import resolve, warm_config
-from ...solve.result import SizingResult
-from ...solve.sizer import Sizer
 
 SIZERS_PER_WORKER = 4  # problem variants (rebuild keys) whose Sizers a worker keeps
 
@@ -63,7 +63,7 @@ class Worker:
         return pair
 
     def solve(self, task: Task) -> dict:
-        """The point's optimum by the one warm-then-cold rule (:func:`evopt.solve.resolve.resolve`)."""
+        """The point's optimum by the one warm-then-cold rule (:func:`evopt.optimize.resolve.resolve`)."""
         cold, warm = self.sizers_for(task.rebuild)
         r, start = resolve(cold, warm, task.formulation, task.x0, dict(task.params))
         return make_row(r, task.point, dict(task.values), start, self.config.label)

@@ -11,14 +11,15 @@ from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
-from ...atomic import write_text
+from ...atomic import check_output, output_lock
 from ...errors import InputError
 from ...inputs.solvers import SolverConfig, load_solver
+from ...optimize.formulations import FORMULATIONS
 from ...problem import Problem
-from ...solve.formulations import FORMULATIONS
 from .executors import Task, executor
+from .fingerprint import check, fingerprint, save
 from .grid import DEFAULT_CHAIN, SPEC_EXAMPLE, Chain, axis, base_problem, chains, grid_points
-from .store import Output, check_resumed, to_csv_text
+from .store import Output, check_resumed
 
 
 class _Plan:
@@ -34,6 +35,7 @@ class _Plan:
         self.token = uuid.uuid4().hex
         self.keys = [a.key for a in axes]
         self.params_of = {a.key: a.param for a in axes if a.param is not None}
+        self.formulations = formulations
         self.wanted = {(i, f) for i in range(len(self.points)) for f in formulations}
         self.chains = chains(axes, len(self.points), formulations, chain)
         self.last = self.keys[-1]  # chains run along the last key
@@ -114,9 +116,23 @@ def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulation
     formulations = _checked_formulations(vary, formulations, workers, chain, resume, out)
     config = load_solver(solver)
     plan = _Plan(problem, vary, formulations, config, chain)
-    output = Output(Path(out) if out is not None else None, resume)
+    if out is None:
+        return _run(plan, Output(None, False), config, workers, scheduler, progress, callback)
+    out = check_output(out, inputs=problem.input_files())
+    fp = fingerprint(problem, config, formulations, {k: list(vary[k]) for k in plan.keys}, chain)
+    with output_lock(out):
+        if resume and (out.exists() or Output.partial_of(out).exists()):
+            check(out, fp)
+        output = Output(out, resume)
+        save(out, fp)  # the record of the run that the partial file (then the output) belongs to
+        rows = _run(plan, output, config, workers, scheduler, progress, callback)
+        output.finish(rows)
+    return rows
+
+
+def _run(plan: _Plan, output: Output, config, workers, scheduler, progress, callback) -> list[dict]:
     for row in output.rows:
-        check_resumed(row, plan.keys, plan.points, formulations, config.label, output.path)
+        check_resumed(row, plan.keys, plan.points, plan.formulations, config.label, output.path)
         plan.done.setdefault((row["point"], row["formulation"]), row)
     remaining = sum(1 for key in plan.wanted if key not in plan.done)
     pool = executor(plan.base, config, workers, scheduler) if remaining else None
@@ -133,28 +149,30 @@ def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulation
         output.close()
         if pool is not None:
             pool.close(cancel=interrupted)
-    rows = plan.sorted_rows()
-    if output.path is not None:
-        write_text(output.path, to_csv_text(output.columns or (list(rows[0]) if rows else []), rows))
-    return rows
+        if interrupted and output.path is not None:
+            print(f"evopt sweep: interrupted; {len(plan.done)} of {len(plan.wanted)} points are in {output.partial}"
+                  " (--resume goes on from there)", file=sys.stderr)
+    return plan.sorted_rows()
 
 
 class _CtrlC:
     """Ctrl-C during a serial sweep. CasADi catches it inside IPOPT and ends that solve with a
     failed status instead of raising; this handler also notes it, so the sweep stops (with
     KeyboardInterrupt) instead of recording the cut-short solve and going on. It is installed
-    only over Python's default handler, in the main thread."""
+    in the main thread, in front of the handler that was there."""
 
     def __init__(self):
         self.hit, self.previous = False, None
 
     def install(self) -> "_CtrlC":
-        if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        if threading.current_thread() is threading.main_thread():
             self.previous = signal.signal(signal.SIGINT, self._handler)
         return self
 
     def _handler(self, signum, frame):
         self.hit = True
+        if callable(self.previous):
+            self.previous(signum, frame)  # the command line's handler notes it too
         raise KeyboardInterrupt
 
     def check(self) -> None:

@@ -74,19 +74,23 @@ def read_rows(path: str | Path) -> tuple[list[str], list[dict], bool]:
 
 
 class Output:
-    """The CSV that grows by one flushed line per finished point."""
+    """The sweep's files: finished points are appended (flushed and fsynced) to a hidden partial
+    file beside the output (``.NAME.partial``); the output itself is replaced, atomically, only
+    by the complete sorted file at the end, so an earlier result survives an interrupted run."""
 
     def __init__(self, path: Path | None, resume: bool):
         self.path, self.columns, self.file = path, [], None
         self.rows: list[dict] = []
+        self.partial = self.partial_of(path) if path is not None else None
         if path is None:
             return
         if resume:
-            self.columns, self.rows, partial = read_rows(path)
-            if partial or not self.columns:  # cut the partial line off before appending
-                write_text(path, to_csv_text(self.columns, self.rows))
-        else:
-            write_text(path, "")
+            self.columns, self.rows, _ = read_rows(self.partial if self.partial.exists() else path)
+        write_text(self.partial, to_csv_text(self.columns, self.rows))  # a cut-off last line is dropped
+
+    @staticmethod
+    def partial_of(path: Path) -> Path:
+        return path.with_name(f".{path.name}.partial")
 
     def append(self, row: dict) -> None:
         if self.path is None:
@@ -100,7 +104,7 @@ class Output:
                 raise InputError(str(self.path), None, "its columns differ from this sweep's rows "
                                  "(written by another version or sweep); run without --resume to start over")
         if self.file is None:
-            self.file = open(self.path, "a", encoding="utf-8", newline="")
+            self.file = open(self.partial, "a", encoding="utf-8", newline="")
         self.file.write(head + _line(row, self.columns))
         self.file.flush()
         os.fsync(self.file.fileno())
@@ -109,6 +113,13 @@ class Output:
         if self.file is not None:
             self.file.close()
             self.file = None
+
+    def finish(self, rows: list[dict]) -> None:
+        """The complete file replaces the output; the partial file goes."""
+        if self.path is None:
+            return
+        write_text(self.path, to_csv_text(self.columns or (list(rows[0]) if rows else []), rows))
+        self.partial.unlink(missing_ok=True)
 
 
 def to_csv_text(columns: list[str], rows: list[dict]) -> str:

@@ -25,7 +25,7 @@ holds on, one peak constraint per step of every cycle, one SoC constraint per cy
 slack chains per cycle, each penalty slack bounding the violation on every cycle.
 
 A builder's :meth:`build` returns a :class:`Built` and changes nothing: the NLP
-(:mod:`evopt.solve.nlp`) adds the scaled decision variables and calls IPOPT.
+(:mod:`evopt.optimize.nlp`) adds the scaled decision variables and calls IPOPT.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The Sizer: one problem, one solver configuration, any formulation, solved many times.
 
-A strategy (``direct``, ``ipopt``, ``direct_ipopt``, ``grid``; :mod:`evopt.solve.stages`) runs
+A strategy (``direct``, ``ipopt``, ``direct_ipopt``, ``grid``; :mod:`evopt.optimize.stages`) runs
 its stages in order, each from the previous one's point, and every result is evaluated on the
 exact, unsmoothed model. A :class:`Sizer` builds each formulation's NLP once and re-solves it
 for other parameters (prices, limits, fixed variable values), warm-started from ``x0``.
