@@ -223,7 +223,7 @@ def format_result(problem, r) -> str:
 def cmd_compare(args) -> int:
     from pathlib import Path
 
-    from .atomic import write_text
+    from .atomic import check_output, output_lock, write_text
     from .report.comparison import comparison_markdown
     from .report.reading import read_csv
     from .report.tables import write_rows
@@ -231,11 +231,12 @@ def cmd_compare(args) -> int:
     from .studies.progress import QUIET, Progress
 
     problem = _load(args)
-    stem, out = Path(problem.source).stem, Path(args.out)
-    rows = comparison_rows(problem, QUIET if args.json else Progress("evopt compare"))
-    table = write_rows(rows, out / f"comparison_{stem}.csv")
-    text = comparison_markdown(read_csv(table, ("message", "status", "solver_status")))  # the report reads the CSV
-    paths = [write_text(out / f"comparison_{stem}.md", text), table]
+    stem, out = Path(problem.source).stem, check_output(args.out, inputs=problem.input_files(), folder=True)
+    with output_lock(out, folder=True):
+        rows = comparison_rows(problem, QUIET if args.json else Progress("evopt compare"))
+        table = write_rows(rows, out / f"comparison_{stem}.csv")
+        text = comparison_markdown(read_csv(table, ("message", "status", "solver_status")))  # the report reads the CSV
+        paths = [write_text(out / f"comparison_{stem}.md", text), table]
     if args.json:
         print(dumps({"written": [str(p) for p in paths]}))
     return EXIT_OK
@@ -431,7 +432,10 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as err:
         print(f"evopt: error: {err}", file=sys.stderr)
         if "--json" in argv:
-            print(dumps({"error": str(err), "key": err.key, "source": err.source}))
+            try:
+                print(dumps({"error": str(err), "key": err.key, "source": err.source}))
+            except BrokenPipeError:
+                sys.stderr.close()
         return EXIT_INPUT
     except BrokenPipeError:  # e.g. piped into head
         sys.stderr.close()

@@ -175,6 +175,7 @@ def parse_cycle_csv(text: str, source_name: str, name: str) -> Cycle:
     if not np.any(speed > 0):
         raise InputError(source_name, speed_col, "every speed is zero: the cycle covers no distance")
     speed_ms = speed * SPEEDS[speed_col]
+    _check_physics(time_s, speed_ms, speed_col, source_name, line_of)
     if "elevation_m" in rows:
         grade = _grade_from_elevation(time_s, speed_ms, np.asarray(rows["elevation_m"]))
     else:
@@ -186,6 +187,28 @@ def parse_cycle_csv(text: str, source_name: str, name: str) -> Cycle:
                          f"the grade must be within [-1, 1] (rise over run: 0.05 for 5 %), got {grade[k]:g}")
     source = comments[0] if comments else source_name
     return Cycle(name, time_s, speed_ms, grade, source)
+
+
+MAX_SPEED_MS = 1000 / 3.6  # no road vehicle is faster
+STEP_RANGE_S = (1e-3, 3600.0)  # from a kHz logger to one sample an hour
+MIN_DISTANCE_KM = 1e-3
+
+
+def _check_physics(time_s, speed_ms, speed_col: str, source_name: str, line_of: list[int]) -> None:
+    """Values whose physics would overflow or vanish: speeds, time steps and the distance."""
+    if np.any(speed_ms > MAX_SPEED_MS):
+        k = int(np.argmax(speed_ms > MAX_SPEED_MS))
+        raise InputError(f"{source_name}:{line_of[k]}", speed_col, f"a speed of {speed_ms[k] * 3.6:g} km/h: at most 1000 km/h")
+    steps = np.diff(time_s)
+    bad = (steps < STEP_RANGE_S[0]) | (steps > STEP_RANGE_S[1])
+    if np.any(bad):
+        k = int(np.argmax(bad)) + 1
+        raise InputError(f"{source_name}:{line_of[k]}", "time_s", f"a time step of {steps[k - 1]:g} s: steps are"
+                                                                    f" {STEP_RANGE_S[0]:g} to {STEP_RANGE_S[1]:g} s")
+    distance_km = float(np.sum(steps * (speed_ms[1:] + speed_ms[:-1]) / 2)) / 1000
+    if distance_km < MIN_DISTANCE_KM:
+        raise InputError(source_name, speed_col, f"the cycle covers {distance_km * 1000:.3g} m: at least 1 m is needed"
+                                                 " for a consumption per km")
 
 
 def _read_rows(body: list[tuple[int, str]], columns: list[str], source_name: str) -> dict[str, list[float]]:

@@ -26,10 +26,11 @@ Unit = Annotated[float, Field(ge=0, le=1, strict=True, allow_inf_nan=False)]
 Text = Annotated[str, Field(min_length=1, strict=True)]
 
 
-def doc(unit: str, text: str, default: Any = PydanticUndefined):
+def doc(unit: str, text: str, default: Any = PydanticUndefined, **limits):
     """A key's documentation: its unit (``-`` for none) and meaning (the problem-file reference
-    in docs/ and ``evopt keys`` are generated from these)."""
-    return Field(default, description=text, json_schema_extra={"unit": unit})
+    in docs/ and ``evopt keys`` are generated from these), and physically grounded ``limits``
+    (``le=``, ``lt=``) beyond which the physics would overflow or the input is surely a mistake."""
+    return Field(default, description=text, json_schema_extra={"unit": unit}, **limits)
 
 
 class _Section(BaseModel):
@@ -39,15 +40,15 @@ class _Section(BaseModel):
 class Vehicle(_Section):
     """The vehicle body: masses, road-load coefficients, wheel (the paper's eqs. 1-7)."""
 
-    curb_mass_kg: Positive = doc("kg", "curb mass of the production vehicle, its production battery included")
-    battery_mass_kg: Positive = doc("kg", "mass of the production battery pack; with battery_capacity_kwh it sets the pack's kg per kWh")
-    battery_capacity_kwh: Positive = doc("kWh", "capacity of the production battery pack (the mass of another pack scales from it)")
-    frontal_area_m2: Positive = doc("m²", "frontal area A (eq. 2)")
-    drag_coefficient: Positive = doc("-", "aerodynamic drag coefficient c_d (eq. 2)")
-    rolling_resistance: Positive = doc("-", "rolling-resistance coefficient c_r (eq. 1)")
-    wheel_radius_m: Positive = doc("m", "dynamic wheel radius r: torque = force x r, wheel speed = v / r (eq. 7)")
-    air_density_kg_m3: Positive = doc("kg/m³", "air density rho (eq. 2); FASTSim 3.1.0's drag uses a hard-wired 1.1728477")
-    gravity_m_s2: Positive = doc("m/s²", "gravitational acceleration g (eqs. 1, 3; the paper's 9.81, FASTSim's 9.80)", 9.81)
+    curb_mass_kg: Positive = doc("kg", "curb mass of the production vehicle, its production battery included", le=1e5)
+    battery_mass_kg: Positive = doc("kg", "mass of the production battery pack; with battery_capacity_kwh it sets the pack's kg per kWh", le=1e5)
+    battery_capacity_kwh: Positive = doc("kWh", "capacity of the production battery pack (the mass of another pack scales from it)", le=1e4)
+    frontal_area_m2: Positive = doc("m²", "frontal area A (eq. 2)", le=100)
+    drag_coefficient: Positive = doc("-", "aerodynamic drag coefficient c_d (eq. 2)", le=5)
+    rolling_resistance: Positive = doc("-", "rolling-resistance coefficient c_r (eq. 1)", le=1)
+    wheel_radius_m: Positive = doc("m", "dynamic wheel radius r: torque = force x r, wheel speed = v / r (eq. 7)", ge=0.05, le=5)
+    air_density_kg_m3: Positive = doc("kg/m³", "air density rho (eq. 2); FASTSim 3.1.0's drag uses a hard-wired 1.1728477", le=20)
+    gravity_m_s2: Positive = doc("m/s²", "gravitational acceleration g (eqs. 1, 3; the paper's 9.81, FASTSim's 9.80)", 9.81, le=30)
     wheel_inertia_kg_m2: NonNegative = doc(
         "kg m²", "rotational inertia of all wheels together: adds I / r² to the accelerated mass (eq. 4), not to the weight", 0.0)
     motor_power_kw: Positive | None = doc(
@@ -68,17 +69,17 @@ class Vehicle(_Section):
 class Powertrain(_Section):
     """Motor losses (eq. 8), inverter (eq. 10) and auxiliaries."""
 
-    friction_loss_w: NonNegative = doc("W", "constant motor friction loss k_fric (eq. 8), drawn at every step")
-    copper_loss_w_per_nm2: NonNegative = doc("W/(N m)²", "copper-loss coefficient k_Cu: loss k_Cu x torque² (eq. 8)")
-    iron_loss_w_s2_per_rad2: NonNegative = doc("W s²/rad²", "iron-loss coefficient k_Fe: loss k_Fe x omega² (eq. 8)")
+    friction_loss_w: NonNegative = doc("W", "constant motor friction loss k_fric (eq. 8), drawn at every step", le=1e6)
+    copper_loss_w_per_nm2: NonNegative = doc("W/(N m)²", "copper-loss coefficient k_Cu: loss k_Cu x torque² (eq. 8)", le=1e3)
+    iron_loss_w_s2_per_rad2: NonNegative = doc("W s²/rad²", "iron-loss coefficient k_Fe: loss k_Fe x omega² (eq. 8)", le=1e3)
     inverter_efficiency: Fraction = doc("-", "inverter efficiency eta_inv: DC power = output / eta_inv while driving (eq. 10)")
-    aux_power_w: NonNegative = doc("W", "auxiliary power drawn from the battery at every step (eq. 11)")
+    aux_power_w: NonNegative = doc("W", "auxiliary power drawn from the battery at every step (eq. 11)", le=1e6)
 
 
 class Battery(_Section):
     """The pack: voltage, usable share and the state of charge at the start (eqs. 11-13)."""
 
-    nominal_voltage_v: Positive = doc("V", "nominal pack voltage: current = power / voltage (eqs. 11-13)")
+    nominal_voltage_v: Positive = doc("V", "nominal pack voltage: current = power / voltage (eqs. 11-13)", le=1e5)
     usable_fraction: Fraction = doc("-", "usable share of the nominal capacity (eq. 13 and the range, eq. 18)")
     soc_initial: Unit = doc("-", "state of charge at the start of the cycle (eq. 12)")
     efficiency: Fraction = doc(
@@ -153,7 +154,7 @@ class Regen(_Section):
 
     enabled: bool = doc("-", "regenerative braking on (true) or off (false, the paper's eq. 14)", False)
     efficiency: Fraction = doc("-", "share of the braking DC power that reaches the battery (the rest: friction-brake blending, charging and wiring losses)", 0.7)
-    max_charge_power_kw: Positive = doc("kW", "the pack's charge power limit on recuperated power", 50.0)
+    max_charge_power_kw: Positive = doc("kW", "the pack's charge power limit on recuperated power", 50.0, le=1e5)
 
 
 class MixEntry(_Section):
@@ -161,7 +162,7 @@ class MixEntry(_Section):
 
     name: Text | None = doc("-", "a shipped cycle", None)
     file: Text | None = doc("-", "a cycle CSV, relative to the problem file", None)
-    weight: Positive = doc("-", "the cycle's share of the distance driven (normalised over the mix)")
+    weight: Positive = doc("-", "the cycle's share of the distance driven (normalised over the mix)", le=1e6)
 
     @model_validator(mode="after")
     def _exactly_one(self):
@@ -244,33 +245,34 @@ class CycleRef(_Section):
 class Costs(_Section):
     """Prices and the lifetime distance of the objective (eqs. 21-22)."""
 
-    battery_eur_per_kwh: NonNegative = doc("EUR/kWh", "battery price (CAPEX, eq. 21)")
-    motor_eur_per_kw: NonNegative = doc("EUR/kW", "motor price per kW of peak power (CAPEX, eq. 21)")
-    electricity_eur_per_kwh: NonNegative = doc("EUR/kWh", "electricity price (OPEX, eq. 22)")
-    distance_km: NonNegative = doc("km", "lifetime distance N over which OPEX is counted (eq. 22)")
+    battery_eur_per_kwh: NonNegative = doc("EUR/kWh", "battery price (CAPEX, eq. 21)", le=1e6)
+    motor_eur_per_kw: NonNegative = doc("EUR/kW", "motor price per kW of peak power (CAPEX, eq. 21)", le=1e6)
+    electricity_eur_per_kwh: NonNegative = doc("EUR/kWh", "electricity price (OPEX, eq. 22)", le=1e3)
+    distance_km: NonNegative = doc("km", "lifetime distance N over which OPEX is counted (eq. 22)", le=1e8)
 
 
 class Requirements(_Section):
     """What a design must meet: range, the performance point, the C-rate and the end SoC."""
 
-    range_min_km: NonNegative = doc("km", "required range R_min on the cycle (eq. 18)")
-    perf_grade: NonNegative = doc("-", "grade (rise over run) of the performance point: P_max must sustain it at perf_speed_kmh")
-    perf_speed_kmh: NonNegative = doc("km/h", "speed of the performance point")
-    c_rate_max_per_h: Positive = doc("1/h", "largest C-rate: P_max / eta_inv <= c_rate_max_per_h x E_bat")
+    range_min_km: NonNegative = doc("km", "required range R_min on the cycle (eq. 18)", le=1e5)
+    perf_grade: NonNegative = doc("-", "grade (rise over run) of the performance point: P_max must sustain it at perf_speed_kmh", le=10)
+    perf_speed_kmh: NonNegative = doc("km/h", "speed of the performance point", le=1000)
+    c_rate_max_per_h: Positive = doc("1/h", "largest C-rate: P_max / eta_inv <= c_rate_max_per_h x E_bat", le=1e3)
     soc_min: Unit = doc("-", "lowest state of charge allowed at the end of the cycle")
 
 
 class Penalties(_Section):
     """Weights of the paper's penalty formulation (Table 1); the constrained formulation makes them hard constraints."""
 
-    range_eur_per_km2: NonNegative = doc("EUR/km²", "penalty weight of the squared range shortfall (Table 1)")
-    power_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of cycle peak demand above P_max (Table 1)")
-    perf_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of performance-point power above P_max (Table 1)")
-    c_rate_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of C-rate excess (Table 1)")
-    soc_eur: NonNegative = doc("EUR", "penalty per unit of end-SoC shortfall (Table 1)")
+    range_eur_per_km2: NonNegative = doc("EUR/km²", "penalty weight of the squared range shortfall (Table 1)", le=1e12)
+    power_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of cycle peak demand above P_max (Table 1)", le=1e12)
+    perf_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of performance-point power above P_max (Table 1)", le=1e12)
+    c_rate_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of C-rate excess (Table 1)", le=1e12)
+    soc_eur: NonNegative = doc("EUR", "penalty per unit of end-SoC shortfall (Table 1)", le=1e12)
 
 
 Bound = float | tuple[float, float]
+VARIABLE_LIMITS = {"battery_capacity_kwh": 1e4, "peak_power_kw": 1e5, "payload_kg": 1e5}  # kWh, kW, kg: beyond any vehicle
 
 
 class Variables(_Section):
@@ -302,6 +304,8 @@ class Variables(_Section):
                 raise ValueError(f"must be non-negative (>= 0), got {show(v)}")
             if not can_be_zero and v <= 0:
                 raise ValueError(f"must be positive (> 0), got {show(v)}")
+            if v > VARIABLE_LIMITS.get(info.field_name, math.inf):
+                raise ValueError(f"must be at most {VARIABLE_LIMITS[info.field_name]:g}, got {show(v)}")
         if len(values) == 2:
             if values[0] >= values[1]:
                 raise ValueError(f"lower bound {show(values[0])} is not below upper bound {show(values[1])}")

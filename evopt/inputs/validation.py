@@ -172,16 +172,16 @@ def validate(model: type[BaseModel], data: Any, source: str, prefer: Iterable[st
 
 
 def _range_text(info) -> str:
-    lo = hi = None
+    lo = hi = None  # the tightest bounds: (bracket, value)
     for m in getattr(info, "metadata", ()):
-        if getattr(m, "gt", None) is not None:
-            lo = ("(", m.gt)
-        if getattr(m, "ge", None) is not None:
-            lo = ("[", m.ge)
-        if getattr(m, "lt", None) is not None:
-            hi = (m.lt, ")")
-        if getattr(m, "le", None) is not None:
-            hi = (m.le, "]")
+        for attr, bracket in (("gt", "("), ("ge", "[")):
+            v = getattr(m, attr, None)
+            if v is not None and (lo is None or v > lo[1]):
+                lo = (bracket, v)
+        for attr, bracket in (("lt", ")"), ("le", "]")):
+            v = getattr(m, attr, None)
+            if v is not None and (hi is None or v < hi[0]):
+                hi = (v, bracket)
     if lo and hi:
         return f"in {lo[0]}{lo[1]:g}, {hi[0]:g}{hi[1]}"
     if lo == ("(", 0):

@@ -17,7 +17,8 @@ import numpy as np
 from ..errors import InputError
 from ..inputs.case import Case
 from ..inputs.overrides import apply_overrides
-from ..inputs.schema import VARIABLE_NAMES
+from ..inputs.schema import VARIABLE_LIMITS, VARIABLE_NAMES, ProblemSpec
+from ..inputs.validation import field_info
 
 
 @dataclass(frozen=True)
@@ -95,8 +96,33 @@ def parameter_changes(changes: Mapping[str, float] | None, source: str = "change
             raise InputError(source, key, f"unknown parameter{hint}")
         if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
             raise InputError(source, key, f"must be a finite number, got {value!r}")
+        lo, lo_open, hi = _range(name)
+        if value < lo or (lo_open and value == lo) or value > hi:
+            why = " (a negative price or weight would make the cost unbounded)" if value < 0 and lo == 0 else ""
+            raise InputError(source, key, f"must be in {'(' if lo_open else '['}{lo:g}, {hi:g}], got {value!r}{why}")
         out[name] = float(value)
     return out
+
+
+def _range(name: str) -> tuple[float, bool, float]:
+    """(lower, lower excluded, upper) of a parameter, as the problem-file schema allows it."""
+    if name in VARIABLE_NAMES:
+        return 0.0, name != "payload_kg", VARIABLE_LIMITS[name]
+    if name.startswith("delta_"):
+        return -math.inf, False, math.inf
+    for section in ("costs", "requirements", "penalties"):
+        info = field_info(ProblemSpec, [section, name])
+        if info is not None:
+            lo, lo_open, hi = 0.0, False, math.inf
+            for m in info.metadata:
+                if getattr(m, "gt", None) is not None:
+                    lo, lo_open = m.gt, True
+                if getattr(m, "ge", None) is not None:
+                    lo, lo_open = m.ge, False
+                if getattr(m, "le", None) is not None:
+                    hi = m.le
+            return lo, lo_open, hi
+    raise KeyError(name)
 
 
 def violations(problem: Case, x: dict, metrics: dict, prm: dict) -> dict:

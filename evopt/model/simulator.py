@@ -51,20 +51,26 @@ class Simulation:
         return f"<table><tr><th>quantity</th><th>value</th></tr>{rows}</table>"
 
 
+LONG_CYCLE_STEPS = 100_000  # from this many steps on, designs are evaluated numerically, not compiled
+
+
 class Simulator:
-    """Exact numeric evaluation of the model for one problem (a compiled CasADi Function)."""
+    """Exact numeric evaluation of the model for one problem: a compiled CasADi Function, or for a
+    long cycle (``LONG_CYCLE_STEPS`` and more) the same expressions evaluated on numbers, whose
+    memory grows linearly with the cycle (no expression graph is built)."""
 
     def __init__(self, problem: Case):
         self.problem = problem
         self.metric_keys = metric_keys(problem)
+        self.parts = tuple(Simulator(sub) for sub in problem.per_cycle()) if problem.is_mix else ()
+        self.vehicle = self.parts[0].vehicle if self.parts else Vehicle(problem)  # mass, performance: one per design
+        self.numeric = any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
+        if self.numeric:
+            return
         x = ca.SX.sym("x", 3)
-        if problem.is_mix:
-            self.parts = tuple(Simulator(sub) for sub in problem.per_cycle())
-            self.vehicle = self.parts[0].vehicle  # the mass and performance point: the same on every cycle
+        if self.parts:
             me = mix_expressions(problem, x[0], x[1], x[2], Exact)["metrics"]
         else:
-            self.parts = ()
-            self.vehicle = Vehicle(problem)
             ex = expressions(self.vehicle, x[0], x[1], x[2], Exact)
             self._traces = ca.Function("traces", [x], [ca.vec(ex["traces"][k]) for k in TRACE_KEYS], ["x"], list(TRACE_KEYS))
             me = ex["metrics"]
@@ -73,6 +79,9 @@ class Simulator:
 
     def metrics(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> dict[str, float]:
         check_design(e_bat_kwh, p_max_kw, m_load_kg)
+        if self.numeric:
+            me = mix_expressions(self.problem, float(e_bat_kwh), float(p_max_kw), float(m_load_kg), Exact)["metrics"]
+            return {k: float(me[k]) for k in self.metric_keys}
         out = self._metrics.call([ca.DM([e_bat_kwh, p_max_kw, m_load_kg])])
         return {k: float(v) for k, v in zip(self.metric_keys, out)}
 
@@ -88,6 +97,10 @@ class Simulator:
             traces["distance_km"] = np.concatenate([p.traces["distance_km"] + o for p, o in zip(parts, offsets)])
             traces["cycle_index"] = np.concatenate([np.full(p.traces["time_s"].size, i) for i, p in enumerate(parts)])
             return Simulation(design, traces, self.metrics(*x), parts)
+        if self.numeric:
+            ex = expressions(self.vehicle, *map(float, x), Exact)
+            traces = {k: np.asarray(ex["traces"][k], dtype=float).ravel() for k in TRACE_KEYS}
+            return Simulation(design, traces, {k: float(ex["metrics"][k]) for k in self.metric_keys})
         out = self._traces(x=x)
         traces = {k: np.asarray(out[k]).ravel() for k in TRACE_KEYS}
         return Simulation(design, traces, self.metrics(*x))

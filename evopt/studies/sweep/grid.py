@@ -19,6 +19,7 @@ from ...problem import Problem
 
 DEFAULT_CHAIN = 10  # points per warm-start chain (the first of each is solved cold)
 PARAM_SECTIONS = ("costs", "requirements", "penalties")  # their keys named in PARAM_NAMES are NLP parameters
+MAX_POINTS = 1_000_000  # points of one sweep (the rows are kept in memory)
 SPEC_EXAMPLE = "e.g. variables.payload_kg=0:600:7"
 
 
@@ -48,6 +49,8 @@ def parse_vary(spec: str, source: str = "--vary") -> tuple[str, np.ndarray]:
         raise InputError(source, key, f"COUNT must be a positive integer, got {parts[2]!r}") from None
     if count < 1:
         raise InputError(source, key, f"COUNT must be a positive integer, got {parts[2]!r}")
+    if count > MAX_POINTS:
+        raise InputError(source, key, f"COUNT is {count:,}: a sweep has at most {MAX_POINTS:,} points")
     return key, np.linspace(ends[0], ends[1], count)
 
 
@@ -79,8 +82,15 @@ def axis(problem: Problem, key: str, values, source: str) -> Axis:
     return Axis(key, vals, name if is_param else None)
 
 
+def _check_size(vary) -> None:
+    total = math.prod(len(v) for v in vary.values())
+    if total > MAX_POINTS:
+        raise InputError("--vary", None, f"the grid has {total:,} points: a sweep has at most {MAX_POINTS:,}")
+
+
 def grid_points(vary: Mapping[str, Sequence[float]]) -> list[dict[str, float]]:
     """Every combination of the varied values, the last key varying fastest."""
+    _check_size(vary)
     keys = list(vary)
     return [dict(zip(keys, map(float, combo))) for combo in itertools.product(*(vary[k] for k in keys))]
 
