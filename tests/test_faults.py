@@ -57,11 +57,16 @@ def test_nan_parameter_is_an_input_error(zoe):
         Sizer(zoe, "ipopt").solve("penalty", electricity_eur_per_kwh=float("nan"))
 
 
-def test_overflow_in_ipopt_is_a_numerical_error(zoe):
-    # 1e308 EUR/kWh makes OPEX infinite: IPOPT stops with Invalid_Number_Detected
-    r = Sizer(zoe, "ipopt").solve("penalty", electricity_eur_per_kwh=1e308)
-    assert not r.success
-    assert r.status == "numerical_error" and r.solver_status == "Invalid_Number_Detected"
+def test_a_non_finite_value_inside_ipopt_is_a_numerical_error(zoe):
+    # the API refuses such values up front; past that check (here: a parameter set directly on the
+    # built NLP) an infinite OPEX stops IPOPT with Invalid_Number_Detected, evopt's numerical_error
+    from evopt.model.requirements import param_values
+    from evopt.optimize.result import status_of
+
+    prm = {**param_values(zoe), "electricity_eur_per_kwh": 1e308}
+    out = Sizer(zoe, "ipopt").nlp("penalty").solve([100.0, 300.0, 350.0], prm, (1.0,))
+    assert not out.success
+    assert out.solver_status == "Invalid_Number_Detected" and status_of(out.solver_status) == "numerical_error"
 
 
 @pytest.mark.parametrize("text,key", [

@@ -83,6 +83,7 @@ def cycles(draw, max_decel_ms2: float = 3.0, with_grade: bool = True):
     for dt, slope in zip(dts, slopes):
         speed.append(min(max(speed[-1] + slope * dt, 0.0), 45.0))  # clipping keeps slope >= -max_decel
     assume(max(speed) > 0.1)
+    assume(float(np.trapezoid(speed, time_s)) >= 1.0)  # evopt needs at least 1 m for a consumption per km
     grade = draw(st.lists(_floats(-0.08, 0.08), min_size=n, max_size=n)) if with_grade and draw(st.booleans()) else None
     header = "time_s,speed_kmh" + (",grade" if grade else "")
     rows = [f"{t!r},{v * 3.6!r}" + (f",{grade[k]!r}" if grade else "") for k, (t, v) in enumerate(zip(time_s, speed))]

@@ -136,12 +136,12 @@ def test_resume_refuses_a_changed_problem_and_resumes_the_same(tmp_path):
 
 # -- numbers and limits ----------------------------------------------------------------------
 @pytest.mark.parametrize("override,fragment", [
-    ("vehicle.wheel_radius_m=1e-300", "vehicle.wheel_radius_m: must be in [0.05, 5]"),
-    ("requirements.perf_speed_kmh=1e308", "must be in [0, 1000]"),
-    ("vehicle.curb_mass_kg=1e308", "must be in (0, 100000]"),
+    ("vehicle.wheel_radius_m=1e-300", "vehicle.wheel_radius_m: must be >= 0.05"),
+    ("requirements.perf_speed_kmh=1e308", "must be at most 1000"),
+    ("vehicle.curb_mass_kg=1e308", "must be at most 100000"),
     ("variables.battery_capacity_kwh=[50, 1e308]", "must be at most 10000"),
-    ("powertrain.aux_power_w=1e308", "must be in [0, 1e+06]"),
-    ('cycle.mix=[{name="udds", weight=1e308}, {name="hwfet", weight=1e308}]', "must be in (0, 1e+06]"),
+    ("powertrain.aux_power_w=1e308", "must be at most 1e+06"),
+    ('cycle.mix=[{name="udds", weight=1e308}, {name="hwfet", weight=1e308}]', "must be at most 1e+06"),
     ("cycle.mix=" + "[" * 60 + "]" * 60, "nested more than 10 deep"),
 ])
 def test_extreme_values_are_input_errors(capsys, override, fragment):
@@ -162,10 +162,10 @@ def test_cycles_whose_physics_vanishes_or_overflows(tmp_path, capsys, rows, frag
 
 @pytest.mark.parametrize("text,fragment", [
     ('strategy = "ipopt"\n[ipopt]\nwidths_w = []\n', "needs at least 1 value"),
-    ('strategy = "grid"\n[grid]\npoints_per_axis = 100000\n', "must be in [3, 1000]"),
+    ('strategy = "grid"\n[grid]\npoints_per_axis = 100000\n', "must be at most 1000"),
     ('strategy = "ipopt"\n[ipopt]\nstarts = 1e9\n', "must be an integer"),
-    ('strategy = "ipopt"\n[ipopt]\nmax_iter = 2147483648\n', "must be in (0, 100000]"),
-    ('strategy = "ipopt"\n[ipopt]\nmax_iter = 4294967296\n', "must be in (0, 100000]"),
+    ('strategy = "ipopt"\n[ipopt]\nmax_iter = 2147483648\n', "must be at most 100000"),
+    ('strategy = "ipopt"\n[ipopt]\nmax_iter = 4294967296\n', "must be at most 100000"),
     ('strategy = "grid"\n[grid]\npoints_per_axis = 1000\n', "designs per level"),
 ])
 def test_solver_options_have_limits(tmp_path, capsys, text, fragment):

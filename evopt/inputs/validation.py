@@ -155,7 +155,8 @@ def validate(model: type[BaseModel], data: Any, source: str, prefer: Iterable[st
     elif kind == "finite_number":
         msg = f"must be finite, got {show(value)}"
     elif kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
-        msg = f"must be {_range_text(info)}, got {show(value)}"
+        lower = kind in ("greater_than", "greater_than_equal")
+        msg = f"must be {_range_text(info, None if _is_fraction(info) else lower)}, got {show(value)}"
         if kind == "less_than_equal" and e.get("ctx", {}).get("le") == 1 and 5 <= value <= 100:
             msg += f" (a fraction: {value / 100:g} for {value:g} %)"
     elif kind == "string_too_short":
@@ -171,7 +172,13 @@ def validate(model: type[BaseModel], data: Any, source: str, prefer: Iterable[st
     raise InputError(source, key, msg)
 
 
-def _range_text(info) -> str:
+def _is_fraction(info) -> bool:
+    """A share or a state of charge: its allowed range is told whole, (0, 1] or [0, 1]."""
+    return any(getattr(m, "le", None) == 1 for m in getattr(info, "metadata", ()))
+
+
+def _range_text(info, side: bool | None = None) -> str:
+    """The allowed range; ``side`` True or False: only the lower or the upper bound."""
     lo = hi = None  # the tightest bounds: (bracket, value)
     for m in getattr(info, "metadata", ()):
         for attr, bracket in (("gt", "("), ("ge", "[")):
@@ -182,6 +189,10 @@ def _range_text(info) -> str:
             v = getattr(m, attr, None)
             if v is not None and (hi is None or v < hi[0]):
                 hi = (v, bracket)
+    if side is True:
+        hi = None
+    if side is False and hi:
+        return f"{'below' if hi[1] == ')' else 'at most'} {hi[0]:g}"
     if lo and hi:
         return f"in {lo[0]}{lo[1]:g}, {hi[0]:g}{hi[1]}"
     if lo == ("(", 0):
