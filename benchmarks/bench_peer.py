@@ -9,13 +9,15 @@ Run (the optional ``bench`` extra brings fastsim==3.1.0 and pymoo):
 Without fastsim or pymoo it says which is missing and exits 0. ``--baseline-only`` prints one
 PatternSearch run as JSON (what the whole-process timing runs).
 
-What it measures, all on this machine in one run (medians of ``--repeats``; ratios, no targets):
+What it measures, all on this machine in one run (medians of ``--repeats``; ratios, with the
+targets of the condensed NLP where there are any; no test asserts them):
 - the baseline: FASTSim's shipped "2022 Renault Zoe ZE50 R135" at each design (E, P, payload),
   solved by pymoo's ``PatternSearch()`` (its defaults, seed 1, as T3CO calls it), and by pymoo's
   ``NelderMead()``, T3CO's other local option: FASTSim runs, ms per run, and the time (and
   evaluation) at which it first reaches its own optimum and comes within 0.01 % of it;
 - evopt's ``direct_ipopt`` on ``problems/renault_zoe.toml``, constrained formulation: the first
-  solve including the NLP build and a warm re-solve on the same ``Sizer``;
+  solve including every build and a warm re-solve on the same ``Sizer``, on the condensed NLP
+  (the default) and on the per-step one (``ipopt.nlp = "per_step"``);
 - whole processes: ``evopt solve ... --formulation constrained --json`` against this script
   with ``--baseline-only``.
 
@@ -190,16 +192,20 @@ def run_baseline(algorithm: str = "pattern") -> dict:
             "time_within_0.01pct_s": within[0], "evaluations_within_0.01pct": within[1]}
 
 
-def evopt_times(repeats: int) -> dict:
+def evopt_times(repeats: int, nlp: str = "auto") -> dict:
     import evopt
+    from evopt.inputs.solvers import load_solver
 
+    cfg = load_solver("direct_ipopt")
+    cfg = cfg.model_copy(update={"ipopt": cfg.ipopt.model_copy(update={"nlp": nlp})})
     overrides = ["requirements.range_min_km=300"]
     first = []
-    for _ in range(repeats):  # a freshly loaded problem each time: the NLP is built inside solve
+    for _ in range(repeats):  # a freshly loaded problem each time: every build is inside solve
+        problem = evopt.load_problem(PROBLEM, overrides)
         t0 = time.perf_counter()
-        r = evopt.solve(evopt.load_problem(PROBLEM, overrides), solver="direct_ipopt", formulation="constrained")
+        r = evopt.solve(problem, solver=cfg, formulation="constrained")
         first.append(time.perf_counter() - t0)
-    sizer = evopt.Sizer(evopt.load_problem(PROBLEM, overrides), "direct_ipopt")
+    sizer = evopt.Sizer(evopt.load_problem(PROBLEM, overrides), cfg)
     sizer.solve("constrained")
     warm = []
     for _ in range(repeats):
@@ -210,7 +216,7 @@ def evopt_times(repeats: int) -> dict:
             "objective_eur": r.objective_eur, "range_km": r.constraints["range"].value,
             "wh_per_km": r.metrics["spec_wh_per_km"], "perf_kw": r.constraints["perf"].limit, "success": r.success,
             "evaluations": r.evaluations, "first_solve_s": statistics.median(first),
-            "warm_solve_s": statistics.median(warm)}
+            "warm_solve_s": statistics.median(warm), "nlp": r.nlp}
 
 
 def process_time(cmd: list[str], repeats: int) -> float:
@@ -250,7 +256,9 @@ def table(out: dict) -> str:
     row("time [s] (evaluation) to reach its own optimum", lambda b: f"{f(b['time_to_optimum_s'], 3)} ({b['evaluations_to_optimum']})")
     row("time [s] (evaluation) to within 0.01 % of it", lambda b: f"{f(b['time_within_0.01pct_s'], 3)} ({b['evaluations_within_0.01pct']})")
     row("whole solve, in-process [s]", lambda b: f(b["time_s"], 3),
-        f"first solve {f(e['first_solve_s'], 3)}, warm {f(e['warm_solve_s'], 3)}")
+        f"first solve {f(e['first_solve_s'], 4)}, warm {f(e['warm_solve_s'], 4)} ({e['nlp']})")
+    p = out["evopt_per_step"]
+    row("  the same on the per-step NLP [s]", lambda b: "", f"first solve {f(p['first_solve_s'], 4)}, warm {f(p['warm_solve_s'], 4)}")
     row("whole process [s]", lambda b: f(out["process"][b["algorithm"]], 3) if b["algorithm"] in out["process"] else "",
         f(out["process"]["evopt"], 3))
     widths = [max(len(x[i]) for x in rows) for i in range(len(rows[0]))]
@@ -281,17 +289,21 @@ def main(argv=None) -> int:
         runs = [run_baseline(algorithm) for _ in range(args.repeats)]
         baselines[algorithm] = {k: statistics.median(r[k] for r in runs) if k.endswith(("_s", "_run")) else v
                                 for k, v in runs[0].items()}
-    ev = evopt_times(args.repeats)
+    ev, ev_per_step = evopt_times(args.repeats), evopt_times(args.repeats, "per_step")
     ps = baselines["pattern"]
     process = {"evopt": process_time(evopt_command(), args.repeats),
                ps["algorithm"]: process_time([sys.executable, str(Path(__file__).resolve()), "--baseline-only"], args.repeats)}
-    ratios = {"PatternSearch time / evopt first solve": ps["time_s"] / ev["first_solve_s"],
+    ratios = {"PatternSearch time to its optimum / evopt condensed first solve (target >= 20)":
+              ps["time_to_optimum_s"] / ev["first_solve_s"],
+              "PatternSearch time to its optimum / evopt per-step first solve":
+              ps["time_to_optimum_s"] / ev_per_step["first_solve_s"],
+              "PatternSearch process / evopt process (target >= 3)": process[ps["algorithm"]] / process["evopt"],
+              "PatternSearch time / evopt first solve": ps["time_s"] / ev["first_solve_s"],
               "PatternSearch time / evopt warm solve": ps["time_s"] / ev["warm_solve_s"],
-              "PatternSearch process / evopt process": process[ps["algorithm"]] / process["evopt"],
               "PatternSearch time within 0.01 % / evopt first solve": ps["time_within_0.01pct_s"] / ev["first_solve_s"],
               "NelderMead time / evopt first solve": baselines["nelder"]["time_s"] / ev["first_solve_s"]}
     out = {"repeats": args.repeats, "fastsim": version("fastsim"), "pymoo": version("pymoo"),
-           "baselines": baselines, "evopt": ev, "process": process, "ratios": ratios}
+           "baselines": baselines, "evopt": ev, "evopt_per_step": ev_per_step, "process": process, "ratios": ratios}
     print(json.dumps(out, indent=2) if args.json else table(out))
     return 0
 

@@ -223,13 +223,18 @@ def test_mix_optimum_matches_grid(formulation):
 
 def test_mix_constrained_has_one_range_and_soc_row_per_cycle():
     problem = load_problem(ZOE_MIX)
-    nlp = Sizer(problem).nlp("constrained")
+    nlp = Sizer(problem).nlp("constrained", path="per_step")
     steps = sum(c.n_samples for c in problem.mix)
     assert len(nlp.g_index["range"]) == 3 and len(nlp.g_index["soc"]) == 3
     assert len(nlp.g_index["power"]) == steps
     assert nlp.ng == 3 + steps + 2 + 3
-    on_udds = Sizer(problem.with_overrides(["cycle.range_on=udds"])).nlp("constrained")
-    assert len(on_udds.g_index["range"]) == 1
+    condensed = Sizer(problem).nlp("constrained")  # one peak row per envelope quadratic of each cycle
+    pieces = sum(len(part.envelope) for part in condensed.condensed.parts)
+    assert condensed.path == "condensed" and len(condensed.g_index["power"]) == pieces < 10
+    assert condensed.ng == 3 + pieces + 2 + 3
+    for path in ("per_step", "auto"):
+        on_udds = Sizer(problem.with_overrides(["cycle.range_on=udds"])).nlp("constrained", path=path)
+        assert len(on_udds.g_index["range"]) == 1
 
 
 @pytest.mark.slow

@@ -35,6 +35,9 @@ class IpoptOptions(_Section):
     starts: Annotated[int, Field(gt=0, le=1000, strict=True)] = 1  # 1: from the given start (or the box centre); more: Halton points too
     widths_w: Annotated[tuple[PosFloat, ...], Field(min_length=1, max_length=20)] = (100.0, 1.0)  # smoothing continuation [W], one IPOPT solve each
     print_level: Annotated[int, Field(ge=0, le=12, strict=True)] = 0
+    # "auto": the condensed exact NLP where it applies (evopt.optimize.condensed), else per step;
+    # "per_step": always the per-step NLP (for comparison and verification)
+    nlp: Literal["auto", "per_step"] = "auto"
 
 
 class GridOptions(_Section):

@@ -147,7 +147,7 @@ class BatchModel:
         self.vehicle = self.parts[0].vehicle  # mass and performance point: the same on every cycle
         self.mass_range_kg = self.parts[0].mass_range_kg
         self.chunk_size, self.fallback_elements = int(chunk_size), int(fallback_elements)
-        x = ca.SX.sym("x", 3)
+        x = ca.MX.sym("x", 3)
         me = mix_expressions(self.problem, x[0], x[1], x[2], Exact)["metrics"]
         self._metrics_fn = ca.Function("metrics", [x], [ca.vertcat(*[me[k] for k in self.metric_keys])])
         self.method = method
@@ -237,7 +237,7 @@ class BatchModel:
         return lo - pad, hi + pad
 
     def _build_casadi(self):
-        e, p, load = ca.SX.sym("e"), ca.SX.sym("p"), ca.SX.sym("m_load")
+        e, p, load = ca.MX.sym("e"), ca.MX.sym("p"), ca.MX.sym("m_load")  # MX: builds in a third of the time
         ex = expressions(self.vehicle, e, p, load, Exact)
         tr, me = ex["traces"], ex["metrics"]
         d, f = tr["demand_w"], tr["f_trac_n"]

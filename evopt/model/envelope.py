@@ -28,7 +28,8 @@ def upper_envelope(A, B, C, lo, hi, n_intervals: int = 64, max_pairwise: int = 1
     Returns the breakpoints (ascending, inside (lo, hi)) and the (A, B, C) of the largest
     quadratic on each of the len(breakpoints) + 1 pieces. On each of ``n_intervals`` intervals
     the quadratics that cannot reach the envelope are pruned (a convex quadratic's largest value
-    on an interval is at an end; the envelope is at least the largest of the minima); intervals
+    on an interval is at an end; the envelope is at least the largest of the minima; pruned once
+    over [lo, hi] first, which holds on every interval inside it); intervals
     with more than ``max_pairwise`` survivors are bisected; on the rest the survivors' pairwise
     crossings cut the interval into pieces on which one quadratic is the largest throughout. A
     piece that still has too many survivors after ``max_depth`` bisections (near-identical
@@ -43,7 +44,8 @@ def upper_envelope(A, B, C, lo, hi, n_intervals: int = 64, max_pairwise: int = 1
 
     pieces: list[tuple[float, int]] = []
 
-    def solve(a, b, cand, depth):
+    def prune(a, b, cand):
+        """The candidates that may reach the envelope somewhere on [a, b] (then on any part of it)."""
         va, vb = value(cand, a), value(cand, b)
         upper = np.maximum(va, vb)  # convex: the largest value on [a, b] is at an end
         lower = np.minimum(va, vb)
@@ -54,7 +56,10 @@ def upper_envelope(A, B, C, lo, hi, n_intervals: int = 64, max_pairwise: int = 1
         lower[inside] = value(cand[inside], vertex[inside])
         floor = lower.max()  # the envelope is at least this everywhere on [a, b]
         tol = 1e-12 * max(float(np.max(np.abs(upper))), 1.0)  # far above rounding: prunes safely
-        cand = cand[upper >= floor - tol]
+        return cand[upper >= floor - tol]
+
+    def solve(a, b, cand, depth):
+        cand = prune(a, b, cand)
         if cand.size == 1:
             pieces.append((a, int(cand[0])))
             return
@@ -76,8 +81,9 @@ def upper_envelope(A, B, C, lo, hi, n_intervals: int = 64, max_pairwise: int = 1
         pieces.extend(zip(cuts[:-1].tolist(), best.tolist()))
 
     edges = np.linspace(lo, hi, n_intervals + 1)
+    survivors = prune(float(lo), float(hi), np.arange(len(Q) - 1))  # once over the whole range
     for a, b in zip(edges[:-1], edges[1:]):
-        solve(float(a), float(b), np.arange(len(Q) - 1), 0)
+        solve(float(a), float(b), survivors, 0)
     starts, which = [], []
     for s, k in pieces:
         if not which or which[-1] != k:

@@ -25,7 +25,10 @@ holds on, one peak constraint per step of every cycle, one SoC constraint per cy
 slack chains per cycle, each penalty slack bounding the violation on every cycle.
 
 A builder's :meth:`build` returns a :class:`Built` and changes nothing: the NLP
-(:mod:`evopt.optimize.nlp`) adds the scaled decision variables and calls IPOPT.
+(:mod:`evopt.optimize.nlp`) adds the scaled decision variables and calls IPOPT. Penalty and
+Constrained take the cycle's expressions from ``model``: per step (:func:`mix_expressions`, the
+default) or condensed (:meth:`evopt.optimize.condensed.Condensed.expressions`: the same results from
+the batch model's tables, and the envelope quadratics for the per-step peak rows).
 """
 
 from __future__ import annotations
@@ -85,8 +88,8 @@ def _chem_wh_per_km(metrics: dict):
 class Penalty:
     name = "penalty"
 
-    def build(self, case: Case, x: dict, prm: dict, width) -> Built:
-        metrics = mix_expressions(case, *(x[n] for n in VARIABLE_NAMES), Smooth(width))["metrics"]
+    def build(self, case: Case, x: dict, prm: dict, width, model=mix_expressions) -> Built:
+        metrics = model(case, *(x[n] for n in VARIABLE_NAMES), Smooth(width))["metrics"]
         smooth = {name: Smooth(width * req.width_per_w) for name, req in TABLE.items()}
         pen = penalty_terms(violations(case, x, metrics, prm), prm, lambda n, v: smooth[n].pos(v))
         return Built(f=_sum_costs(x, metrics, prm, pen))
@@ -95,9 +98,9 @@ class Penalty:
 class Constrained:
     name = "constrained"
 
-    def build(self, case: Case, x: dict, prm: dict, width) -> Built:
+    def build(self, case: Case, x: dict, prm: dict, width, model=mix_expressions) -> Built:
         s = case.spec
-        ex = mix_expressions(case, *(x[n] for n in VARIABLE_NAMES), UpperBattery(width))
+        ex = model(case, *(x[n] for n in VARIABLE_NAMES), UpperBattery(width))
         metrics, parts = ex["metrics"], ex["parts"]
         viol = violations(case, x, metrics, prm)
         usable_wh = x["battery_capacity_kwh"] * s.battery.usable_fraction * 1000

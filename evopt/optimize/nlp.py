@@ -3,6 +3,16 @@
 Decision variables enter IPOPT scaled to [0, 1] over their bounds; the objective is in units of
 ``J_SCALE_EUR``; every parameter of :data:`~evopt.model.requirements.PARAM_NAMES` is an NLP
 parameter, and so is the smoothing width [W].
+
+The cycle enters per step (one row per step for the constrained peak) or, given a
+:class:`~evopt.optimize.condensed.Condensed` table, condensed: the same exact results in a few
+piecewise quadratics of the mass, so the NLP's size does not depend on the cycle's length.
+IPOPT's options on the condensed NLP, chosen by measurement (``benchmarks/bench_solve.py``
+prints it): the monotone barrier update from mu_init = 1e-3 (a DIRECT seed is near the
+optimum), 1.2-1.45x faster than the adaptive one with J equal to 5e-11 (penalty: 12-17
+iterations against 14-24); MUMPS, as SPRAL (the other linear solver this IPOPT ships) is about
+5x slower here; bounds unrelaxed (``bound_relax_factor = 0``), so that an optimum is exactly
+feasible rather than within IPOPT's relaxation of 1e-8. The per-step NLP keeps its options.
 """
 
 from __future__ import annotations
@@ -54,7 +64,7 @@ def _stdout_to_stderr(active: bool):
 class NLP:
     """One formulation of one problem, solved by IPOPT with exact CasADi derivatives."""
 
-    def __init__(self, case: Case, formulation: str, ipopt_options: dict | None = None):
+    def __init__(self, case: Case, formulation: str, ipopt_options: dict | None = None, condensed=None):
         if formulation not in BUILDERS:
             raise ValueError(f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
         t0 = time.perf_counter()
@@ -67,7 +77,10 @@ class NLP:
         p = SYM.sym("p", len(PARAM_NAMES))
         width = SYM.sym("width_w")
         prm = dict(zip(PARAM_NAMES, ca.vertsplit(p)))
-        built = BUILDERS[formulation].build(case, self._design(z, prm), prm, width)
+        self.condensed = condensed
+        self.path = "per_step" if condensed is None else "condensed"
+        model = {} if condensed is None else {"model": condensed.expressions}
+        built = BUILDERS[formulation].build(case, self._design(z, prm), prm, width, **model)
         self.smoothed = built.smoothed
         self.g_index = built.g_index
         self.n_extra = built.extra.numel()
@@ -77,9 +90,11 @@ class NLP:
         self.lbg = built.lbg if built.lbg is not None else np.full(self.ng, -np.inf)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-9,
                 "ipopt.max_iter": 500, "ipopt.mu_strategy": "adaptive"}
+        if condensed is not None:  # measured (module docstring); unrelaxed bounds: an exactly feasible optimum
+            opts.update({"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3, "ipopt.bound_relax_factor": 0.0})
         opts.update({f"ipopt.{key}": value for key, value in (ipopt_options or {}).items()})
         nlp = {"x": ca.vertcat(z, built.extra), "p": ca.vertcat(p, width), "f": built.f, "g": built.g}
-        self.solver = ca.nlpsol(f"evopt_{formulation}", "ipopt", nlp, opts)
+        self.solver = ca.nlpsol(f"evopt_{formulation}_{self.path}", "ipopt", nlp, opts)
         self.verbose = opts["ipopt.print_level"] > 0
         self._extra_guess = ca.Function("guess", [z, p], [built.guess]) if self.n_extra else None
         self.build_s = time.perf_counter() - t0

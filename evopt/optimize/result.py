@@ -88,6 +88,10 @@ class SizingResult:
     - ``formulation``, ``solver``: what solved it
     - ``success``, ``status`` (evopt's, :data:`STATUSES`), ``solver_status`` (the solver's own), ``message``
     - ``stages``: each solver stage as a :class:`Stage`; ``evaluations``, ``iterations``, ``wall_s`` [s]
+    - ``nlp``: the IPOPT stage's NLP: ``"condensed"`` (exact, a few rows for any cycle), or
+      ``"per_step: <why>"`` (a model option or decision variable the condensed NLP does not
+      cover, the slack formulation, the motor clipping the demand at the optimum, or selected
+      with ``ipopt.nlp = "per_step"``); empty without an IPOPT stage
 
     ``to_dict(flat=True)`` is one row of dotted keys and ``to_frame()`` a one-row DataFrame.
     """
@@ -110,6 +114,7 @@ class SizingResult:
     evaluations: int
     iterations: int
     wall_s: float
+    nlp: str = ""
 
     @property
     def cost_eur(self) -> float:

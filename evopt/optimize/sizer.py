@@ -4,6 +4,11 @@ A strategy (``direct``, ``ipopt``, ``direct_ipopt``, ``grid``; :mod:`evopt.optim
 its stages in order, each from the previous one's point, and every result is evaluated on the
 exact, unsmoothed model. A :class:`Sizer` builds each formulation's NLP once and re-solves it
 for other parameters (prices, limits, fixed variable values), warm-started from ``x0``.
+
+Where it is exact (:mod:`evopt.optimize.condensed`), the penalty and constrained NLPs and DIRECT's
+objective come from the condensed tables (``ipopt.nlp = "auto"``, the default; ``"per_step"``
+keeps the per-step NLP); tables over a wider mass range are built when the fixed values move the
+masses out of range. ``SizingResult.nlp`` says which NLP gave the optimum and why not condensed.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.solvers import SolverConfig, load_solver
 from ..model.requirements import REQUIREMENTS, TABLE, nlp_parameter, param_values, requirement_values
 from ..problem import Problem
+from .condensed import Condensed, condensed_reason, scalar_objective
 from .formulations import FORMULATIONS
 from .nlp import NLP
 from .result import Requirement, SizingResult, Stage
@@ -36,7 +42,9 @@ class Sizer:
         self.problem = problem
         self.config = load_solver(solver)
         self.evaluator = problem.evaluator
-        self._nlps: dict[str, NLP] = {}  # a cache of built NLPs, nothing else is kept between solves
+        self._nlps: dict[tuple, NLP] = {}  # built NLPs by (formulation, tables' mass range or None)
+        self._tables: dict = {}  # condensed tables by Condensed.range_for (shared with with_config)
+        self.condensed_reason = condensed_reason(problem)  # why not condensed ('' when it applies)
 
     def with_config(self, solver: str | SolverConfig) -> "Sizer":
         """The same problem with another solver configuration, sharing the built NLPs and the
@@ -44,17 +52,45 @@ class Sizer:
         are shared only where the IPOPT options they are built with agree."""
         other = copy.copy(self)
         other.config = load_solver(solver)
-        ipopt = lambda c: (c.ipopt.tol, c.ipopt.max_iter, c.ipopt.print_level)  # noqa: E731
+        ipopt = lambda c: (c.ipopt.tol, c.ipopt.max_iter, c.ipopt.print_level, c.ipopt.nlp)  # noqa: E731
         if ipopt(other.config) != ipopt(self.config):
             other._nlps = {}
         return other
 
-    def nlp(self, formulation: str) -> NLP:
-        if formulation not in self._nlps:
+    def nlp(self, formulation: str, prm: dict | None = None, path: str | None = None) -> NLP:
+        """The built NLP of ``formulation``: condensed where exact for ``prm`` (and ``path`` is
+        not ``"per_step"``; default: the configuration's ``ipopt.nlp``), else per step."""
+        use = (path or self.config.ipopt.nlp) != "per_step" and formulation != "slack"
+        tables = self.tables(prm or param_values(self.problem)) if use else None
+        key = (formulation, None if tables is None else tables.mass_range_kg)
+        if key not in self._nlps:
             opts = {"tol": self.config.ipopt.tol, "max_iter": self.config.ipopt.max_iter,
                     "print_level": self.config.ipopt.print_level}
-            self._nlps[formulation] = NLP(self.problem, formulation, opts)
-        return self._nlps[formulation]
+            self._nlps[key] = NLP(self.problem, formulation, opts, condensed=tables)
+        return self._nlps[key]
+
+    def tables(self, prm: dict) -> Condensed | None:
+        """Condensed tables covering the masses ``prm`` allows; None where they are not exact."""
+        if self.condensed_reason:
+            return None
+        model = self.evaluator.model
+        key = Condensed.range_for(self.problem, prm, model.mass_range_kg)
+        if key not in self._tables:
+            t = Condensed(self.problem, key, model if key is None else None)
+            if t.reason:
+                self.condensed_reason = t.reason
+                return None
+            self._tables[key] = t
+        return self._tables[key]
+
+    def scalar_exact(self, formulation: str, prm: dict):
+        """``f(x_dec) -> float``: :meth:`exact` of one design, from the condensed tables where exact
+        (with ``ipopt.nlp = "per_step"`` always from the batch evaluator, as before the tables)."""
+        slow = lambda x: float(self.exact(np.asarray(x, dtype=float)[None, :], formulation, prm)[0])  # noqa: E731
+        tables = self.tables(prm) if self.config.ipopt.nlp != "per_step" else None
+        if tables is None:
+            return slow
+        return scalar_objective(self.problem, tables, formulation, prm, self.config.direct.violation_eur, slow)
 
     def full_x(self, x_dec, prm: dict) -> dict[str, float]:
         """Decision values -> every variable by name, the fixed ones from ``prm``."""
@@ -138,7 +174,7 @@ class Sizer:
             constraints=constraints, formulation=formulation, solver=self.config.label,
             success=bool(success), status=status, solver_status=solver_status, message=message, stages=stages,
             evaluations=sum(s.evaluations for s in stages), iterations=sum(s.iterations for s in stages),
-            wall_s=wall_s,
+            wall_s=wall_s, nlp=next((r.nlp for r in runs if r.nlp), ""),
         )
 
 

@@ -29,10 +29,11 @@ NLOPT_CODES = {
 class StageRun:
     stage: Stage
     lam_p: dict[str, float] | None = None  # IPOPT's parametric sensitivities (ipopt stage only)
+    nlp: str = ""  # the ipopt stage's NLP: "condensed" or "per_step: <why>" (SizingResult.nlp)
 
 
 def _finish(sizer, name, x_dec, formulation, prm, evaluations, iterations, solver_status, success, t0) -> Stage:
-    value = float(sizer.exact(np.asarray(x_dec)[None, :], formulation, prm)[0])
+    value = sizer.scalar_exact(formulation, prm)(np.asarray(x_dec, dtype=float))
     return Stage(name, sizer.full_x(x_dec, prm), value, int(evaluations), int(iterations), status_of(solver_status),
                  solver_status, bool(success), time.perf_counter() - t0)
 
@@ -48,11 +49,12 @@ def direct(sizer, formulation: str, prm: dict, start) -> StageRun:
     opt.set_maxeval(cfg.max_evaluations)
     count = [0]
     best = {"x": bounds.mean(axis=1), "f": np.inf}
+    exact = sizer.scalar_exact(formulation, prm)
 
     def f(x, grad):
         count[0] += 1
-        value = float(sizer.exact(x[None, :], formulation, prm)[0])
-        if not np.isfinite(value):
+        value = exact(x)
+        if not value < 1e300:  # also NaN
             return 1e300
         if value < best["f"]:
             best.update(x=x.copy(), f=value)
@@ -74,19 +76,34 @@ def ipopt(sizer, formulation: str, prm: dict, start) -> StageRun:
     """IPOPT on the formulation's NLP from ``start`` (else the box centre) and, with
     ``ipopt.starts`` > 1, from Halton points too; the best verified optimum wins."""
     t0 = time.perf_counter()
-    nlp = sizer.nlp(formulation)
-    best, iterations = None, 0
+    nlp = sizer.nlp(formulation, prm)
     starts = _starts(sizer, start)
+    out, iterations = _best_of(sizer, nlp, formulation, prm, starts)
+    note = "condensed"
+    if nlp.path != "condensed":
+        why = "the slack formulation has no condensed form" if formulation == "slack" else sizer.condensed_reason
+        note = f"per_step: {why or 'selected (ipopt.nlp = per_step)'}"
+    elif not nlp.condensed.eligible(*sizer.full_x(out.x_dec, prm).values()):
+        # the clip acts (or regeneration is motor-limited) at the optimum: per step from there
+        more, extra = _best_of(sizer, sizer.nlp(formulation, prm, "per_step"), formulation, prm, [out.x_dec])
+        out, iterations = more, iterations + extra
+        note = "per_step: the condensed optimum is where the motor clips the demand (or limits regeneration)"
+    stage = _finish(sizer, "ipopt", out.x_dec, formulation, prm, len(starts), iterations, out.solver_status, out.success, t0)
+    return StageRun(stage, out.lam_p, note)
+
+
+def _best_of(sizer, nlp, formulation, prm, starts):
+    """IPOPT from each start; the best verified optimum and the iterations of all."""
+    best, iterations = None, 0
+    exact = sizer.scalar_exact(formulation, prm)
     for x0 in starts:
         out = nlp.solve(x0, prm, sizer.config.ipopt.widths_w)
         iterations += out.iterations
-        value = float(sizer.exact(out.x_dec[None, :], formulation, prm)[0])
+        value = exact(out.x_dec)
         key = (not out.success, value)
         if best is None or key < best[0]:
             best = (key, out)
-    out = best[1]
-    stage = _finish(sizer, "ipopt", out.x_dec, formulation, prm, len(starts), iterations, out.solver_status, out.success, t0)
-    return StageRun(stage, out.lam_p)
+    return best[1], iterations
 
 
 def _starts(sizer, start) -> list[np.ndarray]:

@@ -1,0 +1,141 @@
+"""The condensed exact NLP against the per-step one: same optimum, and the fallback where it is not exact."""
+
+import numpy as np
+import pytest
+
+from evopt import load_problem
+from evopt.inputs.solvers import load_solver
+from evopt.model.requirements import param_values
+from evopt.optimize.resolve import resolve, warm_config
+from evopt.optimize.sizer import Sizer
+
+from .conftest import ROOT, ZOE
+
+PROBLEMS = sorted(p.stem for p in (ROOT / "problems").glob("*.toml"))
+FALLBACK = ("renault_zoe_ze50", "tesla_model3_rwd")  # motor map and battery losses
+J_REL = 1e-7
+
+
+def per_step(solver="direct_ipopt"):
+    cfg = load_solver(solver)
+    return cfg.model_copy(update={"ipopt": cfg.ipopt.model_copy(update={"nlp": "per_step"})})
+
+
+def both(problem, formulation, **changes):
+    a = Sizer(problem, "direct_ipopt").solve(formulation, **changes)
+    b = Sizer(problem, per_step()).solve(formulation, **changes)
+    return a, b
+
+
+def assert_same_optimum(a, b, x_rel):
+    assert a.success and b.success
+    assert a.objective_eur == pytest.approx(b.objective_eur, rel=J_REL)
+    for k in a.x:
+        assert a.x[k] == pytest.approx(b.x[k], rel=x_rel, abs=1e-6)
+
+
+@pytest.mark.parametrize("formulation", ["constrained", "penalty"])
+@pytest.mark.parametrize("name", PROBLEMS)
+def test_shipped_optima_agree(name, formulation):
+    problem = load_problem(ROOT / "problems" / f"{name}.toml")
+    a, b = both(problem, formulation)
+    # the per-step penalty NLP smooths the battery power (1 W): its x is off by that much on a flat J
+    assert_same_optimum(a, b, 1e-7 if formulation == "constrained" else 2e-6)
+    if name in FALLBACK:
+        assert a.nlp.startswith("per_step: a motor map") and a.objective_eur == b.objective_eur
+    else:
+        assert a.nlp == "condensed" and b.nlp == "per_step: selected (ipopt.nlp = per_step)"
+    for k, c in a.constraints.items():  # shadow prices [EUR per unit] (None for the penalty formulation)
+        if c.multiplier is not None:
+            assert c.multiplier == pytest.approx(b.constraints[k].multiplier, rel=1e-5, abs=1e-3)
+
+
+def test_condensed_constrained_nlp_is_small_and_its_multipliers_match_finite_differences(zoe):
+    sizer = Sizer(zoe)
+    nlp = sizer.nlp("constrained")
+    assert nlp.path == "condensed" and nlp.ng < 10
+    r = sizer.solve("constrained")
+    base = r.objective_eur
+    up = sizer.solve("constrained", range_min_km=param_values(zoe)["range_min_km"] + 1.0).objective_eur
+    assert r.constraints["range"].multiplier == pytest.approx(up - base, rel=2e-3)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_random_changes_that_move_the_mass_range(seed):
+    """Prices, limits and a fixed payload outside the file's bounds: new tables, the same optimum."""
+    rng = np.random.default_rng(seed)
+    problem = load_problem(ZOE, ["variables.payload_kg=300"])  # fixed payload
+    changes = {"variables.payload_kg": float(rng.uniform(700, 1500)),
+               "costs.battery_eur_per_kwh": float(rng.uniform(80, 250)),
+               "requirements.range_min_km": float(rng.uniform(250, 450))}
+    sizer = Sizer(problem, "direct_ipopt")
+    sizer.solve("constrained")
+    a = sizer.solve("constrained", changes=changes)
+    b = Sizer(problem, per_step()).solve("constrained", changes=changes)
+    own, wider = sizer._tables.values()  # the file's range, then the one the fixed payload needs
+    assert a.nlp == "condensed" and wider.mass_range_kg[0] < a.metrics["mass_kg"] < wider.mass_range_kg[1]
+    assert a.metrics["mass_kg"] > own.mass_range_kg[1]
+    assert_same_optimum(a, b, 1e-7)
+
+
+@pytest.mark.parametrize("formulation", ["constrained", "penalty"])
+@pytest.mark.parametrize("name", ["renault_zoe", "tesla_model3_multicycle"])
+def test_regeneration_and_mixed_cycles(name, formulation):
+    problem = load_problem(ROOT / "problems" / f"{name}.toml", ["regen.enabled=true"])
+    a, b = both(problem, formulation)
+    assert a.nlp == "condensed" and a.metrics["regen_wh"] > 0
+    assert_same_optimum(a, b, 1e-7 if formulation == "constrained" else 2e-6)
+
+
+def test_mix_without_the_peak_cycle():
+    problem = load_problem(ROOT / "problems" / "renault_zoe_multicycle.toml", ["cycle.range_on=udds"])
+    assert_same_optimum(*both(problem, "constrained"), 1e-7)
+
+
+def test_motor_limited_regeneration_falls_back(zoe):
+    """Below charge limit / (eff eta), the motor caps the braking power: the table is not exact there."""
+    problem = zoe.with_overrides(["regen.enabled=true", "regen.max_charge_power_kw=400"])
+    a, b = both(problem, "constrained")
+    assert a.nlp.startswith("per_step: the condensed optimum")
+    assert a.objective_eur == pytest.approx(b.objective_eur, rel=J_REL)
+
+
+def test_clip_at_the_penalty_optimum_falls_back(zoe):
+    """A cheap power penalty puts the optimum below the peak demand (the clip acts): per step from there."""
+    problem = zoe.with_overrides({"variables.peak_power_kw": [20.0, 500.0]})
+    a, b = both(problem, "penalty", power_eur_per_kw=1.0, perf_eur_per_kw=1.0, motor_eur_per_kw=200.0)
+    assert a.nlp.startswith("per_step: the condensed optimum is where the motor clips")
+    assert a.metrics["peak_out_kw"] < a.metrics["peak_power_kw"]
+    assert a.objective_eur == pytest.approx(b.objective_eur, rel=J_REL)
+
+
+def test_slack_stays_per_step(zoe):
+    assert Sizer(zoe, "direct_ipopt").solve("slack").nlp == "per_step: the slack formulation has no condensed form"
+
+
+@pytest.mark.parametrize("formulation", ["constrained", "penalty"])
+@pytest.mark.parametrize("regen", [False, True])
+@pytest.mark.parametrize("name", ["light_van", "renault_zoe_multicycle"])
+def test_direct_one_design_path_equals_the_batch_evaluator(name, regen, formulation):
+    """DIRECT's path, clipped designs included (P_max down to 20 kW), against the batch evaluator."""
+    overrides = {"variables.peak_power_kw": [20.0, 500.0], "regen.enabled": regen}
+    problem = load_problem(ROOT / "problems" / f"{name}.toml", overrides)
+    sizer, prm = Sizer(problem), param_values(problem)
+    bounds = np.array(problem.bounds)
+    bounds[1, 1] = 150.0  # P_max in [20, 150] kW: many designs below the peak demand
+    X = np.random.default_rng(3).uniform(bounds[:, 0], bounds[:, 1], (200, 3))
+    f, tables = sizer.scalar_exact(formulation, prm), sizer.tables(prm)
+    clipped = [x for x in X if (m := tables.scalar_metrics(*x)) is not None and m["peak_power_kw"] > x[1]]
+    assert (regen or len(clipped) > 10) and not any(tables.eligible(*x) for x in clipped)  # (regen: few, P_max small)
+    np.testing.assert_allclose([f(x) for x in X], sizer.exact(X, formulation, prm), rtol=1e-12)
+
+
+def test_warm_resolve_uses_the_condensed_nlp(zoe):
+    cold = Sizer(zoe, "direct_ipopt")
+    first = cold.solve("constrained")
+    warm = cold.with_config(warm_config(cold.config))
+    x0 = np.array([first.x[n] for n in zoe.decision_names])
+    r, start = resolve(cold, warm, "constrained", x0, {"range_min_km": 380.0})
+    assert start == "warm" and r.nlp == "condensed"
+    b = Sizer(zoe, per_step()).solve("constrained", range_min_km=380.0)
+    assert r.objective_eur == pytest.approx(b.objective_eur, rel=J_REL)
