@@ -13,7 +13,12 @@ from __future__ import annotations
 
 import argparse
 
+from pathlib import Path
+
 from tabulate import tabulate
+
+from evopt.atomic import write_text
+from evopt.report.tables import write_rows
 
 from evopt.studies.fastsim_validation import compare, run_live
 
@@ -21,6 +26,7 @@ from evopt.studies.fastsim_validation import compare, run_live
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fastsim-python", help="a Python with fastsim 3.1.0 installed: also run FASTSim live")
+    parser.add_argument("--out", help="also write fastsim_validation.csv and .md into this folder (e.g. results)")
     args = parser.parse_args()
     live = run_live(args.fastsim_python) if args.fastsim_python else None
     rows = compare(live)
@@ -31,11 +37,21 @@ def main() -> None:
     cols.update({"evopt_chem_wh_per_km": "evopt chem Wh/km", "fastsim_chem_wh_per_km": "FASTSim chem Wh/km (off: pos(chem))",
                  "fastsim_pos_terminal_wh_per_km": "FASTSim pos(terminal) Wh/km"})
     body = [[r.get(k) for k in cols] for r in rows]
-    print(tabulate(body, headers=list(cols.values()), floatfmt=".4f"))
+    table = tabulate(body, headers=list(cols.values()), floatfmt=".4f", tablefmt="github")
     worst = max(abs(r["diff_pct"]) for r in rows)
-    print(f"\nlargest |difference| {worst:.2e} %; smallest correlation {min(r['corr'] for r in rows):.9f}")
-    if not live:
-        print("FASTSim live: not run (give --fastsim-python); the stored reference is FASTSim 3.1.0's own output")
+    summary = f"largest |difference| {worst:.2e} %; smallest correlation {min(r['corr'] for r in rows):.9f}"
+    source = ("FASTSim live: run in this interpreter beside the stored reference" if live else
+              "FASTSim live: not run (give --fastsim-python); the stored reference is FASTSim 3.1.0's own output")
+    print(table + "\n\n" + summary + "\n" + source)
+    if args.out:
+        out = Path(args.out)
+        write_rows(rows, out / "fastsim_validation.csv")
+        md = ["# evopt against NREL FASTSim 3.1.0", "", "Written by `python benchmarks/validate_fastsim.py --out "
+              f"{args.out}`: the imported presets (problems/renault_zoe_ze50.toml, problems/tesla_model3_rwd.toml) on WLTC 3b,"
+              " UDDS and HWFET. `regen`: FASTSim's regeneration; `off`: regeneration off. Wh/km at the battery terminals,"
+              " auxiliaries included; the correlation is of the per-step terminal power on FASTSim's intervals.", "",
+              table, "", summary + ".", source + "."]
+        write_text(out / "fastsim_validation.md", "\n".join(md) + "\n")
 
 
 if __name__ == "__main__":
