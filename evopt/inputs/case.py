@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import InputError
 from .cycles import Cycle, load_cycle_file, load_shipped
 from .overrides import apply_with_keys, lists, relocate
-from .schema import VARIABLE_NAMES, CycleRef, MixEntry, ProblemSpec
+from .schema import VARIABLE_NAMES, CycleRef, MixEntry, ProblemSpec, key_value
 from .shipped import problem_file
 from .toml import parse_toml, read_text
 from .validation import validate
@@ -98,28 +98,44 @@ class Case:
 
     @property
     def decision_names(self) -> tuple[str, ...]:
-        """The variables given as [lower, upper] bounds, in the order of x (eq. 20)."""
-        return tuple(n for n in VARIABLE_NAMES if isinstance(getattr(self.spec.variables, n), tuple))
+        """The variables given as [lower, upper] bounds, in the order of x (eq. 20): the paper's
+        three (short names) first, then the dotted problem keys in the file's order."""
+        classic = tuple(n for n in VARIABLE_NAMES if isinstance(getattr(self.spec.variables, n), tuple))
+        return classic + tuple(self.spec.variables.dotted)
+
+    @property
+    def variable_keys(self) -> tuple[str, ...]:
+        """Every variable of a design: the paper's three (fixed or not), then the dotted ones."""
+        return VARIABLE_NAMES + tuple(self.spec.variables.dotted)
+
+    @property
+    def is_classic(self) -> bool:
+        """True when the decision variables are among the paper's three."""
+        return not self.spec.variables.dotted
 
     @property
     def bounds(self) -> list[tuple[float, float]]:
-        return [getattr(self.spec.variables, n) for n in self.decision_names]
+        return [self.span(n) for n in self.decision_names]
 
     def span(self, name: str) -> tuple[float, float]:
         """A variable's (lower, upper) bounds; (value, value) for a fixed one."""
-        v = getattr(self.spec.variables, name)
+        v = self.spec.variables.dotted.get(name) if "." in name else getattr(self.spec.variables, name)
         return (float(v[0]), float(v[1])) if isinstance(v, tuple) else (float(v), float(v))
 
+    def reference(self, key: str) -> float:
+        """The file's own value of a dotted variable (the zero of its ``[variable_costs]``; an
+        optional key the file leaves out: its lower bound)."""
+        value = key_value(self.spec, key)
+        return float(value) if value is not None else self.span(key)[0]
+
     def full_x(self, x_dec) -> dict[str, float]:
-        """Decision vector -> all three variables by name (fixed ones filled in)."""
+        """Decision vector -> every variable by key (fixed ones filled in)."""
         x_dec = list(x_dec)
-        if len(x_dec) != len(self.decision_names):
-            raise ValueError(f"expected {len(self.decision_names)} decision values, got {len(x_dec)}")
-        out, it = {}, iter(x_dec)
-        for n in VARIABLE_NAMES:
-            v = getattr(self.spec.variables, n)
-            out[n] = float(next(it)) if isinstance(v, tuple) else float(v)
-        return out
+        names = self.decision_names
+        if len(x_dec) != len(names):
+            raise ValueError(f"expected {len(names)} decision values, got {len(x_dec)}")
+        given = dict(zip(names, map(float, x_dec)))
+        return {n: given[n] if n in given else self.span(n)[0] for n in self.variable_keys}
 
 
     def with_overrides(self, overrides: list[str] | dict):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from difflib import get_close_matches
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 from pydantic_core import PydanticUndefined
@@ -73,6 +73,9 @@ class Powertrain(_Section):
     iron_loss_w_s2_per_rad2: NonNegative = doc("W s²/rad²", "iron-loss coefficient k_Fe: loss k_Fe x omega² (eq. 8)")
     inverter_efficiency: Fraction = doc("-", "inverter efficiency eta_inv: DC power = output / eta_inv while driving (eq. 10)")
     aux_power_w: NonNegative = doc("W", "auxiliary power drawn from the battery at every step (eq. 11)")
+    base_speed_rpm: Positive | None = doc(
+        "rpm", "motor base speed: at full load the motor gives its peak torque P_max / omega_base up to it and P_max"
+        " above it (the acceleration requirement; needed with requirements.accel_time_s)", None)
 
 
 class Battery(_Section):
@@ -258,6 +261,13 @@ class Requirements(_Section):
     perf_speed_kmh: NonNegative = doc("km/h", "speed of the performance point")
     c_rate_max_per_h: Positive = doc("1/h", "largest C-rate: P_max / eta_inv <= c_rate_max_per_h x E_bat")
     soc_min: Unit = doc("-", "lowest state of charge allowed at the end of the cycle")
+    accel_time_s: Positive | None = doc(
+        "s", "longest time allowed from standstill to accel_speed_kmh at full power on a level road (absent: no"
+        " acceleration requirement)", None)
+    accel_speed_kmh: Positive = doc("km/h", "end speed of the acceleration requirement", 100.0)
+    top_speed_kmh: Positive | None = doc(
+        "km/h", "steady speed on a level road that P_max (through the drivetrain, losses included) must sustain"
+        " (absent: no top-speed requirement)", None)
 
 
 class Penalties(_Section):
@@ -268,45 +278,103 @@ class Penalties(_Section):
     perf_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of performance-point power above P_max (Table 1)")
     c_rate_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of C-rate excess (Table 1)")
     soc_eur: NonNegative = doc("EUR", "penalty per unit of end-SoC shortfall (Table 1)")
+    accel_eur_per_s: NonNegative = doc("EUR/s", "penalty per second of acceleration time above requirements.accel_time_s", 10000.0)
+    top_speed_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of top-speed power above P_max", 5000.0)
 
 
 Bound = float | tuple[float, float]
 
 
 class Variables(_Section):
-    """A number fixes a variable; ``[lower, upper]`` makes it a decision variable."""
+    """A number fixes a variable; ``[lower, upper]`` makes it a decision variable.
+
+    Beside the three paper variables, a quoted dotted key of a numeric design value
+    (``"transmission.gear_ratio" = [6.0, 12.0]``, any key of :data:`DESIGN_SECTIONS`) makes that
+    value a decision variable between the bounds; its price is ``[variable_costs]``."""
+
+    model_config = ConfigDict(extra="allow", frozen=True, strict=True)
 
     battery_capacity_kwh: Bound = doc("kWh", "battery capacity E_bat: a number fixes it, [lower, upper] makes it a decision variable")
     peak_power_kw: Bound = doc("kW", "peak motor power P_max: a number fixes it, [lower, upper] makes it a decision variable")
     payload_kg: Bound = doc("kg", "payload m_load: a number fixes it, [lower, upper] makes it a decision variable")
 
-    @field_validator("*", mode="before")
+    @model_validator(mode="before")
+    @classmethod
+    def _dotted(cls, data: Any):
+        if not isinstance(data, dict):
+            return data
+        out = {}
+        for key, value in data.items():
+            if key not in cls.model_fields:
+                _check_design_key(key, "variables")
+                if not isinstance(value, (list, tuple)):
+                    raise KeyedError(f'variables."{key}"', f"must be [lower, upper] (a number is the file's own {key}),"
+                                                           f" got {describe(value)}")
+                value = _bound(value, can_be_zero=True, key=f'variables."{key}"')
+            out[key] = value
+        return out
+
+    @field_validator("battery_capacity_kwh", "peak_power_kw", "payload_kg", mode="before")
     @classmethod
     def _check(cls, value: Any, info):
         # checked by hand, before pydantic's union of float and tuple, for one clear message
-        can_be_zero = info.field_name == "payload_kg"
-        if isinstance(value, (list, tuple)):
-            if len(value) != 2:
-                raise ValueError(f"a bound is [lower, upper]: expected 2 values, got {len(value)}")
-            values = list(value)
-        elif isinstance(value, (int, float)) and not isinstance(value, bool):
-            values = [value]
-        else:
-            raise ValueError(f"must be a number (fixed) or [lower, upper] (a decision variable), got {describe(value)}")
-        for v in values:
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise ValueError(f"bounds must be numbers, got {describe(v)}")
-            if not math.isfinite(v):
-                raise ValueError(f"must be finite, got {show(v)}")
-            if can_be_zero and v < 0:
-                raise ValueError(f"must be non-negative (>= 0), got {show(v)}")
-            if not can_be_zero and v <= 0:
-                raise ValueError(f"must be positive (> 0), got {show(v)}")
-        if len(values) == 2:
-            if values[0] >= values[1]:
-                raise ValueError(f"lower bound {show(values[0])} is not below upper bound {show(values[1])}")
-            return (float(values[0]), float(values[1]))
-        return float(values[0])
+        return _bound(value, can_be_zero=info.field_name == "payload_kg")
+
+    @property
+    def dotted(self) -> dict[str, tuple[float, float]]:
+        """The decision variables given by dotted problem key, in the file's order."""
+        return dict(self.model_extra or {})
+
+
+def _bound(value: Any, can_be_zero: bool, key: str | None = None):
+    """A fixed value or ``(lower, upper)``, checked; ``key`` names the key in a KeyedError."""
+    def fail(problem):
+        raise KeyedError(key, problem) if key else ValueError(problem)
+
+    if isinstance(value, (list, tuple)):
+        if len(value) != 2:
+            fail(f"a bound is [lower, upper]: expected 2 values, got {len(value)}")
+        values = list(value)
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        values = [value]
+    else:
+        fail(f"must be a number (fixed) or [lower, upper] (a decision variable), got {describe(value)}")
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            fail(f"bounds must be numbers, got {describe(v)}")
+        if not math.isfinite(v):
+            fail(f"must be finite, got {show(v)}")
+        if can_be_zero and v < 0:
+            fail(f"must be non-negative (>= 0), got {show(v)}")
+        if not can_be_zero and v <= 0:
+            fail(f"must be positive (> 0), got {show(v)}")
+    if len(values) == 2:
+        if values[0] >= values[1]:
+            fail(f"lower bound {show(values[0])} is not below upper bound {show(values[1])}")
+        return (float(values[0]), float(values[1]))
+    return float(values[0])
+
+
+class VariableCosts(_Section):
+    """EUR per unit of change of a dotted decision variable from the file's value, in CAPEX:
+    ``"vehicle.drag_coefficient" = -200000.0`` (lowering c_d by 0.01 costs 2,000 EUR)."""
+
+    model_config = ConfigDict(extra="allow", frozen=True, strict=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _rates(cls, data: Any):
+        if not isinstance(data, dict):
+            return data
+        for key, value in data.items():
+            _check_design_key(key, "variable_costs")
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise KeyedError(f'variable_costs."{key}"', f"must be a finite number [EUR per unit], got {describe(value)}")
+        return {k: float(v) for k, v in data.items()}
+
+    @property
+    def rates(self) -> dict[str, float]:
+        return dict(self.model_extra or {})
 
 
 class ProblemSpec(_Section):
@@ -323,6 +391,27 @@ class ProblemSpec(_Section):
     requirements: Requirements
     penalties: Penalties
     variables: Variables
+    variable_costs: VariableCosts = VariableCosts()
+
+    @model_validator(mode="after")
+    def _codesign(self):
+        for key, bounds in self.variables.dotted.items():  # each bound must be a valid value of its key
+            section, _, name = key.partition(".")
+            current = getattr(self, section)
+            for bound in bounds:
+                try:
+                    type(current).model_validate({**current.model_dump(exclude_none=True), name: bound})
+                except ValueError as err:
+                    problem = str(err).splitlines()[-1 if "\n" not in str(err) else 2].strip()
+                    raise KeyedError(f'variables."{key}"', f"bound {show(bound)} is not a valid {key}: {problem}") from None
+        for key in self.variable_costs.rates:
+            if key not in self.variables.dotted:
+                raise KeyedError(f'variable_costs."{key}"', f"is not a decision variable: add \"{key}\" = [lower, upper] to [variables]")
+        r = self.requirements
+        if r.accel_time_s is not None and self.powertrain.base_speed_rpm is None:
+            raise KeyedError("powertrain.base_speed_rpm", "is needed with requirements.accel_time_s (the motor's torque"
+                             " limit: peak torque P_max / omega_base up to it)")
+        return self
 
     @model_validator(mode="after")
     def _reachable_soc(self):
@@ -339,3 +428,34 @@ class ProblemSpec(_Section):
 
 
 VARIABLE_NAMES = ("battery_capacity_kwh", "peak_power_kw", "payload_kg")
+DESIGN_SECTIONS = ("vehicle", "powertrain", "battery", "transmission", "regen")  # their numbers can be decision variables
+PARAMETER_SECTIONS = DESIGN_SECTIONS + ("costs", "requirements", "penalties")
+
+
+def numeric_keys(sections=PARAMETER_SECTIONS) -> tuple[str, ...]:
+    """The dotted keys of the scalar numbers of ``sections`` (``vehicle.drag_coefficient``, ...)."""
+    out = []
+    for section in sections:
+        model = ProblemSpec.model_fields[section].annotation
+        out += [f"{section}.{name}" for name, f in model.model_fields.items() if _is_float(f.annotation)]
+    return tuple(out)
+
+
+def _is_float(annotation) -> bool:
+    """float, an Annotated float, or an Optional of one."""
+    return annotation is float or any(_is_float(a) for a in get_args(annotation) if a is not type(None))
+
+
+def key_value(spec: ProblemSpec, key: str) -> float | None:
+    """The value a spec gives a dotted key (None for an absent optional key)."""
+    section, _, name = key.partition(".")
+    return getattr(getattr(spec, section), name)
+
+
+def _check_design_key(key: str, where: str) -> None:
+    valid = numeric_keys(DESIGN_SECTIONS)
+    if key in valid:
+        return
+    near = get_close_matches(key, valid + VARIABLE_NAMES, n=1, cutoff=0.5)
+    hint = f" (did you mean '{near[0]}'?)" if near else f" (a numeric key of [{'], ['.join(DESIGN_SECTIONS)}])"
+    raise KeyedError(f'{where}."{key}"', f"is not a numeric design key{hint}")

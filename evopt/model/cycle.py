@@ -50,8 +50,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..inputs.schema import key_value
 from .ops import Exact
-from .vehicle import Vehicle
+from .vehicle import Vehicle, is_zero
 
 TRACE_KEYS = (
     "time_s", "speed_ms", "accel_ms2", "f_roll_n", "f_aero_n", "f_grade_n", "f_inert_n",
@@ -65,8 +66,9 @@ METRIC_KEYS = (
 
 
 def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> dict:
-    """Per-step traces (column vectors) and cycle results as CasADi expressions of the design."""
-    spec = vehicle.problem.spec
+    """Per-step traces (column vectors) and cycle results as CasADi expressions of the design
+    (and of the spec values ``vehicle.values`` makes symbols)."""
+    value = vehicle.value
     st = vehicle.steps
     v = ca.DM(st["speed_ms"])
     dt = ca.DM(st["dt_s"])
@@ -74,16 +76,16 @@ def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> 
     forces = road_forces(vehicle, m)
     drive = drive_chain(vehicle, ops, forces["f_trac_n"], v, e_bat_kwh, p_max_kw)
     p_term, p_chem = drive["p_term_w"], drive["p_chem_w"]
-    v_nom = spec.battery.nominal_voltage_v
+    v_nom = value("battery.nominal_voltage_v")
     current = p_chem / v_nom  # eq. 11 (with battery losses: the chemical power, so the SoC counts it)
-    q_ah = e_bat_kwh * spec.battery.usable_fraction * 1000 / v_nom  # eq. 13
-    soc = spec.battery.soc_initial - ca.cumsum(current * dt) / (3600 * q_ah)  # eq. 12
+    q_ah = e_bat_kwh * value("battery.usable_fraction") * 1000 / v_nom  # eq. 13
+    soc = value("battery.soc_initial") - ca.cumsum(current * dt) / (3600 * q_ah)  # eq. 12
     energy_wh = ca.dot(p_term, dt) / 3600  # eq. 15 (with eq. 14's max inside p_batt): at the terminals
-    chem_wh = ca.dot(p_chem, dt) / 3600 if spec.battery.has_losses else energy_wh
+    chem_wh = ca.dot(p_chem, dt) / 3600 if battery_has_losses(vehicle) else energy_wh
     traces = {"time_s": ca.DM(st["time_s"]), "speed_ms": v, "accel_ms2": ca.DM(st["accel_ms2"]), **forces,
               **{k: drive[k] for k in TRACE_KEYS if k in drive}, "current_a": current, "soc": soc,
               "distance_km": ca.DM(_cumulative_km(vehicle.problem.cycle.speed_ms, st["time_s"]))}
-    regen_wh = ca.dot(drive["p_regen_w"], dt) / 3600 if spec.regen.enabled else 0 * e_bat_kwh
+    regen_wh = ca.dot(drive["p_regen_w"], dt) / 3600 if vehicle.problem.spec.regen.enabled else 0 * e_bat_kwh
     metrics = cycle_metrics(vehicle, e_bat_kwh, m, energy_wh, ops.max_all(drive["demand_w"]),
                             ops.max_all(drive["p_out_w"]), regen_wh, chem_wh)
     return {"traces": traces, "metrics": metrics}
@@ -91,15 +93,15 @@ def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> 
 
 def road_forces(vehicle: Vehicle, mass_kg) -> dict:
     """Eqs. 1-5 at every step [N]: affine in the mass (CasADi column vectors)."""
-    spec = vehicle.problem.spec
     st = vehicle.steps
     g = vehicle.gravity_m_s2
     a = ca.DM(st["accel_ms2"])
-    f_roll = spec.vehicle.rolling_resistance * mass_kg * g * ca.DM.ones(a.numel())  # eq. 1
-    f_aero = ca.DM(vehicle.aero_n(st["speed_ms"]))  # eq. 2
+    f_roll = vehicle.value("vehicle.rolling_resistance") * mass_kg * g * ca.DM.ones(a.numel())  # eq. 1
+    aero = vehicle.aero_n(st["speed_ms"])
+    f_aero = ca.DM(aero) if isinstance(aero, np.ndarray) else aero  # eq. 2
     f_grade = mass_kg * g * ca.DM(st["sin_theta"])  # eq. 3
     m_rot = vehicle.rotating_mass_kg
-    f_inert = (mass_kg + m_rot) * a if m_rot > 0 else mass_kg * a  # eq. 4, wheels and rotor as equivalent mass
+    f_inert = mass_kg * a if is_zero(m_rot) else (mass_kg + m_rot) * a  # eq. 4, wheels and rotor as equivalent mass
     f_trac = f_roll + f_aero + f_grade + f_inert  # eq. 5
     return {"f_roll_n": f_roll, "f_aero_n": f_aero, "f_grade_n": f_grade, "f_inert_n": f_inert, "f_trac_n": f_trac}
 
@@ -110,32 +112,46 @@ def drive_chain(vehicle: Vehicle, ops, f_trac_n, v_ms, e_bat_kwh, p_max_kw) -> d
     for CasADi and for the batch evaluator's per-step numpy path (``ops`` = NumpyExact)."""
     spec = vehicle.problem.spec
     shaft = vehicle.shaft(f_trac_n, v_ms, ops.pos)
-    chain = power_chain(spec, ops, shaft["demand_w"], p_max_kw)
-    p_term = chain["p_batt_w"] + spec.powertrain.aux_power_w  # eq. 11: the auxiliaries at the terminals
-    p_chem = chemical_power_w(spec, ops, p_term, e_bat_kwh) if spec.battery.has_losses else p_term
+    chain = power_chain(spec, ops, shaft["demand_w"], p_max_kw, vehicle.value)
+    p_term = chain["p_batt_w"] + vehicle.value("powertrain.aux_power_w")  # eq. 11: the auxiliaries at the terminals
+    p_chem = chemical_power_w(spec, ops, p_term, e_bat_kwh, vehicle) if battery_has_losses(vehicle) else p_term
     return {**shaft, **chain, "p_term_w": p_term, "p_chem_w": p_chem}
 
 
-def chemical_power_w(spec, ops, p_term_w, e_bat_kwh):
+def battery_has_losses(vehicle: Vehicle) -> bool:
+    """The pack has losses in the spec, or one of its loss values is a symbol."""
+    return vehicle.problem.spec.battery.has_losses or vehicle.symbolic(*BATTERY_LOSS_KEYS)
+
+
+BATTERY_LOSS_KEYS = ("battery.efficiency", "battery.internal_resistance_ohm", "battery.open_circuit_voltage_v")
+
+
+def chemical_power_w(spec, ops, p_term_w, e_bat_kwh, vehicle: Vehicle | None = None):
     """The pack's chemical power from its terminal power [W] (module docstring)."""
-    b = spec.battery
+    value = vehicle.value if vehicle is not None else (lambda k: key_value(spec, k))
+    symbolic = vehicle.symbolic if vehicle is not None else (lambda *k: False)
     p = p_term_w
-    if b.internal_resistance_ohm > 0:
-        v_oc = b.open_circuit_voltage_v or b.nominal_voltage_v
-        r_ohm = b.internal_resistance_ohm * spec.vehicle.battery_capacity_kwh / e_bat_kwh
+    r_prod = value("battery.internal_resistance_ohm")
+    if not is_zero(r_prod) or symbolic("battery.open_circuit_voltage_v"):
+        v_oc = value("battery.open_circuit_voltage_v")
+        v_oc = value("battery.nominal_voltage_v") if v_oc is None else v_oc
+        r_ohm = r_prod * value("vehicle.battery_capacity_kwh") / e_bat_kwh
         current = 2 * p / (v_oc + (v_oc * v_oc - 4 * r_ohm * p) ** 0.5)  # P = V_oc I - R I², the root at R -> 0
         p = v_oc * current
-    if b.efficiency < 1:
+    eff = value("battery.efficiency")
+    if symbolic("battery.efficiency") or eff < 1:
         p_pos = ops.pos(p)
-        p = p_pos / b.efficiency + b.efficiency * (p - p_pos)  # FASTSim: / eta discharging, x eta charging
+        p = p_pos / eff + eff * (p - p_pos)  # FASTSim: / eta discharging, x eta charging
     return p
 
 
-def power_chain(spec, ops, demand_w, p_max_kw) -> dict:
+def power_chain(spec, ops, demand_w, p_max_kw, value=None) -> dict:
     """Eqs. 9-14 at every step, from the demand [W]: motor output, DC power, battery power and
     recuperated power [W]. Written once for the CasADi model and the batch evaluator's numpy
-    per-step path (``ops``: :class:`~evopt.model.ops.Exact`, ``Smooth``, ... or ``NumpyExact``)."""
-    eta = spec.powertrain.inverter_efficiency
+    per-step path (``ops``: :class:`~evopt.model.ops.Exact`, ``Smooth``, ... or ``NumpyExact``);
+    ``value(key)``: a spec value or its symbol (default: the spec's)."""
+    value = value or (lambda k: key_value(spec, k))
+    eta = value("powertrain.inverter_efficiency")
     p_out = ops.min(demand_w, 1000 * p_max_kw)  # eq. 9
     p_out_pos = ops.pos(p_out)
     table = spec.motor_map
@@ -152,7 +168,7 @@ def power_chain(spec, ops, demand_w, p_max_kw) -> dict:
     regen = spec.regen
     if regen.enabled:  # (module docstring)
         generated = ops.min_regen(ops.pos_regen(-p_dc), eta_brake * 1000 * p_max_kw)  # the motor brakes at most at P_max
-        p_regen = ops.min_regen(regen.efficiency * generated, 1000 * regen.max_charge_power_kw)
+        p_regen = ops.min_regen(value("regen.efficiency") * generated, 1000 * value("regen.max_charge_power_kw"))
         p_batt = p_batt - p_regen
     else:
         p_regen = 0 * demand_w
@@ -184,9 +200,8 @@ def cycle_metrics(vehicle: Vehicle, e_bat_kwh, mass_kg, energy_wh, peak_demand_w
     CasADi expressions and numpy arrays alike. ``energy_wh`` is at the battery terminals (Wh/km),
     ``chem_wh`` the chemical energy (range, SoC; default: the same); the result also carries it
     as ``chem_energy_wh`` (not a METRIC_KEY)."""
-    battery = vehicle.problem.spec.battery
     distance_km = vehicle.problem.cycle.distance_km  # eq. 16
-    usable_wh = e_bat_kwh * battery.usable_fraction * 1000
+    usable_wh = e_bat_kwh * vehicle.value("battery.usable_fraction") * 1000
     spec_wh_km = energy_wh / distance_km  # eq. 17
     chem_wh = energy_wh if chem_wh is None else chem_wh
     chem_wh_km = spec_wh_km if chem_wh is energy_wh else chem_wh / distance_km
@@ -197,7 +212,7 @@ def cycle_metrics(vehicle: Vehicle, e_bat_kwh, mass_kg, energy_wh, peak_demand_w
         "range_km": usable_wh / chem_wh_km,  # eq. 18
         "peak_power_kw": peak_demand_w / 1000,
         "peak_out_kw": peak_out_w / 1000,
-        "soc_end": battery.soc_initial - chem_wh / usable_wh,  # eqs. 11-13 summed over the cycle
+        "soc_end": vehicle.value("battery.soc_initial") - chem_wh / usable_wh,  # eqs. 11-13 summed over the cycle
         "mass_kg": mass_kg,
         "perf_power_kw": vehicle.perf_power_w(mass_kg) / 1000,
         "regen_wh": regen_wh,

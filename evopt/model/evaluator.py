@@ -1,12 +1,18 @@
-"""Exact cycle results and objective of arrays of designs (the batch model plus the requirements)."""
+"""Exact cycle results and objective of arrays of designs (the batch model plus the requirements).
+
+Designs whose decision variables are among the paper's three go through the batch model (its
+table path); any other decision variable sends every design through the CasADi model mapped
+over the designs (:class:`~evopt.model.mapped.MappedModel`), which also gives the acceleration
+and top-speed metrics where a problem sets those requirements.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ..inputs.case import Case
-from ..inputs.schema import VARIABLE_NAMES
 from .batch import BatchModel
+from .mapped import MappedModel, performance_keys
 from .requirements import cost_terms, exact_pos, param_values, penalty_terms, violations
 
 
@@ -15,27 +21,42 @@ class Evaluator:
 
     def __init__(self, problem: Case):
         self.problem = problem
-        self.model = BatchModel(problem)
+        self.keys = problem.variable_keys
+        if problem.is_classic:
+            self.model = BatchModel(problem)
+            self.performance = MappedModel(problem, cycle=False) if performance_keys(problem) else None
+        else:
+            self.model, self.performance = MappedModel(problem), None
 
     def full(self, X, prm: dict | None = None) -> np.ndarray:
-        """(n, k) decision values -> (n, 3) designs, the fixed variables filled in from ``prm``."""
+        """(n, k) decision values -> (n, len(variable_keys)) designs, the fixed paper variables
+        filled in from ``prm``."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
         names = self.problem.decision_names
         if X.shape[1] != len(names):
             raise ValueError(f"expected {len(names)} columns ({', '.join(names)}), got {X.shape[1]}")
         prm = prm or param_values(self.problem)
-        cols = [X[:, names.index(n)] if n in names else np.full(X.shape[0], prm[n]) for n in VARIABLE_NAMES]
+        cols = [X[:, names.index(n)] if n in names else np.full(X.shape[0], prm[n]) for n in self.keys]
         return np.column_stack(cols)
+
+    def metrics(self, X_full) -> dict[str, np.ndarray]:
+        """The exact metrics of full designs (columns ``variable_keys``)."""
+        if not self.problem.is_classic:
+            return self.model.metrics(X_full)
+        metrics = self.model.metrics(X_full)
+        if self.performance is not None:
+            metrics = {**metrics, **self.performance.metrics(X_full)}
+        return metrics
 
     def evaluate(self, X, prm: dict | None = None, full: bool = False) -> dict:
         """Exact metrics, costs, penalties, violations and J (``objective_eur``) as arrays."""
         prm = prm or param_values(self.problem)
-        X3 = np.atleast_2d(np.asarray(X, dtype=float)) if full else self.full(X, prm)
-        x = dict(zip(VARIABLE_NAMES, X3.T))
-        metrics = self.model.metrics(X3)
+        X_full = np.atleast_2d(np.asarray(X, dtype=float)) if full else self.full(X, prm)
+        x = dict(zip(self.keys, X_full.T))
+        metrics = self.metrics(X_full)
         viol = violations(self.problem, x, metrics, prm)
         pen = penalty_terms(viol, prm, exact_pos)
-        costs = cost_terms(x, metrics, prm)
+        costs = cost_terms(self.problem, x, metrics, prm)
         penalty = sum(pen.values())
         return {
             "x": x, "metrics": metrics, "violations": viol, "penalties": pen, **costs,

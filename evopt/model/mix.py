@@ -14,6 +14,7 @@ import casadi as ca
 from ..inputs.case import Case
 from .cycle import METRIC_KEYS, expressions
 from .ops import Exact
+from .performance import performance_metrics
 from .vehicle import Vehicle
 
 # the per-cycle results a mix keeps, as "key[cycle]" (model docstring)
@@ -81,17 +82,19 @@ def combine_cycles(problem: Case, per_cycle: list[dict], largest) -> dict:
     return out
 
 
-def mix_expressions(problem: Case, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> dict:
-    """:func:`expressions` on each cycle of the problem (``parts``) and the combined ``metrics``.
+def mix_expressions(problem: Case, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact, values=None) -> dict:
+    """:func:`expressions` on each cycle of the problem (``parts``) and the combined ``metrics``;
+    ``values``: dotted key -> expression for the spec values that are symbols (:class:`Vehicle`).
 
     For a single-cycle problem the metrics are that cycle's own, unchanged.
     """
-    parts = [expressions(Vehicle(sub), e_bat_kwh, p_max_kw, m_load_kg, ops) for sub in problem.per_cycle()]
+    parts = [expressions(Vehicle(sub, values or {}), e_bat_kwh, p_max_kw, m_load_kg, ops) for sub in problem.per_cycle()]
+    performance = performance_metrics(Vehicle(problem, values or {}), parts[0]["metrics"]["mass_kg"], p_max_kw)
     if not problem.is_mix:
-        return {"metrics": parts[0]["metrics"], "parts": parts}
+        return {"metrics": {**parts[0]["metrics"], **performance}, "parts": parts}
 
-    def largest(values, unit):
-        return ops.max_all(ca.vertcat(*values), unit)
+    def largest(vector, unit):
+        return ops.max_all(ca.vertcat(*vector), unit)
 
-    return {"metrics": combine_cycles(problem, [p["metrics"] for p in parts], largest), "parts": parts}
+    return {"metrics": {**combine_cycles(problem, [p["metrics"] for p in parts], largest), **performance}, "parts": parts}
 

@@ -38,8 +38,11 @@ TABLE = {
     "perf": RequirementSpec("kW", 100.0, 1e-3, "perf_eur_per_kw", "delta_perf_kw", 1.0),
     "c_rate": RequirementSpec("kW", 100.0, 1e-3, "c_rate_eur_per_kw", "delta_c_rate_kw", 1.0),
     "soc": RequirementSpec("-", 0.1, 1e-5, "soc_eur", "soc_min", 0.01),
+    "accel": RequirementSpec("s", 1.0, 1e-5, "accel_eur_per_s", "delta_accel_s", 0.1),
+    "top_speed": RequirementSpec("kW", 100.0, 1e-3, "top_speed_eur_per_kw", "delta_top_speed_kw", 1.0),
 }
 REQUIREMENTS = tuple(TABLE)
+OPTIONAL = {"accel": "accel_time_s", "top_speed": "top_speed_kmh"}  # requirement -> the key that sets it
 
 # Parameters of every formulation (re-solves change them without rebuilding the NLP).
 # delta_*: a tightening of a requirement in its own units; its multiplier is the shadow price.
@@ -49,7 +52,15 @@ PARAM_NAMES = (
     "range_min_km", "c_rate_max_per_h", "soc_min",
     "range_eur_per_km2", "power_eur_per_kw", "perf_eur_per_kw", "c_rate_eur_per_kw", "soc_eur",
     "delta_power_kw", "delta_perf_kw", "delta_c_rate_kw",
+    "accel_time_s", "accel_eur_per_s", "top_speed_eur_per_kw", "delta_accel_s", "delta_top_speed_kw",
 )
+DELTAS = ("delta_power_kw", "delta_perf_kw", "delta_c_rate_kw", "delta_accel_s", "delta_top_speed_kw")
+
+
+def requirement_names(problem: Case) -> tuple[str, ...]:
+    """The requirements a problem sets: the paper's five, and accel and top_speed where given."""
+    r = problem.spec.requirements
+    return tuple(n for n in REQUIREMENTS if n not in OPTIONAL or getattr(r, OPTIONAL[n]) is not None)
 
 
 def param_values(problem: Case, changes: Mapping[str, float] | None = None, **aliases: float) -> dict[str, float]:
@@ -61,9 +72,13 @@ def param_values(problem: Case, changes: Mapping[str, float] | None = None, **al
         v = getattr(s.variables, name)
         values[name] = float(v[0]) if isinstance(v, tuple) else float(v)
     for section in (s.costs, s.requirements, s.penalties):
-        values.update({k: float(v) for k, v in section.model_dump().items() if k in PARAM_NAMES})
-    values.update(delta_power_kw=0.0, delta_perf_kw=0.0, delta_c_rate_kw=0.0)
-    values.update(parameter_changes({**(changes or {}), **aliases}))
+        values.update({k: float(v or 0.0) for k, v in section.model_dump().items() if k in PARAM_NAMES})
+    values.update(dict.fromkeys(DELTAS, 0.0))
+    new = parameter_changes({**(changes or {}), **aliases})
+    if "accel_time_s" in new and s.requirements.accel_time_s is None:
+        raise InputError(problem.source, "requirements.accel_time_s", "the problem sets no acceleration requirement:"
+                         " load it with the key (load_problem(..., overrides) or Problem.with_overrides)")
+    values.update(new)
     return values
 
 
@@ -99,33 +114,49 @@ def parameter_changes(changes: Mapping[str, float] | None, source: str = "change
     return out
 
 
+def _eta_inv(problem: Case, x: dict):
+    return x.get("powertrain.inverter_efficiency", problem.spec.powertrain.inverter_efficiency)
+
+
 def violations(problem: Case, x: dict, metrics: dict, prm: dict) -> dict:
-    """Each requirement's violation in its own unit (positive = not met)."""
-    eta = problem.spec.powertrain.inverter_efficiency
+    """Each requirement's violation in its own unit (positive = not met); ``x`` may also hold
+    spec values by dotted key (symbols of an NLP)."""
+    eta = _eta_inv(problem, x)
     p_kw, e_kwh = x["peak_power_kw"], x["battery_capacity_kwh"]
-    return {
+    out = {
         "range": prm["range_min_km"] - metrics["range_km"],
         "power": metrics["peak_power_kw"] + prm["delta_power_kw"] - p_kw,
         "perf": metrics["perf_power_kw"] + prm["delta_perf_kw"] - p_kw,
         "c_rate": p_kw / eta + prm["delta_c_rate_kw"] - prm["c_rate_max_per_h"] * e_kwh,
         "soc": prm["soc_min"] - metrics["soc_end"],
     }
+    if "accel_time_s" in metrics:
+        out["accel"] = metrics["accel_time_s"] + prm["delta_accel_s"] - prm["accel_time_s"]
+    if "top_speed_power_kw" in metrics:
+        out["top_speed"] = metrics["top_speed_power_kw"] + prm["delta_top_speed_kw"] - p_kw
+    return out
 
 
-def cost_terms(x: dict, metrics: dict, prm: dict) -> dict:
+def cost_terms(problem: Case, x: dict, metrics: dict, prm: dict) -> dict:
+    """CAPEX (eq. 21, and ``[variable_costs]``: EUR per unit of change of a dotted variable from
+    the file's value) and OPEX (eq. 22) [EUR]."""
     capex = prm["battery_eur_per_kwh"] * x["battery_capacity_kwh"] + prm["motor_eur_per_kw"] * x["peak_power_kw"]  # eq. 21
+    for key, rate in problem.spec.variable_costs.rates.items():
+        capex = capex + rate * (x[key] - problem.reference(key))
     opex = prm["electricity_eur_per_kwh"] * metrics["spec_wh_per_km"] / 1000 * prm["distance_km"]  # eq. 22
     return {"capex_eur": capex, "opex_eur": opex}
 
 
 def penalty_terms(viol: dict, prm: dict, pos) -> dict:
-    """The five penalties of Table 1: quadratic in range, linear in the rest.
+    """The penalties of Table 1 (quadratic in range, linear in the rest), and of accel and
+    top_speed where the problem sets them (linear).
 
     ``pos(name, violation)`` is (.)_+ for that requirement (exact, or smoothed in the NLPs).
     """
     pen = {"range": prm["range_eur_per_km2"] * pos("range", viol["range"]) ** 2}
-    for name in ("power", "perf", "c_rate", "soc"):
-        pen[name] = prm[TABLE[name].penalty_key] * pos(name, viol[name])
+    for name in viol:
+        if name != "range":
+            pen[name] = prm[TABLE[name].penalty_key] * pos(name, viol[name])
     return pen
 
 
@@ -135,14 +166,19 @@ def exact_pos(name: str, value):
 
 def requirement_values(problem: Case, x: dict, metrics: dict, prm: dict) -> dict[str, tuple]:
     """(value, limit) of each requirement, in its own unit, with the sense value >= limit."""
-    eta = problem.spec.powertrain.inverter_efficiency
-    return {
+    eta = _eta_inv(problem, x)
+    out = {
         "range": (metrics["range_km"], prm["range_min_km"]),
         "power": (x["peak_power_kw"], metrics["peak_power_kw"] + prm["delta_power_kw"]),
         "perf": (x["peak_power_kw"], metrics["perf_power_kw"] + prm["delta_perf_kw"]),
         "c_rate": (prm["c_rate_max_per_h"] * x["battery_capacity_kwh"], x["peak_power_kw"] / eta + prm["delta_c_rate_kw"]),
         "soc": (metrics["soc_end"], prm["soc_min"]),
     }
+    if "accel_time_s" in metrics:  # the allowed time against the design's (value >= limit is met)
+        out["accel"] = (prm["accel_time_s"], metrics["accel_time_s"] + prm["delta_accel_s"])
+    if "top_speed_power_kw" in metrics:
+        out["top_speed"] = (x["peak_power_kw"], metrics["top_speed_power_kw"] + prm["delta_top_speed_kw"])
+    return out
 
 
 def nlp_parameter(key: str) -> str | None:

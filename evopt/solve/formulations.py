@@ -65,8 +65,8 @@ class Built:
     smoothed: bool = True  # False: exact; one solve at the last width suffices
 
 
-def _sum_costs(x, metrics, prm, pen=None):
-    costs = cost_terms(x, metrics, prm)
+def _sum_costs(case, x, metrics, prm, pen=None):
+    costs = cost_terms(case, x, metrics, prm)
     total = costs["capex_eur"] + costs["opex_eur"] + (sum(pen.values()) if pen else 0)
     return total / J_SCALE_EUR
 
@@ -74,6 +74,15 @@ def _sum_costs(x, metrics, prm, pen=None):
 def _energy_scale_wh(case: Case) -> float:
     s = case.spec
     return s.vehicle.battery_capacity_kwh * s.battery.usable_fraction * 1000
+
+
+def model_values(x: dict) -> dict:
+    """The spec values that are symbols of the NLP: the entries of x by dotted key."""
+    return {k: v for k, v in x.items() if "." in k}
+
+
+def _expressions(case: Case, x: dict, ops) -> dict:
+    return mix_expressions(case, *(x[n] for n in VARIABLE_NAMES), ops, model_values(x))
 
 
 def _chem_wh_per_km(metrics: dict):
@@ -86,56 +95,51 @@ class Penalty:
     name = "penalty"
 
     def build(self, case: Case, x: dict, prm: dict, width) -> Built:
-        metrics = mix_expressions(case, *(x[n] for n in VARIABLE_NAMES), Smooth(width))["metrics"]
+        metrics = _expressions(case, x, Smooth(width))["metrics"]
         smooth = {name: Smooth(width * req.width_per_w) for name, req in TABLE.items()}
         pen = penalty_terms(violations(case, x, metrics, prm), prm, lambda n, v: smooth[n].pos(v))
-        return Built(f=_sum_costs(x, metrics, prm, pen))
+        return Built(f=_sum_costs(case, x, metrics, prm, pen))
 
 
 class Constrained:
     name = "constrained"
 
     def build(self, case: Case, x: dict, prm: dict, width) -> Built:
-        s = case.spec
-        ex = mix_expressions(case, *(x[n] for n in VARIABLE_NAMES), UpperBattery(width))
+        value = Vehicle(case, model_values(x)).value
+        ex = _expressions(case, x, UpperBattery(width))
         metrics, parts = ex["metrics"], ex["parts"]
         viol = violations(case, x, metrics, prm)
-        usable_wh = x["battery_capacity_kwh"] * s.battery.usable_fraction * 1000
+        usable_wh = x["battery_capacity_kwh"] * value("battery.usable_fraction") * 1000
         u = _energy_scale_wh(case)
         ranges = [(prm["range_min_km"] * _chem_wh_per_km(parts[i]["metrics"]) - usable_wh) / u  # range >= R_min
                   for i in case.range_cycles]
         demands = [pt["traces"]["demand_w"] for pt in parts]
         peaks = [(d / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW for d in demands]  # every step <= P_max
-        socs = [(pt["metrics"]["chem_energy_wh"] - (s.battery.soc_initial - prm["soc_min"]) * usable_wh) / u  # SoC_end >= SoC_min
-                for pt in parts]
-        g = ca.vertcat(*ranges, *peaks, viol["perf"] / P_SCALE_KW, viol["c_rate"] / P_SCALE_KW, *socs)
-        n_r, n_p = len(ranges), sum(d.numel() for d in demands)
-        g_index = {"range": list(range(n_r)), "power": list(range(n_r, n_r + n_p)), "perf": [n_r + n_p],
-                   "c_rate": [n_r + n_p + 1], "soc": list(range(n_r + n_p + 2, n_r + n_p + 2 + len(socs)))}
-        return Built(f=_sum_costs(x, metrics, prm), g=g, g_index=g_index)
+        socs = [(pt["metrics"]["chem_energy_wh"] - (value("battery.soc_initial") - prm["soc_min"]) * usable_wh) / u
+                for pt in parts]  # SoC_end >= SoC_min
+        rows = {"range": ranges, "power": peaks, "perf": [viol["perf"] / P_SCALE_KW],
+                "c_rate": [viol["c_rate"] / P_SCALE_KW], "soc": socs}
+        rows.update({n: [viol[n] / TABLE[n].scale] for n in ("accel", "top_speed") if n in viol})
+        g_index, start = {}, 0
+        for name, block in rows.items():
+            size = sum(r.numel() for r in block)
+            g_index[name] = list(range(start, start + size))
+            start += size
+        g = ca.vertcat(*[r for block in rows.values() for r in block])
+        return Built(f=_sum_costs(case, x, metrics, prm), g=g, g_index=g_index)
 
 
 class Slack:
     name = "slack"
 
     def build(self, case: Case, x: dict, prm: dict, width) -> Built:
-        if case.spec.regen.enabled:
-            raise InputError(
-                case.source, "regen.enabled",
-                "the slack formulation needs regen.enabled = false (its battery-power slacks stand for max(P_dc, 0)"
-                " and cannot carry the recuperated power); use the penalty or constrained formulation",
-            )
-        s = case.spec
-        if s.motor_map is not None or s.battery.has_losses:
-            key = "motor_map" if s.motor_map is not None else "battery.efficiency"
-            raise InputError(case.source, key, "the slack formulation's battery-power slacks stand for max(demand / eta_inv, 0):"
-                             " no motor map or battery losses; use the penalty or constrained formulation")
-        parts = mix_expressions(case, *(x[n] for n in VARIABLE_NAMES), Exact)["parts"]
-        eta = s.powertrain.inverter_efficiency
-        usable_wh = x["battery_capacity_kwh"] * s.battery.usable_fraction * 1000
-        perf_kw = parts[0]["metrics"]["perf_power_kw"]
+        _refuse_slack(case)
+        value = Vehicle(case, model_values(x)).value
+        parts = _expressions(case, x, Exact)["parts"]
+        eta = value("powertrain.inverter_efficiency")
+        usable_wh = x["battery_capacity_kwh"] * value("battery.usable_fraction") * 1000
+        perf = {k: v for k, v in parts[0]["metrics"].items() if k in ("perf_power_kw", "accel_time_s", "top_speed_power_kw")}
         single = len(parts) == 1
-        sl = SYM.sym("s", 5)  # range [100 km], power, perf, c_rate [100 kW], soc [-]
         demands, bs, cs, steps_kwh, cycle_metrics = [], [], [], [], []
         for i, (pt, sub) in enumerate(zip(parts, case.per_cycle())):
             demand = pt["traces"]["demand_w"]
@@ -143,45 +147,55 @@ class Slack:
             b = SYM.sym("b" + tag, demand.numel())  # battery power / B_SCALE_W >= max(P_dc, 0)
             c = SYM.sym("c" + tag, demand.numel())  # cumulative battery energy [kWh]: a chain keeps every row sparse
             dt = ca.DM(Vehicle(sub).steps["dt_s"])
-            steps_kwh.append((b * B_SCALE_W + s.powertrain.aux_power_w) * dt / 3.6e6)
+            steps_kwh.append((b * B_SCALE_W + value("powertrain.aux_power_w")) * dt / 3.6e6)
             energy_wh, dist = 1000 * c[-1], sub.cycle.distance_km
             demands.append(demand)
             bs.append(b)
             cs.append(c)
             cycle_metrics.append({"spec_wh_per_km": energy_wh / dist, "range_km": usable_wh * dist / energy_wh,
-                                  "soc_end": s.battery.soc_initial - energy_wh / usable_wh,
-                                  "peak_power_kw": 0, "perf_power_kw": perf_kw})
+                                  "soc_end": value("battery.soc_initial") - energy_wh / usable_wh,
+                                  "peak_power_kw": 0, **perf})
         spec_mix = sum(w * m["spec_wh_per_km"] for w, m in zip(case.cycle_weights, cycle_metrics))
         metrics = cycle_metrics[0] if single else {**cycle_metrics[0], "spec_wh_per_km": spec_mix}
         viols = [violations(case, x, m, prm) for m in cycle_metrics]
-        viol = viols[0]  # perf and c_rate: the same on every cycle
-        range_viols = [viols[i]["range"] / 100 for i in case.range_cycles]
-        soc_viols = [v["soc"] for v in viols]
-        g = ca.vertcat(
-            *[c - ca.vertcat(0, c[:-1]) - k for c, k in zip(cs, steps_kwh)],  # == 0
-            *[(d / eta) / B_SCALE_W - b for d, b in zip(demands, bs)],
-            *[(d / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW - sl[1] for d in demands],
-            *[r - sl[0] for r in range_viols],
-            viol["perf"] / P_SCALE_KW - sl[2],
-            viol["c_rate"] / P_SCALE_KW - sl[3],
-            *[v - sl[4] for v in soc_viols],
-        )
-        slack_viol = {"range": 100 * sl[0], "power": P_SCALE_KW * sl[1], "perf": P_SCALE_KW * sl[2],
-                      "c_rate": P_SCALE_KW * sl[3], "soc": sl[4]}
-        pen = penalty_terms(slack_viol, prm, lambda name, v: v)
+        names = list(viols[0])  # range, power, perf, c_rate, soc, and accel, top_speed where set
+        scale = {n: {"range": 100.0, "soc": 1.0, "accel": 1.0}.get(n, P_SCALE_KW) for n in names}
+        s_all = SYM.sym("s", len(names))
+        sl = dict(zip(names, ca.vertsplit(s_all)))  # each violation / its scale
         all_demand = demands[0] if single else ca.vertcat(*demands)
-        need = ca.vertcat(range_viols[0] if len(range_viols) == 1 else ca.mmax(ca.vertcat(*range_viols)),
-                          (ca.mmax(all_demand) / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW,
-                          viol["perf"] / P_SCALE_KW, viol["c_rate"] / P_SCALE_KW,
-                          soc_viols[0] if single else ca.mmax(ca.vertcat(*soc_viols)))
+        peak = [(d / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW for d in demands]
+        cycles = {"range": [viols[i]["range"] / scale["range"] for i in case.range_cycles],
+                  "soc": [v["soc"] for v in viols], "power": peak}
+        need = {"power": [(ca.mmax(all_demand) / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW]}
+        blocks = {n: cycles.get(n, [viols[0][n] / scale[n]]) for n in names}
+        rows = [r - sl[n] for n in ["power"] + [m for m in names if m != "power"] for r in blocks[n]]  # peaks first
+        needs = [need.get(n, blocks[n] if len(blocks[n]) == 1 else [ca.mmax(ca.vertcat(*blocks[n]))])[0] for n in names]
+        g = ca.vertcat(*[c - ca.vertcat(0, c[:-1]) - k for c, k in zip(cs, steps_kwh)],  # == 0
+                       *[(d / eta) / B_SCALE_W - b for d, b in zip(demands, bs)], *rows)
+        pen = penalty_terms({n: scale[n] * sl[n] for n in names}, prm, lambda name, v: v)
         bc = ca.vertcat(*[v for b, c in zip(bs, cs) for v in (b, c)])
-        n_all = sum(d.numel() for d in demands)
+        n_all, n_s = sum(d.numel() for d in demands), len(names)
         return Built(
-            f=_sum_costs(x, metrics, prm, pen), g=g,
+            f=_sum_costs(case, x, metrics, prm, pen), g=g,
             lbg=np.concatenate([np.zeros(n_all), np.full(g.numel() - n_all, -np.inf)]),
-            extra=ca.vertcat(bc, sl), lbw=np.zeros(2 * n_all + 5), ubw=np.full(2 * n_all + 5, np.inf),
-            guess=_slack_guess(bc, bs, demands, need, steps_kwh, eta), smoothed=False,
+            extra=ca.vertcat(bc, s_all), lbw=np.zeros(2 * n_all + n_s), ubw=np.full(2 * n_all + n_s, np.inf),
+            guess=_slack_guess(bc, bs, demands, ca.vertcat(*needs), steps_kwh, eta), smoothed=False,
         )
+
+
+def _refuse_slack(case: Case) -> None:
+    """The slack formulation's battery-power slacks stand for max(demand / eta_inv, 0)."""
+    s = case.spec
+    if s.regen.enabled:
+        raise InputError(
+            case.source, "regen.enabled",
+            "the slack formulation needs regen.enabled = false (its battery-power slacks stand for max(P_dc, 0)"
+            " and cannot carry the recuperated power); use the penalty or constrained formulation",
+        )
+    if s.motor_map is not None or s.battery.has_losses:
+        key = "motor_map" if s.motor_map is not None else "battery.efficiency"
+        raise InputError(case.source, key, "the slack formulation's battery-power slacks stand for max(demand / eta_inv, 0):"
+                         " no motor map or battery losses; use the penalty or constrained formulation")
 
 
 def _slack_guess(bc, bs, demands, need, steps_kwh, eta):

@@ -2,7 +2,8 @@
 
 Decision variables enter IPOPT scaled to [0, 1] over their bounds; the objective is in units of
 ``J_SCALE_EUR``; every parameter of :data:`~evopt.model.requirements.PARAM_NAMES` is an NLP
-parameter, and so is the smoothing width [W].
+parameter, and so is the smoothing width [W]. A sensitivity build (``model_params``) makes spec
+values NLP parameters too (by dotted key), so that ``lam_p`` holds dJ*/dp for each of them.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.case import Case
-from ..inputs.schema import VARIABLE_NAMES
+from ..inputs.schema import key_value
 from ..model.requirements import PARAM_NAMES
 from .formulations import BUILDERS, FORMULATIONS, J_SCALE_EUR, SYM
 
@@ -34,7 +35,7 @@ class IpoptOutcome:
 class NLP:
     """One formulation of one problem, solved by IPOPT with exact CasADi derivatives."""
 
-    def __init__(self, case: Case, formulation: str, ipopt_options: dict | None = None):
+    def __init__(self, case: Case, formulation: str, ipopt_options: dict | None = None, model_params: tuple[str, ...] = ()):
         if formulation not in BUILDERS:
             raise ValueError(f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
         t0 = time.perf_counter()
@@ -44,10 +45,13 @@ class NLP:
         self.lb, self.ub = bounds[:, 0], bounds[:, 1]
         k = len(self.names)
         z = SYM.sym("z", k)
-        p = SYM.sym("p", len(PARAM_NAMES))
+        p = SYM.sym("p", len(PARAM_NAMES) + len(model_params))
         width = SYM.sym("width_w")
-        prm = dict(zip(PARAM_NAMES, ca.vertsplit(p)))
-        built = BUILDERS[formulation].build(case, self._design(z, prm), prm, width)
+        self.param_names = PARAM_NAMES + tuple(model_params)
+        symbols = dict(zip(self.param_names, ca.vertsplit(p)))
+        prm = {n: symbols[n] for n in PARAM_NAMES}
+        design = {**self._design(z, prm), **{k: symbols[k] for k in model_params}}
+        built = BUILDERS[formulation].build(case, design, prm, width)
         self.smoothed = built.smoothed
         self.g_index = built.g_index
         self.n_extra = built.extra.numel()
@@ -64,9 +68,9 @@ class NLP:
         self.build_s = time.perf_counter() - t0
 
     def _design(self, z, prm) -> dict:
-        """Every variable by name: the decision ones unscaled from z, the fixed ones parameters."""
+        """Every variable by key: the decision ones unscaled from z, the fixed ones parameters."""
         x = {}
-        for n in VARIABLE_NAMES:
+        for n in self.case.variable_keys:
             if n in self.names:
                 i = self.names.index(n)
                 x[n] = self.lb[i] + (self.ub[i] - self.lb[i]) * z[i]
@@ -81,9 +85,10 @@ class NLP:
         return self.lb + (self.ub - self.lb) * np.asarray(z, dtype=float)
 
     def solve(self, x0_dec, prm: dict, widths_w=(1.0,)) -> IpoptOutcome:
-        """IPOPT from ``x0_dec``; for the smoothed formulations one solve per width, warm-started."""
+        """IPOPT from ``x0_dec``; for the smoothed formulations one solve per width, warm-started.
+        A sensitivity build takes its spec values from ``prm`` by dotted key (default: the spec's)."""
         t0 = time.perf_counter()
-        p = [prm[n] for n in PARAM_NAMES]
+        p = [prm[n] if n in prm else float(key_value(self.case.spec, n)) for n in self.param_names]
         z0 = np.clip(self.scale(x0_dec), 0.0, 1.0)
         w0 = np.concatenate([z0, np.asarray(self._extra_guess(z0, p)).ravel()]) if self.n_extra else z0
         lam_x, lam_g = np.zeros(w0.size), np.zeros(self.ng)
@@ -97,7 +102,7 @@ class NLP:
             lam_x, lam_g = np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()
             if status not in IPOPT_OK:
                 break
-        lam_p = np.asarray(sol["lam_p"]).ravel()[: len(PARAM_NAMES)] * J_SCALE_EUR
+        lam_p = np.asarray(sol["lam_p"]).ravel()[: len(self.param_names)] * J_SCALE_EUR
         x_dec = self.unscale(np.clip(w0[: len(self.names)], 0.0, 1.0))
         return IpoptOutcome(x_dec, status, status in IPOPT_OK, iterations, time.perf_counter() - t0,
-                            dict(zip(PARAM_NAMES, lam_p)))
+                            dict(zip(self.param_names, lam_p)))

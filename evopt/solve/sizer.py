@@ -15,9 +15,8 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from ..errors import InputError
-from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.solvers import SolverConfig, load_solver
-from ..model.requirements import REQUIREMENTS, TABLE, nlp_parameter, param_values, requirement_values
+from ..model.requirements import TABLE, nlp_parameter, param_values, requirement_values
 from ..problem import Problem
 from .formulations import FORMULATIONS
 from .nlp import NLP
@@ -59,13 +58,13 @@ class Sizer:
     def full_x(self, x_dec, prm: dict) -> dict[str, float]:
         """Decision values -> every variable by name, the fixed ones from ``prm``."""
         full = self.evaluator.full(np.asarray(x_dec)[None, :], prm)[0]
-        return dict(zip(VARIABLE_NAMES, map(float, full)))
+        return dict(zip(self.problem.variable_keys, map(float, full)))
 
     def exact(self, X, formulation: str, prm: dict) -> np.ndarray:
         """J for penalty and slack; CAPEX + OPEX + an L1 violation penalty for constrained."""
         ev = self.evaluator.evaluate(X, prm)
         if formulation == "constrained":
-            excess = sum(np.maximum(ev["violations"][r], 0) / TABLE[r].scale for r in REQUIREMENTS)
+            excess = sum(np.maximum(v, 0) / TABLE[r].scale for r, v in ev["violations"].items())
             return ev["capex_eur"] + ev["opex_eur"] + self.config.direct.violation_eur * excess
         return ev["objective_eur"]
 
