@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..errors import InputError
@@ -24,7 +25,9 @@ class _Section(BaseModel):
 
 class DirectOptions(_Section):
     algorithm: Literal["GN_DIRECT", "GN_DIRECT_L"] = "GN_DIRECT"
-    max_evaluations: PosInt = 2000
+    max_evaluations: PosInt = 2000  # the budget for up to 3 decision variables
+    # the budget for k > 3 variables: max_evaluations x growth_per_variable^(k - 3)
+    growth_per_variable: PosFloat = 1.0
     # DIRECT for the constrained formulation minimises CAPEX + OPEX plus this many EUR per
     # scaled unit of violation (100 km, 100 kW, 0.1 SoC): an exact L1 penalty
     violation_eur: PosFloat = 1e6
@@ -41,6 +44,19 @@ class IpoptOptions(_Section):
 class GridOptions(_Section):
     points_per_axis: Annotated[int, Field(ge=3, strict=True)] = 21
     zoom_levels: Annotated[int, Field(ge=0, strict=True)] = 12
+    # points per level at most: k variables get min(points_per_axis, floor(max_points^(1/k))) per
+    # axis; with fewer than 9 a zoom spans +-1 cell (not 2) and takes as many levels as it needs
+    # to shrink the box as far as zoom_levels levels of points_per_axis do
+    max_points: PosInt = 10000
+
+    def plan(self, k: int) -> tuple[int, int, int]:
+        """(points per axis, zoom half-width [cells], zoom levels) for k variables."""
+        points = max(3, min(self.points_per_axis, int(np.floor(self.max_points ** (1 / k) + 1e-9))))
+        half = 2 if points >= 9 else 1
+        target = self.zoom_levels * np.log(min(1.0, 4 / (self.points_per_axis - 1)))
+        shrink = np.log(min(1.0, 2 * half / (points - 1)))
+        levels = self.zoom_levels if points == self.points_per_axis else int(np.ceil(target / shrink)) if shrink < 0 else 0
+        return points, half, levels
 
 
 class SolverConfig(_Section):

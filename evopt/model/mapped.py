@@ -53,8 +53,9 @@ class MappedModel:
         X = np.atleast_2d(np.asarray(X, dtype=float))
         n = X.shape[0]
         out = np.empty((len(self.keys), n))
-        for lo in range(0, n, CHUNK):
-            block = X[lo: lo + CHUNK]
-            pad = np.vstack([block, np.repeat(block[-1:], CHUNK - len(block), axis=0)]) if len(block) < CHUNK else block
-            out[:, lo: lo + len(block)] = np.asarray(self._mapped(pad.T))[:, : len(block)]
+        full = n - n % CHUNK
+        for lo in range(0, full, CHUNK):
+            out[:, lo: lo + CHUNK] = np.asarray(self._mapped(X[lo: lo + CHUNK].T))
+        for i in range(full, n):  # the rest one by one (DIRECT asks for one design at a time)
+            out[:, i] = np.asarray(self._f(X[i])).ravel()
         return dict(zip(self.keys, out))

@@ -79,6 +79,7 @@ class SizingResult:
     Attributes (units in the names; a ``dict`` is keyed by name):
 
     - ``x``: the design: ``battery_capacity_kwh`` [kWh], ``peak_power_kw`` [kW], ``payload_kg`` [kg]
+      and every dotted decision variable by its key (``transmission.gear_ratio``)
     - ``objective_eur``: J at x [EUR], the exact, unsmoothed eq. 23, penalties included
     - ``capex_eur``, ``opex_eur``, ``penalty_eur`` [EUR]: its parts; ``cost_eur`` = CAPEX + OPEX
     - ``penalties``: each requirement's penalty [EUR]
@@ -88,6 +89,8 @@ class SizingResult:
     - ``formulation``, ``solver``: what solved it
     - ``success``, ``status`` (evopt's, :data:`STATUSES`), ``solver_status`` (the solver's own), ``message``
     - ``stages``: each solver stage as a :class:`Stage`; ``evaluations``, ``iterations``, ``wall_s`` [s]
+    - ``sensitivities``: dJ*/dp for every numeric key [EUR per unit of the key], by dotted key
+      (with ``solve(..., sensitivities=True)``; :mod:`evopt.solve.sensitivity`), else None
 
     ``to_dict(flat=True)`` is one row of dotted keys and ``to_frame()`` a one-row DataFrame.
     """
@@ -110,6 +113,7 @@ class SizingResult:
     evaluations: int
     iterations: int
     wall_s: float
+    sensitivities: dict[str, float] | None = None  # dJ*/dp [EUR per unit] by dotted key (solve(sensitivities=True))
 
     @property
     def cost_eur(self) -> float:
@@ -129,6 +133,7 @@ class SizingResult:
         row.update({f"metrics.{k}": v for k, v in self.metrics.items()})
         for name, c in self.constraints.items():
             row.update({f"constraints.{name}.{k}": getattr(c, k) for k in ("value", "limit", "margin", "active", "multiplier")})
+        row.update({f"sensitivities.{k}": v for k, v in (self.sensitivities or {}).items()})
         row.update(formulation=self.formulation, solver=self.solver, success=self.success, status=self.status,
                    solver_status=self.solver_status, message=" ".join(self.message.split()),
                    evaluations=self.evaluations, iterations=self.iterations)

@@ -9,6 +9,7 @@ for other parameters (prices, limits, fixed variable values), warm-started from 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 
@@ -21,6 +22,7 @@ from ..problem import Problem
 from .formulations import FORMULATIONS
 from .nlp import NLP
 from .result import Requirement, SizingResult, Stage
+from .sensitivity import sensitivities as parameter_sensitivities
 from .stages import STRATEGY_STAGES, StageRun
 
 FEASIBILITY_TOL = 1e-6  # relative, on each requirement
@@ -69,14 +71,16 @@ class Sizer:
         return ev["objective_eur"]
 
     def solve(self, formulation: str = "constrained", x0=None, changes: Mapping[str, float] | None = None,
-              callback: Callable[[Stage], None] | None = None, **aliases: float) -> SizingResult:
+              callback: Callable[[Stage], None] | None = None, sensitivities: bool = False,
+              **aliases: float) -> SizingResult:
         """Solve in ``formulation`` (``constrained``, ``penalty`` or ``slack``).
 
         ``changes``: new values of NLP parameters, by dotted problem key
         (``{"requirements.range_min_km": 350, "costs.battery_eur_per_kwh": 100}``); ``aliases``:
         the same by short name as keywords (``range_min_km=350``). ``x0``: a start for IPOPT, one
         value per decision variable (``problem.decision_names``). ``callback(stage)`` is called
-        after each solver stage."""
+        after each solver stage. ``sensitivities``: also dJ*/dp for every numeric key
+        (:mod:`evopt.solve.sensitivity`)."""
         if formulation not in FORMULATIONS:
             raise InputError("formulation", None, f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
         t0 = time.perf_counter()
@@ -88,7 +92,11 @@ class Sizer:
             start = np.array([runs[-1].stage.x[n] for n in self.problem.decision_names])
             if callback is not None:
                 callback(runs[-1].stage)
-        return self._result(formulation, prm, runs, time.perf_counter() - t0)
+        result = self._result(formulation, prm, runs, time.perf_counter() - t0)
+        if sensitivities:
+            sens = parameter_sensitivities(self, formulation, result.x, prm)
+            result = dataclasses.replace(result, sensitivities=sens, wall_s=time.perf_counter() - t0)
+        return result
 
     def _start(self, x0) -> np.ndarray:
         names = self.problem.decision_names
@@ -143,7 +151,7 @@ class Sizer:
 
 def solve(problem: Problem, solver: str | SolverConfig | None = None, formulation: str = "constrained",
           x0=None, changes: Mapping[str, float] | None = None, callback: Callable[[Stage], None] | None = None,
-          **aliases: float) -> SizingResult:
+          sensitivities: bool = False, **aliases: float) -> SizingResult:
     """Size ``problem``: the one-call form of :class:`Sizer`.
 
     ``changes`` may also hold keys that change the model (``vehicle.curb_mass_kg``): the problem
@@ -152,4 +160,5 @@ def solve(problem: Problem, solver: str | SolverConfig | None = None, formulatio
     if model_keys:
         problem = problem.with_overrides(model_keys)
     params = {k: v for k, v in (changes or {}).items() if k not in model_keys}
-    return Sizer(problem, solver).solve(formulation, x0=x0, changes=params, callback=callback, **aliases)
+    return Sizer(problem, solver).solve(formulation, x0=x0, changes=params, callback=callback,
+                                        sensitivities=sensitivities, **aliases)

@@ -43,7 +43,7 @@ def direct(sizer, formulation: str, prm: dict, start) -> StageRun:
     opt = nlopt.opt(getattr(nlopt, cfg.algorithm), len(bounds))
     opt.set_lower_bounds(bounds[:, 0])
     opt.set_upper_bounds(bounds[:, 1])
-    opt.set_maxeval(cfg.max_evaluations)
+    opt.set_maxeval(direct_budget(cfg, len(bounds)))
     count = [0]
     best = {"x": bounds.mean(axis=1), "f": np.inf}
 
@@ -66,6 +66,12 @@ def direct(sizer, formulation: str, prm: dict, start) -> StageRun:
     # DIRECT has no convergence test of its own: an exhausted budget is not a verified optimum
     success = isinstance(code, int) and 0 < code < 5 and np.isfinite(best["f"])
     return StageRun(_finish(sizer, "direct", best["x"], formulation, prm, count[0], 0, solver_status, success, t0))
+
+
+def direct_budget(cfg, k: int) -> int:
+    """DIRECT's evaluations for k decision variables: ``max_evaluations`` (up to 3) times
+    ``growth_per_variable`` per variable beyond 3."""
+    return int(round(cfg.max_evaluations * cfg.growth_per_variable ** max(0, k - 3)))
 
 
 def ipopt(sizer, formulation: str, prm: dict, start) -> StageRun:
@@ -109,17 +115,18 @@ def grid(sizer, formulation: str, prm: dict, start) -> StageRun:
     bounds = np.array(sizer.problem.bounds, dtype=float)
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
     best_x, best_f, count = None, np.inf, 0
-    for _ in range(g.zoom_levels + 1):
-        axes = [np.linspace(a, b, g.points_per_axis) for a, b in zip(lo, hi)]
+    points, half, levels = g.plan(len(bounds))
+    for _ in range(levels + 1):
+        axes = [np.linspace(a, b, points) for a, b in zip(lo, hi)]
         X = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
         values = sizer.exact(X, formulation, prm)
         count += len(X)
         i = int(np.argmin(values))
         if values[i] < best_f:
             best_x, best_f = X[i], values[i]
-        cell = (hi - lo) / (g.points_per_axis - 1)
-        lo = np.maximum(best_x - 2 * cell, bounds[:, 0])
-        hi = np.minimum(best_x + 2 * cell, bounds[:, 1])
+        cell = (hi - lo) / (points - 1)
+        lo = np.maximum(best_x - half * cell, bounds[:, 0])
+        hi = np.minimum(best_x + half * cell, bounds[:, 1])
     if not np.isfinite(best_f):
         return StageRun(_finish(sizer, "grid", best_x, formulation, prm, count, 0, "no_finite_point", False, t0))
     polish = minimize(lambda x: float(sizer.exact(x[None, :], formulation, prm)[0]), best_x, method="Nelder-Mead",

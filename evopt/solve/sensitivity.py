@@ -1,0 +1,81 @@
+"""The value of every parameter at an optimum: dJ*/dp for every numeric key of the problem.
+
+By the envelope theorem dJ*/dp = ∂L/∂p at (x*, λ*): IPOPT's parametric sensitivities
+(``lam_p``, which CasADi's nlpsol returns as -∂L/∂p) of a *sensitivity build* of the
+formulation's NLP, in which every numeric key is an NLP parameter: prices, limits and weights
+(:data:`~evopt.model.requirements.PARAM_NAMES`), the fixed paper variables, and every vehicle,
+powertrain, battery, transmission and requirement value the model reads (as symbols through
+:meth:`~evopt.model.vehicle.Vehicle.value`). The build is solved once more from the optimum x*
+(a few iterations) and its multipliers give the derivatives, in EUR per unit of each key.
+
+Keys left out: the decision variables' own keys (they are optimised), optional keys the file
+leaves out, text and tables (the motor map, the cycle). A ``[variable_costs]`` rate enters J
+linearly: its derivative is x* - the file's value. The slack formulation, the penalty J
+reformulated exactly, uses the penalty formulation's build (the same J up to its smoothing).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..inputs.schema import PARAMETER_SECTIONS, VARIABLE_NAMES, key_value, numeric_keys
+from ..model.requirements import PARAM_NAMES
+from .nlp import NLP
+
+
+def parameter_keys(problem) -> dict[str, str]:
+    """Every numeric key of the problem that is a parameter at an optimum -> the NLP parameter
+    of a sensitivity build that carries it (a PARAM_NAMES name, or the dotted key itself)."""
+    out = {}
+    for key in numeric_keys(PARAMETER_SECTIONS):
+        section, _, name = key.partition(".")
+        if key in problem.decision_names or key_value(problem.spec, key) is None:
+            continue
+        in_prm = section in ("costs", "requirements", "penalties") and name in PARAM_NAMES
+        out[key] = name if in_prm else key
+    for name in VARIABLE_NAMES:
+        if name not in problem.decision_names:
+            out[f"variables.{name}"] = name
+    return out
+
+
+def model_parameters(problem) -> tuple[str, ...]:
+    """The dotted keys a sensitivity build adds as NLP parameters (read by the model)."""
+    return tuple(p for p in parameter_keys(problem).values() if "." in p)
+
+
+def sensitivity_nlp(sizer, formulation: str) -> NLP:
+    """The sensitivity build of a formulation, built once per Sizer."""
+    build = "penalty" if formulation == "slack" else formulation
+    key = f"sensitivity:{build}"
+    if key not in sizer._nlps:
+        opts = {"tol": sizer.config.ipopt.tol, "max_iter": sizer.config.ipopt.max_iter,
+                "print_level": sizer.config.ipopt.print_level}
+        sizer._nlps[key] = NLP(sizer.problem, build, opts, model_parameters(sizer.problem))
+    return sizer._nlps[key]
+
+
+def sensitivities(sizer, formulation: str, x: dict, prm: dict) -> dict[str, float]:
+    """dJ*/dp [EUR per unit of each key] at the optimum ``x`` (every variable by key)."""
+    problem = sizer.problem
+    nlp = sensitivity_nlp(sizer, formulation)
+    x_dec = np.array([x[n] for n in problem.decision_names], dtype=float)
+    out = nlp.solve(x_dec, prm, sizer.config.ipopt.widths_w[-1:])
+    result = {key: -float(out.lam_p[name]) for key, name in parameter_keys(problem).items()}
+    for key in problem.spec.variable_costs.rates:
+        result[f"variable_costs.{key}"] = float(x[key] - problem.reference(key))
+    return result
+
+
+def elasticities(sens: dict[str, float], problem, objective_eur: float) -> dict[str, float]:
+    """|dJ/dp p / J| of each key (the relative change of J* per relative change of p)."""
+    out = {}
+    for key, d in sens.items():
+        if key.startswith("variable_costs."):
+            value = problem.spec.variable_costs.rates[key.removeprefix("variable_costs.")]
+        elif key.startswith("variables."):
+            value = problem.span(key.removeprefix("variables."))[0]
+        else:
+            value = key_value(problem.spec, key)
+        out[key] = abs(d * value / objective_eur)
+    return out
