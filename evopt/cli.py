@@ -177,7 +177,7 @@ def cmd_solve(args) -> int:
     from .solve.sizer import solve
 
     problem = _load(args)
-    result = solve(problem, args.solver, args.formulation)
+    result = solve(problem, args.solver, args.formulation, sensitivities=args.sensitivities)
     if args.json:
         print(dumps({**problem_header(problem, args.overrides), **result.to_dict()}))
     else:
@@ -201,6 +201,9 @@ def format_result(problem, r) -> str:
     req = [(n, c.value, c.limit, c.unit, c.margin, "yes" if c.active else "", "" if c.multiplier is None else c.multiplier)
            for n, c in r.constraints.items()]
     lines.append(tabulate(req, headers=("requirement", "value", "limit", "unit", "margin", "active", "EUR per unit"), floatfmt=".4g"))
+    if r.sensitivities:
+        sens = sorted(r.sensitivities.items(), key=lambda kv: -abs(kv[1]))
+        lines.append(tabulate(sens, headers=("parameter", "dJ*/dp [EUR per unit]"), floatfmt=".6g"))
     stages = [(s.name, s.status, s.solver_status, s.objective_eur, s.evaluations, s.iterations, s.wall_s) for s in r.stages]
     lines.append(tabulate(stages, headers=("stage", "status", "solver status", "J [EUR]", "evaluations", "iterations", "wall [s]"),
                           floatfmt=",.3f"))
@@ -322,6 +325,8 @@ def _add_solving(sub) -> None:
     _solver_arg(p)
     p.add_argument("--formulation", default=DEFAULT_FORMULATION, choices=FORMULATION_CHOICES,
                    help="constrained: every requirement met; penalty: the paper's penalised J; slack: its exact reformulation")
+    p.add_argument("--sensitivities", action="store_true",
+                   help="also dJ*/dp for every numeric key of the problem [EUR per unit of the key]")
 
     p = _add(sub, "compare", "every formulation with every solver strategy, and the penalty-weight study", cmd_compare)
     p.add_argument("--out", default="results", help="folder for the Markdown and CSV files")

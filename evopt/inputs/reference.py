@@ -31,7 +31,7 @@ def _type(annotation: Any) -> str:
         return "number or [lower, upper]"
     if annotation is bool:
         return "boolean"
-    if "str" in text:
+    if "str" in text.replace("strict", ""):
         return "string"
     if "float" in text or any(a is float for a in get_args(annotation)):
         return "number"
@@ -50,6 +50,9 @@ def _rows(model: type[BaseModel], prefix: str) -> list[dict]:
                      "default": default, "range": _range(info), "meaning": info.description or ""})
         if inner_model(info.annotation) is MixEntry:
             rows += [{**r, "key": f"{key}[i].{r['key'].split('.', 1)[1]}"} for r in _rows(MixEntry, "entry.")]
+    dotted = getattr(model, "DOTTED_KEY", None)  # a section that also takes quoted dotted keys
+    if dotted:
+        rows.append({"key": f'{prefix}"section.key"', "default": "none", "range": "", **dotted})
     return rows
 
 

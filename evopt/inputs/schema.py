@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from difflib import get_close_matches
 from pathlib import Path
-from typing import Annotated, Any, Literal, get_args
+from typing import Annotated, Any, ClassVar, Literal, get_args
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 from pydantic_core import PydanticUndefined
@@ -76,6 +76,8 @@ class Powertrain(_Section):
     base_speed_rpm: Positive | None = doc(
         "rpm", "motor base speed: at full load the motor gives its peak torque P_max / omega_base up to it and P_max"
         " above it (the acceleration requirement; needed with requirements.accel_time_s)", None)
+    max_speed_rpm: Positive | None = doc(
+        "rpm", "highest motor speed: with requirements.top_speed_kmh the motor must reach the top speed within it", None)
 
 
 class Battery(_Section):
@@ -280,6 +282,8 @@ class Penalties(_Section):
     soc_eur: NonNegative = doc("EUR", "penalty per unit of end-SoC shortfall (Table 1)")
     accel_eur_per_s: NonNegative = doc("EUR/s", "penalty per second of acceleration time above requirements.accel_time_s", 10000.0)
     top_speed_eur_per_kw: NonNegative = doc("EUR/kW", "penalty per kW of top-speed power above P_max", 5000.0)
+    motor_speed_eur_per_rpm: NonNegative = doc(
+        "EUR/rpm", "penalty per rpm of motor speed at the top speed above powertrain.max_speed_rpm", 100.0)
 
 
 Bound = float | tuple[float, float]
@@ -293,6 +297,10 @@ class Variables(_Section):
     value a decision variable between the bounds; its price is ``[variable_costs]``."""
 
     model_config = ConfigDict(extra="allow", frozen=True, strict=True)
+    DOTTED_KEY: ClassVar[dict] = {
+        "type": "[lower, upper]", "unit": "the key's",
+        "meaning": "a numeric key of [vehicle], [powertrain], [battery], [transmission] or [regen] as a decision"
+                   " variable between the bounds (quoted: \"transmission.gear_ratio\" = [6.0, 12.0]); x holds it by its key"}
 
     battery_capacity_kwh: Bound = doc("kWh", "battery capacity E_bat: a number fixes it, [lower, upper] makes it a decision variable")
     peak_power_kw: Bound = doc("kW", "peak motor power P_max: a number fixes it, [lower, upper] makes it a decision variable")
@@ -356,10 +364,15 @@ def _bound(value: Any, can_be_zero: bool, key: str | None = None):
 
 
 class VariableCosts(_Section):
-    """EUR per unit of change of a dotted decision variable from the file's value, in CAPEX:
-    ``"vehicle.drag_coefficient" = -200000.0`` (lowering c_d by 0.01 costs 2,000 EUR)."""
+    """CAPEX per unit of change of a dotted decision variable from the file's value [EUR per unit].
+
+    ``"vehicle.drag_coefficient" = -200000.0``: lowering c_d by 0.01 costs 2,000 EUR."""
 
     model_config = ConfigDict(extra="allow", frozen=True, strict=True)
+    DOTTED_KEY: ClassVar[dict] = {
+        "type": "number", "unit": "EUR per unit of the key",
+        "meaning": "CAPEX per unit of change of a dotted decision variable from the file's value (the section's own"
+                   " value, or its default): rate x (x - value); negative where lowering the value costs"}
 
     @model_validator(mode="before")
     @classmethod

@@ -12,7 +12,8 @@ import numpy as np
 
 from ..inputs.case import Case
 from .batch import BatchModel
-from .mapped import MappedModel, performance_keys
+from .mapped import MappedModel
+from .performance import performance_keys
 from .requirements import cost_terms, exact_pos, param_values, penalty_terms, violations
 
 
@@ -56,7 +57,7 @@ class Evaluator:
         metrics = self.metrics(X_full)
         viol = violations(self.problem, x, metrics, prm)
         pen = penalty_terms(viol, prm, exact_pos)
-        costs = cost_terms(self.problem, x, metrics, prm)
+        costs = cost_terms(x, metrics, prm, self.problem)
         penalty = sum(pen.values())
         return {
             "x": x, "metrics": metrics, "violations": viol, "penalties": pen, **costs,

@@ -17,15 +17,10 @@ from ..inputs.case import Case
 from ..inputs.schema import VARIABLE_NAMES
 from .mix import metric_keys, mix_expressions
 from .ops import Exact
-from .performance import performance_metrics
+from .performance import performance_keys, performance_metrics
 from .vehicle import Vehicle
 
 CHUNK = 128  # designs per mapped call
-
-
-def performance_keys(problem: Case) -> tuple[str, ...]:
-    r = problem.spec.requirements
-    return tuple(k for k, on in (("accel_time_s", r.accel_time_s), ("top_speed_power_kw", r.top_speed_kmh)) if on is not None)
 
 
 class MappedModel:

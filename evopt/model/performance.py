@@ -18,7 +18,8 @@ MIN_NET_FORCE_N, so the time is finite but very long (and the requirement unmet)
 
 Top speed (``requirements.top_speed_kmh``): the demand at the motor of a steady drive at that
 speed on a level road (shaft power plus the eq. 8 losses, as the performance point), which
-P_max must cover.
+P_max must cover; with ``powertrain.max_speed_rpm`` also the motor's speed there, G v / r,
+which must stay within it (the ``motor_speed`` requirement: it bounds the gear ratio).
 """
 
 from __future__ import annotations
@@ -66,12 +67,30 @@ def top_speed_power_w(vehicle: Vehicle, mass_kg):
     return vehicle.shaft(vehicle.road_load_n(mass_kg, v), v, lambda a: a)["demand_w"]
 
 
+def top_speed_motor_rpm(vehicle: Vehicle):
+    """The motor's speed at ``top_speed_kmh`` [rpm]."""
+    v = vehicle.value("requirements.top_speed_kmh") / 3.6
+    return vehicle.shaft(v, v, lambda a: a)["omega_rad_s"] * 30 / np.pi
+
+
 def performance_metrics(vehicle: Vehicle, mass_kg, p_max_kw) -> dict:
-    """The metrics of the requirements a problem sets: ``accel_time_s``, ``top_speed_power_kw``."""
-    r = vehicle.problem.spec.requirements
+    """The metrics of the requirements a problem sets (:func:`performance_keys`)."""
     out = {}
-    if r.accel_time_s is not None:
+    keys = performance_keys(vehicle.problem)
+    if "accel_time_s" in keys:
         out["accel_time_s"] = accel_time_s(vehicle, mass_kg, p_max_kw)
-    if r.top_speed_kmh is not None:
+    if "top_speed_power_kw" in keys:
         out["top_speed_power_kw"] = top_speed_power_w(vehicle, mass_kg) / 1000
+    if "top_speed_motor_rpm" in keys:
+        out["top_speed_motor_rpm"] = top_speed_motor_rpm(vehicle)
     return out
+
+
+def performance_keys(problem) -> tuple[str, ...]:
+    """``accel_time_s`` with requirements.accel_time_s, ``top_speed_power_kw`` with
+    requirements.top_speed_kmh, and ``top_speed_motor_rpm`` with it and powertrain.max_speed_rpm."""
+    s = problem.spec
+    top = s.requirements.top_speed_kmh is not None
+    wanted = {"accel_time_s": s.requirements.accel_time_s is not None, "top_speed_power_kw": top,
+              "top_speed_motor_rpm": top and s.powertrain.max_speed_rpm is not None}
+    return tuple(k for k, on in wanted.items() if on)

@@ -40,9 +40,10 @@ TABLE = {
     "soc": RequirementSpec("-", 0.1, 1e-5, "soc_eur", "soc_min", 0.01),
     "accel": RequirementSpec("s", 1.0, 1e-5, "accel_eur_per_s", "delta_accel_s", 0.1),
     "top_speed": RequirementSpec("kW", 100.0, 1e-3, "top_speed_eur_per_kw", "delta_top_speed_kw", 1.0),
+    "motor_speed": RequirementSpec("rpm", 1000.0, 1e-2, "motor_speed_eur_per_rpm", "delta_motor_speed_rpm", 10.0),
 }
 REQUIREMENTS = tuple(TABLE)
-OPTIONAL = {"accel": "accel_time_s", "top_speed": "top_speed_kmh"}  # requirement -> the key that sets it
+METRIC = {"accel": "accel_time_s", "top_speed": "top_speed_power_kw", "motor_speed": "top_speed_motor_rpm"}
 
 # Parameters of every formulation (re-solves change them without rebuilding the NLP).
 # delta_*: a tightening of a requirement in its own units; its multiplier is the shadow price.
@@ -52,15 +53,10 @@ PARAM_NAMES = (
     "range_min_km", "c_rate_max_per_h", "soc_min",
     "range_eur_per_km2", "power_eur_per_kw", "perf_eur_per_kw", "c_rate_eur_per_kw", "soc_eur",
     "delta_power_kw", "delta_perf_kw", "delta_c_rate_kw",
-    "accel_time_s", "accel_eur_per_s", "top_speed_eur_per_kw", "delta_accel_s", "delta_top_speed_kw",
+    "accel_time_s", "accel_eur_per_s", "top_speed_eur_per_kw", "motor_speed_eur_per_rpm",
+    "delta_accel_s", "delta_top_speed_kw", "delta_motor_speed_rpm",
 )
-DELTAS = ("delta_power_kw", "delta_perf_kw", "delta_c_rate_kw", "delta_accel_s", "delta_top_speed_kw")
-
-
-def requirement_names(problem: Case) -> tuple[str, ...]:
-    """The requirements a problem sets: the paper's five, and accel and top_speed where given."""
-    r = problem.spec.requirements
-    return tuple(n for n in REQUIREMENTS if n not in OPTIONAL or getattr(r, OPTIONAL[n]) is not None)
+DELTAS = ("delta_power_kw", "delta_perf_kw", "delta_c_rate_kw", "delta_accel_s", "delta_top_speed_kw", "delta_motor_speed_rpm")
 
 
 def param_values(problem: Case, changes: Mapping[str, float] | None = None, **aliases: float) -> dict[str, float]:
@@ -134,14 +130,20 @@ def violations(problem: Case, x: dict, metrics: dict, prm: dict) -> dict:
         out["accel"] = metrics["accel_time_s"] + prm["delta_accel_s"] - prm["accel_time_s"]
     if "top_speed_power_kw" in metrics:
         out["top_speed"] = metrics["top_speed_power_kw"] + prm["delta_top_speed_kw"] - p_kw
+    if "top_speed_motor_rpm" in metrics:
+        out["motor_speed"] = metrics["top_speed_motor_rpm"] + prm["delta_motor_speed_rpm"] - _max_rpm(problem, x)
     return out
 
 
-def cost_terms(problem: Case, x: dict, metrics: dict, prm: dict) -> dict:
-    """CAPEX (eq. 21, and ``[variable_costs]``: EUR per unit of change of a dotted variable from
-    the file's value) and OPEX (eq. 22) [EUR]."""
+def _max_rpm(problem: Case, x: dict):
+    return x.get("powertrain.max_speed_rpm", problem.spec.powertrain.max_speed_rpm)
+
+
+def cost_terms(x: dict, metrics: dict, prm: dict, problem: Case | None = None) -> dict:
+    """CAPEX (eq. 21, and the ``problem``'s ``[variable_costs]``: EUR per unit of change of a
+    dotted variable from the file's value) and OPEX (eq. 22) [EUR]."""
     capex = prm["battery_eur_per_kwh"] * x["battery_capacity_kwh"] + prm["motor_eur_per_kw"] * x["peak_power_kw"]  # eq. 21
-    for key, rate in problem.spec.variable_costs.rates.items():
+    for key, rate in (problem.spec.variable_costs.rates if problem is not None else {}).items():
         capex = capex + rate * (x[key] - problem.reference(key))
     opex = prm["electricity_eur_per_kwh"] * metrics["spec_wh_per_km"] / 1000 * prm["distance_km"]  # eq. 22
     return {"capex_eur": capex, "opex_eur": opex}
@@ -178,6 +180,8 @@ def requirement_values(problem: Case, x: dict, metrics: dict, prm: dict) -> dict
         out["accel"] = (prm["accel_time_s"], metrics["accel_time_s"] + prm["delta_accel_s"])
     if "top_speed_power_kw" in metrics:
         out["top_speed"] = (x["peak_power_kw"], metrics["top_speed_power_kw"] + prm["delta_top_speed_kw"])
+    if "top_speed_motor_rpm" in metrics:
+        out["motor_speed"] = (_max_rpm(problem, x), metrics["top_speed_motor_rpm"] + prm["delta_motor_speed_rpm"])
     return out
 
 

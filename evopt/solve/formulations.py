@@ -40,6 +40,7 @@ from ..inputs.case import Case
 from ..inputs.schema import VARIABLE_NAMES
 from ..model.mix import mix_expressions
 from ..model.ops import Exact, Smooth, UpperBattery
+from ..model.performance import performance_keys
 from ..model.requirements import TABLE, cost_terms, penalty_terms, violations
 from ..model.vehicle import Vehicle
 
@@ -66,7 +67,7 @@ class Built:
 
 
 def _sum_costs(case, x, metrics, prm, pen=None):
-    costs = cost_terms(case, x, metrics, prm)
+    costs = cost_terms(x, metrics, prm, case)
     total = costs["capex_eur"] + costs["opex_eur"] + (sum(pen.values()) if pen else 0)
     return total / J_SCALE_EUR
 
@@ -119,7 +120,7 @@ class Constrained:
                 for pt in parts]  # SoC_end >= SoC_min
         rows = {"range": ranges, "power": peaks, "perf": [viol["perf"] / P_SCALE_KW],
                 "c_rate": [viol["c_rate"] / P_SCALE_KW], "soc": socs}
-        rows.update({n: [viol[n] / TABLE[n].scale] for n in ("accel", "top_speed") if n in viol})
+        rows.update({n: [viol[n] / TABLE[n].scale] for n in ("accel", "top_speed", "motor_speed") if n in viol})
         g_index, start = {}, 0
         for name, block in rows.items():
             size = sum(r.numel() for r in block)
@@ -138,7 +139,7 @@ class Slack:
         parts = _expressions(case, x, Exact)["parts"]
         eta = value("powertrain.inverter_efficiency")
         usable_wh = x["battery_capacity_kwh"] * value("battery.usable_fraction") * 1000
-        perf = {k: v for k, v in parts[0]["metrics"].items() if k in ("perf_power_kw", "accel_time_s", "top_speed_power_kw")}
+        perf = {k: parts[0]["metrics"][k] for k in ("perf_power_kw",) + performance_keys(case)}
         single = len(parts) == 1
         demands, bs, cs, steps_kwh, cycle_metrics = [], [], [], [], []
         for i, (pt, sub) in enumerate(zip(parts, case.per_cycle())):
@@ -159,7 +160,7 @@ class Slack:
         metrics = cycle_metrics[0] if single else {**cycle_metrics[0], "spec_wh_per_km": spec_mix}
         viols = [violations(case, x, m, prm) for m in cycle_metrics]
         names = list(viols[0])  # range, power, perf, c_rate, soc, and accel, top_speed where set
-        scale = {n: {"range": 100.0, "soc": 1.0, "accel": 1.0}.get(n, P_SCALE_KW) for n in names}
+        scale = {n: 1.0 if n == "soc" else TABLE[n].scale for n in names}
         s_all = SYM.sym("s", len(names))
         sl = dict(zip(names, ca.vertsplit(s_all)))  # each violation / its scale
         all_demand = demands[0] if single else ca.vertcat(*demands)
