@@ -23,7 +23,7 @@ def parse_override(text: str, source: str = "--set") -> tuple[list[str], Any]:
     if "=" not in text:
         raise InputError(source, text, "expected section.key=value, e.g. variables.payload_kg=450")
     key, raw = text.split("=", 1)
-    parts = [p.strip() for p in key.strip().split(".")]
+    parts = split_key(key.strip())
     if not key.strip():
         raise InputError(source, text, "empty key: expected section.key=value, e.g. variables.payload_kg=450")
     if not all(parts):
@@ -54,8 +54,8 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
     items = overrides.items() if isinstance(overrides, dict) else (parse_override(o, source) for o in overrides)
     keys = []
     for key, value in items:
-        parts = key.split(".") if isinstance(key, str) else list(key)
-        dotted = ".".join(parts)
+        parts = split_key(key) if isinstance(key, str) else list(key)
+        dotted = join_key(parts)
         if not all(p.strip() for p in parts):
             raise InputError(source, dotted or repr(key), "malformed key: expected section.key")
         model: Any = ProblemSpec
@@ -63,6 +63,9 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
         for depth, part in enumerate(parts):
             fields = model.model_fields
             last = depth == len(parts) - 1
+            if last and "." in part and getattr(model, "DOTTED_KEY", None):  # "section.key" in [variables]
+                node[part] = value
+                break
             if part not in fields:
                 raise InputError(source, dotted, unknown(part, model, parts[:depth], section=not last, root=ProblemSpec))
             annotation = fields[part].annotation
@@ -91,6 +94,26 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
         if chosen != {"cycle.mix"} and "cycle.range_on" not in keys:
             data["cycle"].pop("range_on", None)
     return data, keys
+
+
+
+def split_key(key: str) -> list[str]:
+    """'variables."vehicle.drag_coefficient"' -> ['variables', 'vehicle.drag_coefficient'] (a
+    quoted part keeps its dots, as in TOML)."""
+    parts, current, quoted = [], "", False
+    for char in key:
+        if char == '"':
+            quoted = not quoted
+        elif char == "." and not quoted:
+            parts.append(current.strip())
+            current = ""
+        else:
+            current += char
+    return parts + [current.strip()]
+
+
+def join_key(parts: list[str]) -> str:
+    return ".".join(f'"{p}"' if "." in p else p for p in parts)
 
 
 

@@ -16,7 +16,8 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from pydantic_core import PydanticUndefined
 
 from .cycles import shipped_cycles
-from .validation import KeyedError, describe, show
+from ..errors import InputError
+from .validation import KeyedError, describe, show, validate
 
 # strict: an int is accepted for a float, a bool or a numeric string is not
 Positive = Annotated[float, Field(gt=0, strict=True, allow_inf_nan=False)]
@@ -413,10 +414,9 @@ class ProblemSpec(_Section):
             current = getattr(self, section)
             for bound in bounds:
                 try:
-                    type(current).model_validate({**current.model_dump(exclude_none=True), name: bound})
-                except ValueError as err:
-                    problem = str(err).splitlines()[-1 if "\n" not in str(err) else 2].strip()
-                    raise KeyedError(f'variables."{key}"', f"bound {show(bound)} is not a valid {key}: {problem}") from None
+                    validate(type(current), {**current.model_dump(exclude_none=True), name: bound}, "bound")
+                except InputError as err:
+                    raise KeyedError(f'variables."{key}"', f"bound {show(bound)} is not a valid {key}: {err.problem}") from None
         for key in self.variable_costs.rates:
             if key not in self.variables.dotted:
                 raise KeyedError(f'variable_costs."{key}"', f"is not a decision variable: add \"{key}\" = [lower, upper] to [variables]")

@@ -11,7 +11,7 @@ import math
 from collections.abc import Iterable
 from datetime import date, datetime, time
 from difflib import get_close_matches
-from types import UnionType
+from types import SimpleNamespace, UnionType
 from typing import Annotated, Any, Union, get_args, get_origin
 
 from pydantic import BaseModel, ValidationError
@@ -155,7 +155,10 @@ def validate(model: type[BaseModel], data: Any, source: str, prefer: Iterable[st
     elif kind == "finite_number":
         msg = f"must be finite, got {show(value)}"
     elif kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
-        msg = f"must be {_range_text(info)}, got {show(value)}"
+        text = _range_text(info)
+        if text == "in range":  # an Optional number: its limits are in the error only
+            text = _range_text(SimpleNamespace(metadata=[SimpleNamespace(**e.get("ctx", {}))]))
+        msg = f"must be {text}, got {show(value)}"
         if kind == "less_than_equal" and e.get("ctx", {}).get("le") == 1 and 5 <= value <= 100:
             msg += f" (a fraction: {value / 100:g} for {value:g} %)"
     elif kind == "string_too_short":
