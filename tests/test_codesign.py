@@ -125,3 +125,27 @@ def test_shipped_paper_optima_are_unchanged():
             got = r.constraints[k].multiplier
             assert (got is None and v is None) or got == pytest.approx(v, rel=1e-9, abs=1e-9), (name, k)
         assert set(r.constraints) == set(ref["multipliers"]) and set(r.x) == set(ref["x"])
+
+
+def _dimension_problem(k: int):
+    """The Zoe co-design problem with k = 4, 5 or 6 decision variables."""
+    extra = {4: [], 5: ["variables.payload_kg=[100.0, 600.0]"],
+             6: ["variables.payload_kg=[100.0, 600.0]", 'variables."vehicle.curb_mass_kg"=[1450.0, 1650.0]',
+                 'variable_costs."vehicle.curb_mass_kg"=-30.0']}[k]
+    return load_problem(CODESIGN, extra)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("k,formulation", [(4, "penalty"), (4, "constrained"), (5, "constrained"), (6, "penalty"),
+                                           (6, "slack")])
+def test_many_variables_match_grid_and_multistart(k, formulation):
+    from evopt.inputs.solvers import IpoptOptions, SolverConfig
+
+    problem = _dimension_problem(k)
+    assert len(problem.decision_names) == k
+    best = Sizer(problem, "direct_ipopt").solve(formulation)
+    grid = Sizer(problem, "grid").solve(formulation)
+    multi = Sizer(problem, SolverConfig(strategy="ipopt", ipopt=IpoptOptions(starts=6))).solve(formulation)
+    assert best.success and multi.success and grid.success
+    assert best.objective_eur == pytest.approx(grid.objective_eur, rel=5e-4)
+    assert best.objective_eur == pytest.approx(multi.objective_eur, rel=5e-4)
