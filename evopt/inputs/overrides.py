@@ -124,7 +124,7 @@ def relocate(err: InputError, source: str, text: str | None, overridden: list[st
     plain = _INDEX.sub("", err.key)  # cycle.mix[1].weight -> cycle.mix.weight
     if any(plain == k or plain.startswith(k + ".") or k.startswith(plain + ".") for k in overridden):
         return InputError("--set", err.key, err.problem)
-    line = _locate(text, plain.split(".")) if text is not None else None
+    line = _locate(text, split_key(plain)) if text is not None else None
     return InputError(f"{source}:{line}", err.key, err.problem) if line else err
 
 
@@ -148,7 +148,7 @@ def _locate(text: str, path: list[str]) -> int | None:
             continue
         m = _KEY.match(line)
         if m and table is not None:
-            key = [p.strip().strip("\"'") for p in m[1].split(".")]
+            key = [p.strip("'") for p in split_key(m[1])]
             full = tuple(table + key)
             for i in range(1, len(full) + 1):  # dotted keys also define their tables
                 found.setdefault(full[:i], line_no)

@@ -423,7 +423,8 @@ class ProblemSpec(_Section):
         r = self.requirements
         if r.accel_time_s is not None and self.powertrain.base_speed_rpm is None:
             raise KeyedError("powertrain.base_speed_rpm", "is needed with requirements.accel_time_s (the motor's torque"
-                             " limit: peak torque P_max / omega_base up to it)")
+                             " limit: peak torque P_max / omega_base up to it)",
+                             ("requirements.accel_time_s", "needs powertrain.base_speed_rpm (the motor's torque limit)"))
         return self
 
     @model_validator(mode="after")
