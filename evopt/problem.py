@@ -41,7 +41,7 @@ class Problem(Case):
 
     def _repr_html_(self) -> str:
         rows = "".join(f"<tr><td>{n}</td><td>{lo:g}</td><td>{hi:g}</td></tr>" for n, (lo, hi) in
-                       ((n, self.span(n)) for n in VARIABLE_NAMES))
+                       ((n, self.span(n)) for n in self.variable_keys))
         return (f"<p><b>{self.spec.name}</b> ({self.source}), cycle {' + '.join(self.cycle_names)}</p>"
                 f"<table><tr><th>variable</th><th>lower</th><th>upper</th></tr>{rows}</table>")
 

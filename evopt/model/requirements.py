@@ -43,7 +43,6 @@ TABLE = {
     "motor_speed": RequirementSpec("rpm", 1000.0, 1e-2, "motor_speed_eur_per_rpm", "delta_motor_speed_rpm", 10.0),
 }
 REQUIREMENTS = tuple(TABLE)
-METRIC = {"accel": "accel_time_s", "top_speed": "top_speed_power_kw", "motor_speed": "top_speed_motor_rpm"}
 
 # Parameters of every formulation (re-solves change them without rebuilding the NLP).
 # delta_*: a tightening of a requirement in its own units; its multiplier is the shadow price.

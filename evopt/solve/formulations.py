@@ -136,10 +136,11 @@ class Slack:
     def build(self, case: Case, x: dict, prm: dict, width) -> Built:
         _refuse_slack(case)
         value = Vehicle(case, model_values(x)).value
-        parts = _expressions(case, x, Exact)["parts"]
+        ex = _expressions(case, x, Exact)
+        parts = ex["parts"]
         eta = value("powertrain.inverter_efficiency")
         usable_wh = x["battery_capacity_kwh"] * value("battery.usable_fraction") * 1000
-        perf = {k: parts[0]["metrics"][k] for k in ("perf_power_kw",) + performance_keys(case)}
+        perf = {k: ex["metrics"][k] for k in ("perf_power_kw",) + performance_keys(case)}
         single = len(parts) == 1
         demands, bs, cs, steps_kwh, cycle_metrics = [], [], [], [], []
         for i, (pt, sub) in enumerate(zip(parts, case.per_cycle())):

@@ -76,13 +76,18 @@ def direct_budget(cfg, k: int) -> int:
 
 def ipopt(sizer, formulation: str, prm: dict, start) -> StageRun:
     """IPOPT on the formulation's NLP from ``start`` (else the box centre) and, with
-    ``ipopt.starts`` > 1, from Halton points too; the best verified optimum wins."""
+    ``ipopt.starts`` > 1, from Halton points too; the best verified optimum wins. A smoothed
+    solve that fails is retried once through a wider smoothing first (:data:`RETRY_WIDTHS_W`)."""
     t0 = time.perf_counter()
     nlp = sizer.nlp(formulation)
     best, iterations = None, 0
     starts = _starts(sizer, start)
+    widths = sizer.config.ipopt.widths_w
     for x0 in starts:
-        out = nlp.solve(x0, prm, sizer.config.ipopt.widths_w)
+        out = nlp.solve(x0, prm, widths)
+        if not out.success and nlp.smoothed and max(widths) < RETRY_WIDTHS_W[0]:  # a sharp kink at the start
+            iterations += out.iterations
+            out = nlp.solve(x0, prm, RETRY_WIDTHS_W + tuple(w for w in widths if w < RETRY_WIDTHS_W[-1]))
         iterations += out.iterations
         value = float(sizer.exact(out.x_dec[None, :], formulation, prm)[0])
         key = (not out.success, value)
@@ -91,6 +96,10 @@ def ipopt(sizer, formulation: str, prm: dict, start) -> StageRun:
     out = best[1]
     stage = _finish(sizer, "ipopt", out.x_dec, formulation, prm, len(starts), iterations, out.solver_status, out.success, t0)
     return StageRun(stage, out.lam_p)
+
+
+# a failed smoothed solve is retried from the same start through this continuation [W] first
+RETRY_WIDTHS_W = (100.0, 10.0)
 
 
 def _starts(sizer, start) -> list[np.ndarray]:
