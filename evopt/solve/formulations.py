@@ -2,7 +2,7 @@
 
 - :class:`Penalty`: the paper's J (eq. 23) over the bounds, its min/max smoothed with a width [W]
   that a continuation shrinks;
-- :class:`Constrained`: CAPEX + OPEX subject to the five requirements as scaled inequalities
+- :class:`Constrained`: CAPEX + OPEX subject to the requirements as scaled inequalities
   (range as usable energy >= R_min x consumption, the cycle peak as one constraint per step);
   only the battery's max(P_dc, 0) is smoothed, from above, so a smooth-feasible design is
   exactly feasible. With regeneration the recuperated power is smoothed from below (its (.)_+
@@ -23,6 +23,11 @@ so the range penalty acts on the binding cycle's shortfall, the power penalty on
 peak, the SoC penalty on the smallest end SoC. Constrained: one range constraint per cycle it
 holds on, one peak constraint per step of every cycle, one SoC constraint per cycle. Slack: the
 slack chains per cycle, each penalty slack bounding the violation on every cycle.
+
+The acceleration, top-speed and motor-speed requirements (where a problem sets them) are one
+scaled row each in the constrained formulation, one linear penalty each in the others. Decision
+variables by dotted key, and a sensitivity build's parameters, reach the model as symbols
+(:func:`model_values`).
 
 A builder's :meth:`build` returns a :class:`Built` and changes nothing: the NLP
 (:mod:`evopt.solve.nlp`) adds the scaled decision variables and calls IPOPT.
@@ -160,7 +165,7 @@ class Slack:
         spec_mix = sum(w * m["spec_wh_per_km"] for w, m in zip(case.cycle_weights, cycle_metrics))
         metrics = cycle_metrics[0] if single else {**cycle_metrics[0], "spec_wh_per_km": spec_mix}
         viols = [violations(case, x, m, prm) for m in cycle_metrics]
-        names = list(viols[0])  # range, power, perf, c_rate, soc, and accel, top_speed where set
+        names = list(viols[0])  # range, power, perf, c_rate, soc; accel, top_speed, motor_speed where set
         scale = {n: 1.0 if n == "soc" else TABLE[n].scale for n in names}
         s_all = SYM.sym("s", len(names))
         sl = dict(zip(names, ca.vertsplit(s_all)))  # each violation / its scale
