@@ -64,3 +64,18 @@ def test_every_numeric_key_has_a_sensitivity(zoe):
     assert r.sensitivities["requirements.range_min_km"] == pytest.approx(r.constraints["range"].multiplier, rel=1e-6)
     assert r.sensitivities["costs.battery_eur_per_kwh"] == pytest.approx(r.x["battery_capacity_kwh"], rel=1e-6)
     assert "variables.payload_kg" not in r.sensitivities  # a decision variable is optimised, not a parameter
+
+
+@pytest.mark.slow
+def test_cycle_weight_sensitivities_match_finite_differences():
+    problem = load_problem(ROOT / "problems" / "renault_zoe_multicycle.toml")
+    r = Sizer(problem).solve("constrained", sensitivities=True)
+    mix = [e.model_dump(exclude_none=True) for e in problem.spec.cycle.mix]
+    for i in range(len(mix)):
+        def optimum(step):
+            changed = [dict(e) for e in mix]
+            changed[i]["weight"] += step
+            return Sizer(problem.with_overrides({"cycle.mix": changed})).solve("constrained").objective_eur
+
+        fd = (optimum(1e-4) - optimum(-1e-4)) / 2e-4
+        assert r.sensitivities[f"cycle.mix[{i}].weight"] == pytest.approx(fd, rel=1e-2)

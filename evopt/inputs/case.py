@@ -128,6 +128,15 @@ class Case:
         value = key_value(self.spec, key)
         return float(value) if value is not None else self.span(key)[0]
 
+    def number(self, key: str) -> float:
+        """The file's value of a numeric dotted key, ``variables.<name>`` (a fixed variable's
+        value, or its lower bound) and ``cycle.mix[i].weight`` included."""
+        if key.startswith("variables."):
+            return self.span(key.removeprefix("variables."))[0]
+        if key.startswith("cycle.mix["):
+            return float(self.spec.cycle.mix[int(key[len("cycle.mix["):].split("]")[0])].weight)
+        return float(key_value(self.spec, key))
+
     def full_x(self, x_dec) -> dict[str, float]:
         """Decision vector -> every variable by key (fixed ones filled in)."""
         x_dec = list(x_dec)

@@ -35,7 +35,22 @@ def metric_keys(problem: Case) -> tuple[str, ...]:
     return METRIC_KEYS + tuple(cycle_key(k, n) for n in problem.cycle_names for k in CYCLE_METRIC_KEYS)
 
 
-def combine_cycles(problem: Case, per_cycle: list[dict], largest) -> dict:
+def weight_key(i: int) -> str:
+    """The dotted key of the i-th mix entry's weight (a parameter of a sensitivity build)."""
+    return f"cycle.mix[{i}].weight"
+
+
+def mix_weights(problem: Case, values=None) -> list:
+    """The cycles' distance shares, normalised; a weight in ``values`` (by :func:`weight_key`) is
+    a symbol."""
+    if not any(weight_key(i) in (values or {}) for i in range(len(problem.cycles))):
+        return list(problem.cycle_weights)
+    raw = [(values or {}).get(weight_key(i), e.weight) for i, e in enumerate(problem.spec.cycle.mix)]
+    total = sum(raw[1:], raw[0])
+    return [w / total for w in raw]
+
+
+def combine_cycles(problem: Case, per_cycle: list[dict], largest, weights=None) -> dict:
     """The results of a mix from each cycle's (``per_cycle``, in ``problem.cycles`` order).
 
     ``largest(values, unit)`` is the elementwise largest of a list of values (CasADi: an ops'
@@ -49,7 +64,7 @@ def combine_cycles(problem: Case, per_cycle: list[dict], largest) -> dict:
     - ``mass_kg``, ``perf_power_kw``: the design's, the same on every cycle;
     - ``key[cycle]`` for key in CYCLE_METRIC_KEYS: each cycle's own result.
     """
-    w = problem.cycle_weights
+    w = problem.cycle_weights if weights is None else weights
     first = per_cycle[0]
 
     def smallest(values, unit):
@@ -96,5 +111,6 @@ def mix_expressions(problem: Case, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact, va
     def largest(vector, unit):
         return ops.max_all(ca.vertcat(*vector), unit)
 
-    return {"metrics": {**combine_cycles(problem, [p["metrics"] for p in parts], largest), **performance}, "parts": parts}
+    combined = combine_cycles(problem, [p["metrics"] for p in parts], largest, mix_weights(problem, values))
+    return {"metrics": {**combined, **performance}, "parts": parts}
 

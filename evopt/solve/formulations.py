@@ -43,7 +43,7 @@ import numpy as np
 from ..errors import InputError
 from ..inputs.case import Case
 from ..inputs.schema import VARIABLE_NAMES
-from ..model.mix import mix_expressions
+from ..model.mix import mix_expressions, mix_weights
 from ..model.ops import Exact, Smooth, UpperBattery
 from ..model.performance import performance_keys
 from ..model.requirements import TABLE, cost_terms, penalty_terms, violations
@@ -162,7 +162,7 @@ class Slack:
             cycle_metrics.append({"spec_wh_per_km": energy_wh / dist, "range_km": usable_wh * dist / energy_wh,
                                   "soc_end": value("battery.soc_initial") - energy_wh / usable_wh,
                                   "peak_power_kw": 0, **perf})
-        spec_mix = sum(w * m["spec_wh_per_km"] for w, m in zip(case.cycle_weights, cycle_metrics))
+        spec_mix = sum(w * m["spec_wh_per_km"] for w, m in zip(mix_weights(case, model_values(x)), cycle_metrics))
         metrics = cycle_metrics[0] if single else {**cycle_metrics[0], "spec_wh_per_km": spec_mix}
         viols = [violations(case, x, m, prm) for m in cycle_metrics]
         names = list(viols[0])  # range, power, perf, c_rate, soc; accel, top_speed, motor_speed where set

@@ -15,7 +15,6 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.case import Case
-from ..inputs.schema import key_value
 from ..model.requirements import PARAM_NAMES
 from .formulations import BUILDERS, FORMULATIONS, J_SCALE_EUR, SYM
 
@@ -85,10 +84,11 @@ class NLP:
         return self.lb + (self.ub - self.lb) * np.asarray(z, dtype=float)
 
     def solve(self, x0_dec, prm: dict, widths_w=(1.0,)) -> IpoptOutcome:
+
         """IPOPT from ``x0_dec``; for the smoothed formulations one solve per width, warm-started.
         A sensitivity build takes its spec values from ``prm`` by dotted key (default: the spec's)."""
         t0 = time.perf_counter()
-        p = [prm[n] if n in prm else float(key_value(self.case.spec, n)) for n in self.param_names]
+        p = [prm[n] if n in prm else self.case.number(n) for n in self.param_names]
         z0 = np.clip(self.scale(x0_dec), 0.0, 1.0)
         w0 = np.concatenate([z0, np.asarray(self._extra_guess(z0, p)).ravel()]) if self.n_extra else z0
         lam_x, lam_g = np.zeros(w0.size), np.zeros(self.ng)

@@ -8,8 +8,9 @@ powertrain, battery, transmission and requirement value the model reads (as symb
 :meth:`~evopt.model.vehicle.Vehicle.value`). The build is solved once more from the optimum x*
 (a few iterations) and its multipliers give the derivatives, in EUR per unit of each key.
 
-Keys left out: the decision variables' own keys (they are optimised), optional keys the file
-leaves out, text and tables (the motor map, the cycle). A ``[variable_costs]`` rate enters J
+A mix's cycle weights are keys ``cycle.mix[i].weight`` (the shares are normalised, so a change
+of one weight moves all shares). Keys left out: the decision variables' own keys (they are
+optimised), optional keys the file leaves out, text and tables (the motor map, the cycles). A ``[variable_costs]`` rate enters J
 linearly: its derivative is x* - the file's value. The slack formulation, the penalty J
 reformulated exactly, uses the penalty formulation's build (the same J up to its smoothing).
 """
@@ -19,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..inputs.schema import PARAMETER_SECTIONS, VARIABLE_NAMES, key_value, numeric_keys
+from ..model.mix import weight_key
 from ..model.requirements import PARAM_NAMES
 from .nlp import NLP
 
@@ -36,7 +38,10 @@ def parameter_keys(problem) -> dict[str, str]:
     for name in VARIABLE_NAMES:
         if name not in problem.decision_names:
             out[f"variables.{name}"] = name
+    if problem.is_mix:
+        out.update({weight_key(i): weight_key(i) for i in range(len(problem.cycles))})
     return out
+
 
 
 def model_parameters(problem) -> tuple[str, ...]:
@@ -73,9 +78,7 @@ def elasticities(sens: dict[str, float], problem, objective_eur: float) -> dict[
     for key, d in sens.items():
         if key.startswith("variable_costs."):
             value = problem.spec.variable_costs.rates[key.removeprefix("variable_costs.")]
-        elif key.startswith("variables."):
-            value = problem.span(key.removeprefix("variables."))[0]
         else:
-            value = key_value(problem.spec, key)
+            value = problem.number(key)
         out[key] = abs(d * value / objective_eur)
     return out
