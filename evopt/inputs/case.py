@@ -130,11 +130,13 @@ class Case:
 
     def number(self, key: str) -> float:
         """The file's value of a numeric dotted key, ``variables.<name>`` (a fixed variable's
-        value, or its lower bound) and ``cycle.mix[i].weight`` included."""
+        value, or its lower bound), ``cycle.mix[i].weight`` and ``variable_costs.<key>`` included."""
         if key.startswith("variables."):
             return self.span(key.removeprefix("variables."))[0]
         if key.startswith("cycle.mix["):
             return float(self.spec.cycle.mix[int(key[len("cycle.mix["):].split("]")[0])].weight)
+        if key.startswith("variable_costs."):
+            return self.spec.variable_costs.rates[key.removeprefix("variable_costs.")]
         return float(key_value(self.spec, key))
 
     def full_x(self, x_dec) -> dict[str, float]:

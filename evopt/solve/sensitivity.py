@@ -74,11 +74,4 @@ def sensitivities(sizer, formulation: str, x: dict, prm: dict) -> dict[str, floa
 
 def elasticities(sens: dict[str, float], problem, objective_eur: float) -> dict[str, float]:
     """|dJ/dp p / J| of each key (the relative change of J* per relative change of p)."""
-    out = {}
-    for key, d in sens.items():
-        if key.startswith("variable_costs."):
-            value = problem.spec.variable_costs.rates[key.removeprefix("variable_costs.")]
-        else:
-            value = problem.number(key)
-        out[key] = abs(d * value / objective_eur)
-    return out
+    return {key: abs(d * problem.number(key) / objective_eur) for key, d in sens.items()}

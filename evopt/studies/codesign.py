@@ -27,7 +27,8 @@ def sensitivity_ranking(problem, formulation: str = "constrained", top: int = 5)
     r = Sizer(problem).solve(formulation, sensitivities=True)
     elastic = elasticities(r.sensitivities, problem, r.objective_eur)
     ranked = sorted(elastic, key=lambda k: -elastic[k])[:top]
-    return [{"rank": i + 1, "key": k, "dj_dp_eur_per_unit": r.sensitivities[k], "elasticity": elastic[k],
+    return [{"rank": i + 1, "key": k, "value": problem.number(k), "dj_dp_eur_per_unit": r.sensitivities[k],
+             "elasticity": elastic[k],
              "objective_eur": r.objective_eur, "formulation": formulation} for i, k in enumerate(ranked)]
 
 
@@ -68,11 +69,12 @@ def write_codesign(out: str | Path = "results") -> list[Path]:
                for row in sensitivity_ranking(load_problem(problem_file(name)))]
     accel = accel_study(load_problem(problem_file("performance_saloon")))
     gear = gear_range_study(load_problem(problem_file("renault_zoe_codesign")))
-    columns = {"car": "car", "rank": "rank", "key": "parameter", "dj_dp_eur_per_unit": "dJ*/dp [EUR per unit]",
-               "elasticity": "elasticity |dJ*/dp p / J*|"}
+    columns = {"car": "car", "rank": "rank", "key": "parameter", "value": "value p", "dj_dp_eur_per_unit": "dJ*/dp [EUR per unit]",
+               "elasticity": "elasticity"}
     text = ("# The five parameters each optimum is most sensitive to\n\nConstrained optimum of each paper car; ranked by"
-            " elasticity |dJ*/dp · p / J*| (the relative change of the optimal cost per relative change of the"
-            " parameter); dJ*/dp from IPOPT's parametric sensitivities (envelope theorem).\n\n"
+            " elasticity, the absolute value of dJ*/dp · p / J* (the relative change of the optimal cost per relative"
+            " change of the parameter); dJ*/dp from IPOPT's parametric sensitivities (envelope theorem). A value the"
+            " file leaves out is its default: the paper cars' transmission.efficiency = 1 is their direct drive.\n\n"
             + markdown_table(ranking, columns, ".4g") + "\n")
     figures = out / "figures"
     return [write_rows(ranking, out / "codesign_sensitivity_top5.csv"), write_text(out / "codesign_sensitivity_top5.md", text),
