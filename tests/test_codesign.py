@@ -149,3 +149,11 @@ def test_many_variables_match_grid_and_multistart(k, formulation):
     assert best.success and multi.success and grid.success
     assert best.objective_eur == pytest.approx(grid.objective_eur, rel=5e-4)
     assert best.objective_eur == pytest.approx(multi.objective_eur, rel=5e-4)
+
+
+def test_direct_alone_scales_its_budget_with_the_dimension():
+    problem = _dimension_problem(6)
+    r = Sizer(problem, "direct").solve("constrained")
+    best = Sizer(problem, "direct_ipopt").solve("constrained")
+    assert r.evaluations == 2000 * 2**3  # solvers/direct.toml: x2 per variable beyond 3
+    assert best.success and best.objective_eur <= r.objective_eur < 1.05 * best.objective_eur
