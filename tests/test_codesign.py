@@ -136,8 +136,8 @@ def _dimension_problem(k: int):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("k,formulation", [(4, "penalty"), (4, "constrained"), (5, "constrained"), (6, "penalty"),
-                                           (6, "slack")])
+@pytest.mark.parametrize("k,formulation", [(4, "penalty"), (4, "constrained"), (5, "constrained"), (5, "penalty"), (6, "penalty"),
+                                           (6, "slack"), (6, "constrained")])
 def test_many_variables_match_grid_and_multistart(k, formulation):
     from evopt.inputs.solvers import IpoptOptions, SolverConfig
 
