@@ -76,7 +76,7 @@ def direct_budget(cfg, k: int) -> int:
 
 def ipopt(sizer, formulation: str, prm: dict, start) -> StageRun:
     """IPOPT on the formulation's NLP from ``start`` (else the box centre) and, with
-    ``ipopt.starts`` > 1, from Halton points too; the best verified optimum wins. A smoothed
+    ``ipopt.starts`` > 1, from Halton points too; the best verified optimum wins. A penalty
     solve that fails is retried once through a wider smoothing first (:data:`RETRY_WIDTHS_W`)."""
     t0 = time.perf_counter()
     nlp = sizer.nlp(formulation)
@@ -85,7 +85,7 @@ def ipopt(sizer, formulation: str, prm: dict, start) -> StageRun:
     widths = sizer.config.ipopt.widths_w
     for x0 in starts:
         out = nlp.solve(x0, prm, widths)
-        if not out.success and nlp.smoothed and max(widths) < RETRY_WIDTHS_W[0]:  # a sharp kink at the start
+        if not out.success and nlp.formulation == "penalty" and max(widths) < RETRY_WIDTHS_W[0]:  # a sharp penalty kink
             iterations += out.iterations
             out = nlp.solve(x0, prm, RETRY_WIDTHS_W + tuple(w for w in widths if w < RETRY_WIDTHS_W[-1]))
         iterations += out.iterations
@@ -98,7 +98,8 @@ def ipopt(sizer, formulation: str, prm: dict, start) -> StageRun:
     return StageRun(stage, out.lam_p)
 
 
-# a failed smoothed solve is retried from the same start through this continuation [W] first
+# a failed penalty solve is retried from the same start through this continuation [W] first (a
+# constrained solve fails on infeasibility, which no smoothing changes)
 RETRY_WIDTHS_W = (100.0, 10.0)
 
 
