@@ -80,7 +80,7 @@ def test_result_x_holds_every_decision_variable_by_key():
     assert r.capex_eur == pytest.approx(capex, rel=1e-12)
 
 
-@pytest.mark.parametrize("k", [1, 2])
+@pytest.mark.parametrize("k", [1, pytest.param(2, marks=pytest.mark.slow)])
 def test_one_and_two_variables_solve_in_every_strategy(k):
     fixed = {1: ["variables.battery_capacity_kwh=70", "variables.peak_power_kw=125"], 2: ["variables.peak_power_kw=125"]}[k]
     problem = load_problem(CODESIGN, fixed + ['variables."vehicle.drag_coefficient"=[0.25, 0.32]']
