@@ -186,8 +186,10 @@ def requirement_values(problem: Case, x: dict, metrics: dict, prm: dict) -> dict
 
 def nlp_parameter(key: str) -> str | None:
     """The NLP parameter a problem key (``section.key``) sets, so that a re-solve with another
-    value reuses the built NLP; None for a key that changes the model (a rebuild)."""
+    value reuses the built NLP; None for a key that changes the model (a rebuild; so are the
+    bounds of a dotted decision variable)."""
     section, _, name = key.partition(".")
-    if section == "variables" or (section in ("costs", "requirements", "penalties") and name in PARAM_NAMES):
+    if (section == "variables" and name in VARIABLE_NAMES) or (
+            section in ("costs", "requirements", "penalties") and name in PARAM_NAMES):
         return name
     return None
