@@ -12,14 +12,12 @@ FASTSim's intervals. How each number is defined: :mod:`evopt.studies.fastsim_val
 from __future__ import annotations
 
 import argparse
-
 from pathlib import Path
 
 from tabulate import tabulate
 
 from evopt.atomic import write_text
 from evopt.report.tables import write_rows
-
 from evopt.studies.fastsim_validation import compare, run_live
 
 

@@ -17,8 +17,10 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from .report import paper as report
+from .report.codesign import write_codesign_report
 from .report.figures import FigureFormat
 from .report.tables import write_rows
+from .studies.codesign import codesign_tables
 from .studies.extensions import extension_tables
 from .studies.paper import FAST, FULL, VEHICLES, VehicleStudy, vehicle_study
 from .studies.progress import Progress
@@ -103,10 +105,12 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
     vs = run_vehicles(fast, jobs, progress)
     t1 = time.perf_counter()
     ext = extension_tables(fast, progress)
+    progress.say("co-design: sensitivities of every key, acceleration, gear ratio")
+    ext.update(codesign_tables())
     t2 = time.perf_counter()
     written = write_tables(out, {**vehicle_tables(vs), **ext, "run.csv": [{"key": "fast", "value": fast}]})
     progress.say("figures and reports from the CSVs")
-    written += report.write_reports(out, fmt)
+    written += _reports(out, fmt)
     t3 = time.perf_counter()
     timings = [{"stage": f"paper study, {v.stem}", "wall_s": v.wall_s} for v in vs]
     timings += [{"stage": "paper studies (both vehicles)", "wall_s": t1 - t0}, {"stage": "extensions", "wall_s": t2 - t1},
@@ -116,13 +120,20 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
     return written
 
 
+def _reports(out: Path, fmt: FigureFormat) -> list[Path]:
+    """The co-design report first, so that the index lists its files too, then every other."""
+    codesign = write_codesign_report(out, fmt)
+    figures = tuple((p, "co-design: see codesign_sensitivity_top5.md and the codesign_*.csv tables") for p in codesign[1:])
+    return codesign + report.write_reports(out, fmt, figures)
+
+
 def report_only(out_dir: str | Path = "results", progress: Progress | None = None,
                 fmt: FigureFormat = FigureFormat()) -> list[Path]:
     """Rebuild every report and figure from the CSVs in ``out_dir``, solving nothing."""
     progress = progress or Progress("evopt reproduce")
     report.check_inputs(out_dir)
     progress.say(f"figures and reports from the CSVs in {out_dir}/")
-    written = report.write_reports(Path(out_dir), fmt)
+    written = _reports(Path(out_dir), fmt)
     progress.say(f"wrote {len(written)} files to {out_dir}/")
     return written
 

@@ -12,7 +12,8 @@ from evopt.optimize.sizer import Sizer
 from .conftest import ROOT, ZOE
 
 PROBLEMS = sorted(p.stem for p in (ROOT / "problems").glob("*.toml"))
-FALLBACK = ("renault_zoe_ze50", "tesla_model3_rwd")  # motor map and battery losses
+FALLBACK = {"renault_zoe_ze50": "a motor map", "tesla_model3_rwd": "a motor map",  # and battery losses
+            "renault_zoe_codesign": "decision variable", "performance_saloon": "decision variable"}  # co-design variables
 J_REL = 1e-7
 
 
@@ -42,7 +43,7 @@ def test_shipped_optima_agree(name, formulation):
     # the per-step penalty NLP smooths the battery power (1 W): its x is off by that much on a flat J
     assert_same_optimum(a, b, 1e-7 if formulation == "constrained" else 2e-6)
     if name in FALLBACK:
-        assert a.nlp.startswith("per_step: a motor map") and a.objective_eur == b.objective_eur
+        assert a.nlp.startswith(f"per_step: {FALLBACK[name]}") and a.objective_eur == b.objective_eur
     else:
         assert a.nlp == "condensed" and b.nlp == "per_step: selected (ipopt.nlp = per_step)"
     for k, c in a.constraints.items():  # shadow prices [EUR per unit] (None for the penalty formulation)

@@ -27,7 +27,7 @@ def parse_override(text: str, source: str = "--set") -> tuple[list[str], Any]:
     if "=" not in text:
         raise InputError(source, text, "expected section.key=value, e.g. variables.payload_kg=450")
     key, raw = text.split("=", 1)
-    parts = [p.strip() for p in key.strip().split(".")]
+    parts = split_key(key.strip())
     if not key.strip():
         raise InputError(source, text, "empty key: expected section.key=value, e.g. variables.payload_kg=450")
     if not all(parts):
@@ -64,8 +64,8 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
     items = overrides.items() if isinstance(overrides, dict) else (parse_override(o, source) for o in overrides)
     keys = []
     for key, value in items:
-        parts = key.split(".") if isinstance(key, str) else list(key)
-        dotted = ".".join(parts)
+        parts = split_key(key) if isinstance(key, str) else list(key)
+        dotted = join_key(parts)
         if not all(p.strip() for p in parts):
             raise InputError(source, dotted or repr(key), "malformed key: expected section.key")
         model: Any = ProblemSpec
@@ -73,6 +73,9 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
         for depth, part in enumerate(parts):
             fields = model.model_fields
             last = depth == len(parts) - 1
+            if last and "." in part and getattr(model, "DOTTED_KEY", None):  # "section.key" in [variables]
+                node[part] = value
+                break
             if part not in fields:
                 raise InputError(source, dotted, unknown(part, model, parts[:depth], section=not last, root=ProblemSpec))
             annotation = fields[part].annotation
@@ -104,6 +107,26 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
 
 
 
+def split_key(key: str) -> list[str]:
+    """'variables."vehicle.drag_coefficient"' -> ['variables', 'vehicle.drag_coefficient'] (a
+    quoted part keeps its dots, as in TOML)."""
+    parts, current, quoted = [], "", False
+    for char in key:
+        if char == '"':
+            quoted = not quoted
+        elif char == "." and not quoted:
+            parts.append(current.strip())
+            current = ""
+        else:
+            current += char
+    return parts + [current.strip()]
+
+
+def join_key(parts: list[str]) -> str:
+    return ".".join(f'"{p}"' if "." in p else p for p in parts)
+
+
+
 def relocate(err: InputError, source: str, text: str | None, overridden: list[str]) -> InputError:
     """Blame --set for a value it gave; otherwise add the file's line number where it is found."""
     if err.source != source or not err.key:
@@ -111,7 +134,7 @@ def relocate(err: InputError, source: str, text: str | None, overridden: list[st
     plain = _INDEX.sub("", err.key)  # cycle.mix[1].weight -> cycle.mix.weight
     if any(plain == k or plain.startswith(k + ".") or k.startswith(plain + ".") for k in overridden):
         return InputError("--set", err.key, err.problem)
-    line = _locate(text, plain.split(".")) if text is not None else None
+    line = _locate(text, split_key(plain)) if text is not None else None
     return InputError(f"{source}:{line}", err.key, err.problem) if line else err
 
 
@@ -135,7 +158,7 @@ def _locate(text: str, path: list[str]) -> int | None:
             continue
         m = _KEY.match(line)
         if m and table is not None:
-            key = [p.strip().strip("\"'") for p in m[1].split(".")]
+            key = [p.strip("'") for p in split_key(m[1])]
             full = tuple(table + key)
             for i in range(1, len(full) + 1):  # dotted keys also define their tables
                 found.setdefault(full[:i], line_no)

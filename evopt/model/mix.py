@@ -14,6 +14,7 @@ import casadi as ca
 from ..inputs.case import Case
 from .cycle import METRIC_KEYS, expressions
 from .ops import Exact
+from .performance import performance_metrics
 from .vehicle import Vehicle
 
 # the per-cycle results a mix keeps, as "key[cycle]" (model docstring)
@@ -34,7 +35,22 @@ def metric_keys(problem: Case) -> tuple[str, ...]:
     return METRIC_KEYS + tuple(cycle_key(k, n) for n in problem.cycle_names for k in CYCLE_METRIC_KEYS)
 
 
-def combine_cycles(problem: Case, per_cycle: list[dict], largest) -> dict:
+def weight_key(i: int) -> str:
+    """The dotted key of the i-th mix entry's weight (a parameter of a sensitivity build)."""
+    return f"cycle.mix[{i}].weight"
+
+
+def mix_weights(problem: Case, values=None) -> list:
+    """The cycles' distance shares, normalised; a weight in ``values`` (by :func:`weight_key`) is
+    a symbol."""
+    if not any(weight_key(i) in (values or {}) for i in range(len(problem.cycles))):
+        return list(problem.cycle_weights)
+    raw = [(values or {}).get(weight_key(i), e.weight) for i, e in enumerate(problem.spec.cycle.mix)]
+    total = sum(raw[1:], raw[0])
+    return [w / total for w in raw]
+
+
+def combine_cycles(problem: Case, per_cycle: list[dict], largest, weights=None) -> dict:
     """The results of a mix from each cycle's (``per_cycle``, in ``problem.cycles`` order).
 
     ``largest(values, unit)`` is the elementwise largest of a list of values (CasADi: an ops'
@@ -48,7 +64,7 @@ def combine_cycles(problem: Case, per_cycle: list[dict], largest) -> dict:
     - ``mass_kg``, ``perf_power_kw``: the design's, the same on every cycle;
     - ``key[cycle]`` for key in CYCLE_METRIC_KEYS: each cycle's own result.
     """
-    w = problem.cycle_weights
+    w = problem.cycle_weights if weights is None else weights
     first = per_cycle[0]
 
     def smallest(values, unit):
@@ -81,17 +97,20 @@ def combine_cycles(problem: Case, per_cycle: list[dict], largest) -> dict:
     return out
 
 
-def mix_expressions(problem: Case, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> dict:
-    """:func:`expressions` on each cycle of the problem (``parts``) and the combined ``metrics``.
+def mix_expressions(problem: Case, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact, values=None) -> dict:
+    """:func:`expressions` on each cycle of the problem (``parts``) and the combined ``metrics``;
+    ``values``: dotted key -> expression for the spec values that are symbols (:class:`Vehicle`).
 
     For a single-cycle problem the metrics are that cycle's own, unchanged.
     """
-    parts = [expressions(Vehicle(sub), e_bat_kwh, p_max_kw, m_load_kg, ops) for sub in problem.per_cycle()]
+    parts = [expressions(Vehicle(sub, values or {}), e_bat_kwh, p_max_kw, m_load_kg, ops) for sub in problem.per_cycle()]
+    performance = performance_metrics(Vehicle(problem, values or {}), parts[0]["metrics"]["mass_kg"], p_max_kw)
     if not problem.is_mix:
-        return {"metrics": parts[0]["metrics"], "parts": parts}
+        return {"metrics": {**parts[0]["metrics"], **performance}, "parts": parts}
 
-    def largest(values, unit):
-        return ops.max_all(ca.vertcat(*values), unit)
+    def largest(vector, unit):
+        return ops.max_all(ca.vertcat(*vector), unit)
 
-    return {"metrics": combine_cycles(problem, [p["metrics"] for p in parts], largest), "parts": parts}
+    combined = combine_cycles(problem, [p["metrics"] for p in parts], largest, mix_weights(problem, values))
+    return {"metrics": {**combined, **performance}, "parts": parts}
 

@@ -64,6 +64,10 @@ def condensed_reason(case: Case) -> str:
         return "battery losses make the battery power non-piecewise-linear in the demand"
     if s.transmission.efficiency != 1:
         return "a transmission efficiency below 1 makes the demand non-quadratic in the mass"
+    if s.requirements.accel_time_s is not None or s.requirements.top_speed_kmh is not None:
+        return "the acceleration and top-speed requirements are not in the tables"
+    if case.spec.variable_costs.rates:
+        return "variable costs apply to decision variables the tables do not cover"
     return ""
 
 
@@ -249,7 +253,7 @@ def scalar_objective(case: Case, tables: Condensed, formulation: str, prm: dict,
         if constrained:
             extra = 0.0
             for r, eur in scales:
-                if viol[r] > 0:
+                if viol.get(r, 0.0) > 0:
                     extra += eur * viol[r]
         else:
             extra = sum(penalty_terms(viol, prm, lambda name, a: max(a, 0.0)).values())

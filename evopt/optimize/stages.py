@@ -46,7 +46,7 @@ def direct(sizer, formulation: str, prm: dict, start) -> StageRun:
     opt = nlopt.opt(getattr(nlopt, cfg.algorithm), len(bounds))
     opt.set_lower_bounds(bounds[:, 0])
     opt.set_upper_bounds(bounds[:, 1])
-    opt.set_maxeval(cfg.max_evaluations)
+    opt.set_maxeval(direct_budget(cfg, len(bounds)))
     count = [0]
     best = {"x": bounds.mean(axis=1), "f": np.inf}
     exact = sizer.scalar_exact(formulation, prm)
@@ -72,9 +72,16 @@ def direct(sizer, formulation: str, prm: dict, start) -> StageRun:
     return StageRun(_finish(sizer, "direct", best["x"], formulation, prm, count[0], 0, solver_status, success, t0))
 
 
+def direct_budget(cfg, k: int) -> int:
+    """DIRECT's evaluations for k decision variables: ``max_evaluations`` (up to 3) times
+    ``growth_per_variable`` per variable beyond 3."""
+    return int(round(cfg.max_evaluations * cfg.growth_per_variable ** max(0, k - 3)))
+
+
 def ipopt(sizer, formulation: str, prm: dict, start) -> StageRun:
     """IPOPT on the formulation's NLP from ``start`` (else the box centre) and, with
-    ``ipopt.starts`` > 1, from Halton points too; the best verified optimum wins."""
+    ``ipopt.starts`` > 1, from Halton points too; the best verified optimum wins. A penalty
+    solve that fails is retried once through a wider smoothing first (:data:`RETRY_WIDTHS_W`)."""
     t0 = time.perf_counter()
     nlp = sizer.nlp(formulation, prm)
     starts = _starts(sizer, start)
@@ -96,14 +103,23 @@ def _best_of(sizer, nlp, formulation, prm, starts):
     """IPOPT from each start; the best verified optimum and the iterations of all."""
     best, iterations = None, 0
     exact = sizer.scalar_exact(formulation, prm)
+    widths = sizer.config.ipopt.widths_w
     for x0 in starts:
-        out = nlp.solve(x0, prm, sizer.config.ipopt.widths_w)
+        out = nlp.solve(x0, prm, widths)
+        if not out.success and nlp.formulation == "penalty" and max(widths) < RETRY_WIDTHS_W[0]:  # a sharp penalty kink
+            iterations += out.iterations
+            out = nlp.solve(x0, prm, RETRY_WIDTHS_W + tuple(w for w in widths if w < RETRY_WIDTHS_W[-1]))
         iterations += out.iterations
         value = exact(out.x_dec)
         key = (not out.success, value)
         if best is None or key < best[0]:
             best = (key, out)
     return best[1], iterations
+
+
+# a failed penalty solve is retried from the same start through this continuation [W] first (a
+# constrained solve fails on infeasibility, which no smoothing changes)
+RETRY_WIDTHS_W = (100.0, 10.0)
 
 
 def _starts(sizer, start) -> list[np.ndarray]:
@@ -131,17 +147,18 @@ def grid(sizer, formulation: str, prm: dict, start) -> StageRun:
                          f" is {g.points_per_axis ** len(bounds):,} designs per level: at most {MAX_GRID_POINTS:,}")
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
     best_x, best_f, count = None, np.inf, 0
-    for _ in range(g.zoom_levels + 1):
-        axes = [np.linspace(a, b, g.points_per_axis) for a, b in zip(lo, hi)]
+    points, half, levels = g.plan(len(bounds))
+    for _ in range(levels + 1):
+        axes = [np.linspace(a, b, points) for a, b in zip(lo, hi)]
         X = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
         values = sizer.exact(X, formulation, prm)
         count += len(X)
         i = int(np.argmin(values))
         if values[i] < best_f:
             best_x, best_f = X[i], values[i]
-        cell = (hi - lo) / (g.points_per_axis - 1)
-        lo = np.maximum(best_x - 2 * cell, bounds[:, 0])
-        hi = np.minimum(best_x + 2 * cell, bounds[:, 1])
+        cell = (hi - lo) / (points - 1)
+        lo = np.maximum(best_x - half * cell, bounds[:, 0])
+        hi = np.minimum(best_x + half * cell, bounds[:, 1])
     if not np.isfinite(best_f):
         return StageRun(_finish(sizer, "grid", best_x, formulation, prm, count, 0, "no_finite_point", False, t0))
     polish = minimize(lambda x: float(sizer.exact(x[None, :], formulation, prm)[0]), best_x, method="Nelder-Mead",

@@ -224,7 +224,8 @@ def check_inputs(out: str | Path) -> None:
                          "(run evopt reproduce without --report-only to compute it)")
 
 
-def write_reports(out: str | Path, fmt: FigureFormat = FigureFormat()) -> list[Path]:
+def write_reports(out: str | Path, fmt: FigureFormat = FigureFormat(),
+                  more_figures: tuple[tuple[Path, str], ...] = ()) -> list[Path]:
     """Every report, figure (in ``fmt``) and the index from the CSVs in ``out``; returns the paths written."""
     out = Path(out)
     check_inputs(out)
@@ -240,12 +241,17 @@ def write_reports(out: str | Path, fmt: FigureFormat = FigureFormat()) -> list[P
              (ctx["study_figs"]["capacity"], "varying capacities: J, range and the cheapest feasible motor against E_bat"),
              (ctx["study_figs"]["cost"], "cost sensitivity: the optimum's shift per price change")]
     figs += [(p, "extension beyond the paper, see extensions.md") for p in extensions.figure_paths(out, fmt)]
+    figs += list(more_figures)
     written.append(write_text(out / "README.md", "\n".join(_index(vs, out, ctx["fast"], figs)) + "\n"))
     return written + [p for p, _ in figs]
 
 
 DESCRIPTIONS = {
     "paper_reproduction.md": "the report: the paper number by number, its claims, the figures and the studies",
+    "codesign_sensitivity_top5.md": "co-design: the five parameters each paper car's optimum is most sensitive to",
+    "codesign_sensitivity_top5.csv": "its rows: dJ*/dp and the elasticity of every ranked key",
+    "codesign_accel.csv": "co-design: the performance saloon's optimum against the allowed 0-100 km/h time",
+    "codesign_gear_range.csv": "co-design: the Zoe's optimal gear ratio, battery and motor against the required range",
     "paper_reproduction.csv": "every number the paper reports beside evopt's, with the explanation",
     "paper_claims.csv": "the paper's qualitative claims, checked",
     "paper_facts.csv": "the scalar results of the paper's study per vehicle (key, value), read by the report",

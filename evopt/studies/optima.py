@@ -218,13 +218,14 @@ def shadow_prices(problem: Problem, base: SizingResult, sizer: Sizer | None = No
     """Each requirement's multiplier (EUR per unit of tightening) against the central finite
     difference (C(p + h) - C(p - h)) / 2h of re-solved constrained optima (warm-started); the
     parameter and the step h of each requirement come from ``model.requirements.TABLE``."""
-    progress.say(f"{problem.spec.name}: shadow prices, {2 * len(TABLE)} re-solves")
+    names = [n for n in TABLE if n in base.constraints]  # the requirements the problem sets
+    progress.say(f"{problem.spec.name}: shadow prices, {2 * len(names)} re-solves")
     cold, warm = sizers(problem, sizer)
     prm0 = param_values(problem)
     x0 = decision(problem, base)
     rows = []
-    for name, spec in TABLE.items():
-        param, h = spec.shadow_param, spec.fd_step
+    for name in names:
+        param, h = TABLE[name].shadow_param, TABLE[name].fd_step
         plus, _ = resolve(cold, warm, "constrained", x0, {param: prm0[param] + h})
         minus, _ = resolve(cold, warm, "constrained", x0, {param: prm0[param] - h})
         fd = (plus.cost_eur - minus.cost_eur) / (2 * h)
