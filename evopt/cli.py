@@ -290,7 +290,7 @@ def cmd_sweep(args) -> int:
     if args.json:
         print(dumps({**problem_header(problem, args.overrides), "rows": [nested_row(r, list(vary)) for r in rows]}))
     elif args.out is None:
-        from .report.tables import to_csv
+        from .rows import to_csv
 
         print(to_csv(rows), end="")
     else:

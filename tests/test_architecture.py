@@ -12,7 +12,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "evopt"
 # lowest first; a module may import its own layer and the ones below it
 LAYERS = (
-    ("errors", "atomic", "frames", "data"),
+    ("errors", "atomic", "frames", "rows", "data"),
     ("inputs",),
     ("model",),
     ("problem",),
@@ -23,7 +23,7 @@ LAYERS = (
     ("cli", "__main__", "__init__"),
 )
 # a report reads rows and files: it never reaches the model or a solver
-REPORT_MAY_IMPORT = {"errors", "atomic", "inputs", "report"}
+REPORT_MAY_IMPORT = {"errors", "atomic", "rows", "inputs", "report"}
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 

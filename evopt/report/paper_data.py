@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..inputs.schema import VARIABLE_NAMES
+from ..rows import sensitivity_ranking as ranking
 from .reading import nested, read_csv, result_view, value
 
 VEHICLES = ("renault_zoe", "tesla_model3")
@@ -115,17 +116,6 @@ def column_value(v: dict, column: str, quantity: str) -> float:
     if quantity == "objective_eur":
         return v["at_paper"]["objective_eur"] if column == "paper_point" else v["results"][column].objective_eur
     return float(v["metrics"][column][quantity])
-
-
-def ranking(rows: list[dict], side: int = 0) -> list[tuple[str, float]]:
-    """Variables by their largest |dJ/J| over local-sensitivity rows, most influential first;
-    ``side`` +1 or -1 looks only at increases or decreases of the variables."""
-    spans: dict[str, float] = {}
-    for row in rows:
-        if side * row["rel_change"] < 0:
-            continue
-        spans[row["variable"]] = max(spans.get(row["variable"], 0.0), abs(row["rel_objective_change"]))
-    return sorted(spans.items(), key=lambda kv: -kv[1])
 
 
 def _typed_facts(rows: list[dict]) -> dict:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 from pathlib import Path
@@ -11,15 +9,7 @@ from pathlib import Path
 from tabulate import tabulate
 
 from ..atomic import write_text
-
-
-def to_csv(rows: list[dict]) -> str:
-    keys = list(dict.fromkeys(k for row in rows for k in row))
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows({k: ("" if row.get(k) is None else row.get(k)) for k in keys} for row in rows)
-    return buf.getvalue()
+from ..rows import to_csv
 
 
 def markdown_table(rows: list[dict], columns: dict[str, str], floatfmt: str = ",.2f") -> str:

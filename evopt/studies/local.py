@@ -19,6 +19,7 @@ import numpy as np
 from ..inputs.schema import VARIABLE_NAMES
 from ..model.requirements import param_values
 from ..problem import Problem
+from ..rows import sensitivity_ranking
 
 LABELS = {"battery_capacity_kwh": "E_bat", "peak_power_kw": "P_max", "payload_kg": "payload"}
 
@@ -123,17 +124,6 @@ def local_sensitivity(problem: Problem, x: dict[str, float], span: float = 0.2, 
             rows.append({"variable": name, "rel_change": float(r), "value": float(v), "objective_eur": float(jv),
                          "rel_objective_change": float(jv / j0 - 1), "in_bounds": bool(lo - 1e-9 <= v <= hi + 1e-9)})
     return rows
-
-
-def sensitivity_ranking(rows: list[dict], side: int = 0) -> list[tuple[str, float]]:
-    """Variables by their largest |dJ/J| over the rows, most influential first; ``side`` +1 or -1
-    looks only at increases or decreases of the variables."""
-    spans: dict[str, float] = {}
-    for row in rows:
-        if side * row["rel_change"] < 0:
-            continue
-        spans[row["variable"]] = max(spans.get(row["variable"], 0.0), abs(row["rel_objective_change"]))
-    return sorted(spans.items(), key=lambda kv: -kv[1])
 
 
 def ranking_text(problem: Problem, x: dict[str, float]) -> str:

@@ -11,19 +11,10 @@ from pathlib import Path
 
 from ...atomic import write_text
 from ...errors import InputError
+from ...rows import to_csv
 
 _INT_COLUMNS = ("point", "evaluations", "iterations")
 _STR_COLUMNS = ("formulation", "start", "solver", "status", "solver_status", "message")
-
-
-def to_csv(rows: list[dict]) -> str:
-    """Rows -> CSV text (the union of their keys, in first-seen order; None as an empty field)."""
-    keys = list(dict.fromkeys(k for row in rows for k in row))
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows({k: ("" if row.get(k) is None else row.get(k)) for k in keys} for row in rows)
-    return buf.getvalue()
 
 
 def _line(row: dict, columns: list[str]) -> str:
