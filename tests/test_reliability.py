@@ -166,7 +166,7 @@ def test_cycles_whose_physics_vanishes_or_overflows(tmp_path, capsys, rows, frag
     ('strategy = "ipopt"\n[ipopt]\nstarts = 1e9\n', "must be an integer"),
     ('strategy = "ipopt"\n[ipopt]\nmax_iter = 2147483648\n', "must be at most 100000"),
     ('strategy = "ipopt"\n[ipopt]\nmax_iter = 4294967296\n', "must be at most 100000"),
-    ('strategy = "grid"\n[grid]\npoints_per_axis = 1000\n', "designs per level"),
+    ('strategy = "grid"\n[grid]\nmax_points = 100000000\n', "must be at most 1e+07"),
 ])
 def test_solver_options_have_limits(tmp_path, capsys, text, fragment):
     (tmp_path / "s.toml").write_text(text)

@@ -142,12 +142,12 @@ def grid(sizer, formulation: str, prm: dict, start) -> StageRun:
     t0 = time.perf_counter()
     g = sizer.config.grid
     bounds = np.array(sizer.problem.bounds, dtype=float)
-    if g.points_per_axis ** len(bounds) > MAX_GRID_POINTS:
-        raise InputError(sizer.config.label, "grid.points_per_axis", f"{g.points_per_axis} points on each of {len(bounds)} axes"
-                         f" is {g.points_per_axis ** len(bounds):,} designs per level: at most {MAX_GRID_POINTS:,}")
+    points, half, levels = g.plan(len(bounds))
+    if points ** len(bounds) > MAX_GRID_POINTS:
+        raise InputError(sizer.config.label, "grid.points_per_axis", f"{points} points on each of {len(bounds)} axes"
+                         f" is {points ** len(bounds):,} designs per level: at most {MAX_GRID_POINTS:,}")
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
     best_x, best_f, count = None, np.inf, 0
-    points, half, levels = g.plan(len(bounds))
     for _ in range(levels + 1):
         axes = [np.linspace(a, b, points) for a, b in zip(lo, hi)]
         X = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
