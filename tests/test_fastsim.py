@@ -238,3 +238,18 @@ def test_every_problem_key_has_a_unit_and_a_meaning():
 
     for key, f in keys(ProblemSpec):
         assert f.description and (f.json_schema_extra or {}).get("unit"), key
+
+
+def test_formulations_that_apply():
+    # slack's battery-power slacks cannot carry regeneration, a motor map or battery losses
+    from evopt.optimize.formulations import applicable
+
+    assert applicable(load_problem(ROOT / "problems" / "renault_zoe_ze50.toml")) == ("penalty", "constrained")
+    assert applicable(load_problem(ROOT / "problems" / "renault_zoe.toml")) == ("penalty", "constrained", "slack")
+
+
+@pytest.mark.slow
+def test_compare_runs_on_a_preset(tmp_path, capsys):
+    assert main(["compare", str(ROOT / "problems" / "renault_zoe_ze50.toml"), "--out", str(tmp_path), "--json"]) == 0
+    text = (tmp_path / "comparison_renault_zoe_ze50.md").read_text()
+    assert "| constrained |" in text and "| slack |" not in text

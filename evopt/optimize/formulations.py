@@ -146,7 +146,7 @@ class Slack:
     name = "slack"
 
     def build(self, case: Case, x: dict, prm: dict, width) -> Built:
-        _refuse_slack(case)
+        refuse_slack(case)
         value = Vehicle(case, model_values(x)).value
         ex = _expressions(case, x, Exact)
         parts = ex["parts"]
@@ -197,7 +197,7 @@ class Slack:
         )
 
 
-def _refuse_slack(case: Case) -> None:
+def refuse_slack(case: Case) -> None:
     """The slack formulation's battery-power slacks stand for max(demand / eta_inv, 0)."""
     s = case.spec
     if s.regen.enabled:
@@ -224,3 +224,12 @@ def _slack_guess(bc, bs, demands, need, steps_kwh, eta):
 
 BUILDERS = {b.name: b for b in (Penalty(), Constrained(), Slack())}
 FORMULATIONS = tuple(BUILDERS)
+
+
+def applicable(case: Case) -> tuple[str, ...]:
+    """The formulations that can solve ``case`` (slack refuses some model options)."""
+    try:
+        refuse_slack(case)
+    except InputError:
+        return tuple(f for f in FORMULATIONS if f != "slack")
+    return FORMULATIONS

@@ -62,7 +62,7 @@ def _verification(by: dict) -> list[str]:
     md = ["### Verification: DIRECT -> IPOPT against grid and multistart IPOPT", "",
           "| formulation | direct_ipopt J [EUR] | grid J [EUR] | multistart J [EUR] | vs grid | vs multistart |",
           "| --- | --- | --- | --- | --- | --- |"]
-    for f in ("penalty", "constrained", "slack"):
+    for f in [f for f in ("penalty", "constrained", "slack") if ("direct_ipopt", f) in by]:  # slack may not apply
         a, g, m = by[("direct_ipopt", f)], by[("grid", f)], by[("ipopt", f)]
         md.append(f"| {f} | {a.objective_eur:,.3f} | {g.objective_eur:,.3f} | {m.objective_eur:,.3f} | "
                   f"{100 * (a.objective_eur / g.objective_eur - 1):+.5f} % | {100 * (a.objective_eur / m.objective_eur - 1):+.5f} % |")

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from ..inputs.solvers import STRATEGIES
-from ..optimize.formulations import FORMULATIONS
+from ..optimize.formulations import applicable
 from ..optimize.result import SizingResult, result_row
 from ..optimize.sizer import Sizer
 from ..problem import Problem
@@ -13,8 +13,10 @@ from .progress import QUIET, Progress
 RANGE_WEIGHTS_EUR_PER_KM2 = (0.01, 0.1, 1.0, 10.0, 100.0, 1000.0)
 
 
-def compare(problem: Problem, strategies=STRATEGIES, formulations=FORMULATIONS) -> list[SizingResult]:
-    """Every formulation with every strategy (each NLP built once per strategy)."""
+def compare(problem: Problem, strategies=STRATEGIES, formulations=None) -> list[SizingResult]:
+    """Every formulation (that applies to ``problem``) with every strategy (each NLP built once
+    per strategy)."""
+    formulations = formulations or applicable(problem)
     results = []
     for strategy in strategies:
         sizer = Sizer(problem, strategy)
@@ -24,12 +26,13 @@ def compare(problem: Problem, strategies=STRATEGIES, formulations=FORMULATIONS) 
 
 def penalty_weight_study(problem: Problem, constrained: SizingResult, weights=RANGE_WEIGHTS_EUR_PER_KM2,
                          solver: str = "direct_ipopt") -> list[dict]:
-    """The (slack-reformulated) penalty optimum for each range weight against ``constrained``,
-    the constrained optimum of the same problem."""
+    """The penalty optimum (slack-reformulated where slack applies) for each range weight against
+    ``constrained``, the constrained optimum of the same problem."""
     sizer = Sizer(problem, solver)
+    formulation = "slack" if "slack" in applicable(problem) else "penalty"
     rows = []
     for w in weights:
-        r = sizer.solve("slack", range_eur_per_km2=w)
+        r = sizer.solve(formulation, range_eur_per_km2=w)
         shortfall = max(problem.spec.requirements.range_min_km - r.metrics["range_km"], 0.0)
         rows.append({
             "problem": problem.spec.name, "study": "penalty_weight",
@@ -46,7 +49,7 @@ def penalty_weight_study(problem: Problem, constrained: SizingResult, weights=RA
 def comparison_rows(problem: Problem, progress: Progress = QUIET) -> list[dict]:
     """One result row per (strategy, formulation), then the penalty-weight rows (``study`` =
     ``penalty_weight``), measured against the DIRECT -> IPOPT constrained optimum."""
-    progress.say(f"{problem.spec.name}: 4 strategies x 3 formulations")
+    progress.say(f"{problem.spec.name}: {len(STRATEGIES)} strategies x {len(applicable(problem))} formulations")
     results = compare(problem)
     constrained = next(r for r in results if r.solver == "direct_ipopt" and r.formulation == "constrained")
     progress.say(f"{problem.spec.name}: penalty-weight study")
