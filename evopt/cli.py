@@ -25,16 +25,6 @@ class _Parser(argparse.ArgumentParser):
         raise InputError("command line", None, message)
 
 
-def version() -> str:
-    from importlib.metadata import PackageNotFoundError
-    from importlib.metadata import version as dist_version
-
-    try:
-        return dist_version("evopt")
-    except PackageNotFoundError:  # run from a source tree that was never installed
-        return "unknown"
-
-
 def dumps(obj) -> str:
     """Strict JSON: a non-finite number becomes null."""
     def clean(v):
@@ -71,7 +61,9 @@ def problem_header(problem, overrides: list[str]) -> dict:
     from .inputs.overrides import parse_override
 
     changed = {".".join(key): value for key, value in (parse_override(o) for o in overrides)}
-    return {"evopt_version": version(), "problem": {"name": problem.spec.name, "source": problem.source,
+    from . import __version__
+
+    return {"evopt_version": __version__, "problem": {"name": problem.spec.name, "source": problem.source,
                                                     "overrides": changed}}
 
 
@@ -402,7 +394,9 @@ def _add_studies(sub) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="evopt", description="Size battery-electric vehicles: battery, motor and payload at least cost.",
                      formatter_class=_FORMAT)
-    parser.add_argument("--version", action="version", version=f"evopt {version()}")
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"evopt {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
     _add_listings(sub)
     _add_solving(sub)

@@ -149,21 +149,21 @@ class Case:
         return {n: given[n] if n in given else self.span(n)[0] for n in self.variable_keys}
 
 
+    @property
+    def base_dir(self) -> Path:
+        """The folder a relative cycle file is read from: the problem file's (else the working one)."""
+        source = Path(self.source)
+        return source.parent if source.is_file() else Path.cwd()
+
     def input_files(self) -> list[Path]:
         """The files this case was read from: the problem file and its cycle CSVs."""
-        source = Path(self.source)
-        files = [source] if source.is_file() else []
-        base = source.parent if source.is_file() else Path.cwd()
+        files = [Path(self.source)] if Path(self.source).is_file() else []
         refs = self.spec.cycle.mix or (self.spec.cycle,)
-        return files + [Path(r.file) if Path(r.file).is_absolute() else base / r.file for r in refs if r.file]
+        return files + [_cycle_path(r.file, self.base_dir) for r in refs if r.file]
 
     def with_overrides(self, overrides: list[str] | dict):
         data, keys = apply_with_keys(lists(self.spec.model_dump(mode="python")), overrides)
-        if Path(self.source).is_file():
-            base = Path(self.source).parent
-        else:
-            base = Path.cwd()
-        return build(type(self), data, self.source, base, overridden=keys)
+        return build(type(self), data, self.source, self.base_dir, overridden=keys)
 
 
 
@@ -203,9 +203,13 @@ def _load_cycle(ref: CycleRef | MixEntry, source: str, base_dir: Path, key: str 
             return load_shipped(ref.name)
         except InputError as err:
             raise InputError(source, f"{key}.name", err.problem) from None
-    path = Path(ref.file)
-    full = path if path.is_absolute() else base_dir / path
+    full = _cycle_path(ref.file, base_dir)
     if not full.is_file():
         what = "is a directory, not a CSV file" if full.is_dir() else "file not found"
         raise InputError(source, f"{key}.file", f"{what}: {full}")
     return load_cycle_file(full)
+
+
+def _cycle_path(file: str, base_dir: Path) -> Path:
+    path = Path(file)
+    return path if path.is_absolute() else base_dir / path

@@ -11,16 +11,13 @@ from typing import Any, get_args
 from pydantic import BaseModel
 
 from .schema import MixEntry, ProblemSpec
-from .validation import inner_model, is_section
+from .validation import field_bounds, inner_model, is_section
 
 
 def _range(info) -> str:
-    parts = []
-    for m in getattr(info, "metadata", ()):
-        for attr, sign in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
-            if getattr(m, attr, None) is not None:
-                parts.append(f"{sign} {getattr(m, attr):g}")
-    return ", ".join(parts)
+    b = field_bounds(getattr(info, "metadata", ()))
+    parts = [] if b.lo is None else [f"{'>' if b.lo_open else '>='} {b.lo:g}"]
+    return ", ".join(parts + ([] if b.hi is None else [f"{'<' if b.hi_open else '<='} {b.hi:g}"]))
 
 
 def _type(annotation: Any) -> str:

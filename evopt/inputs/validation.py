@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass, replace
 from datetime import date, datetime, time
 from difflib import get_close_matches
 from types import SimpleNamespace, UnionType
@@ -180,20 +181,36 @@ def _is_fraction(info) -> bool:
     return any(getattr(m, "le", None) == 1 for m in getattr(info, "metadata", ()))
 
 
+@dataclass(frozen=True)
+class Bounds:
+    """The tightest lower and upper bound of a field (None where it has none)."""
+
+    lo: float | None = None
+    lo_open: bool = False  # gt rather than ge
+    hi: float | None = None
+    hi_open: bool = False  # lt rather than le
+
+
+def field_bounds(metadata) -> Bounds:
+    """The tightest bounds among a field's constraints (its FieldInfo ``metadata``)."""
+    b = Bounds()
+    for m in metadata:
+        for attr, is_open in (("gt", True), ("ge", False)):
+            v = getattr(m, attr, None)
+            if v is not None and (b.lo is None or v > b.lo):
+                b = replace(b, lo=v, lo_open=is_open)
+        for attr, is_open in (("lt", True), ("le", False)):
+            v = getattr(m, attr, None)
+            if v is not None and (b.hi is None or v < b.hi):
+                b = replace(b, hi=v, hi_open=is_open)
+    return b
+
+
 def _range_text(info, side: bool | None = None) -> str:
     """The allowed range; ``side`` True or False: only the lower or the upper bound."""
-    lo = hi = None  # the tightest bounds: (bracket, value)
-    for m in getattr(info, "metadata", ()):
-        for attr, bracket in (("gt", "("), ("ge", "[")):
-            v = getattr(m, attr, None)
-            if v is not None and (lo is None or v > lo[1]):
-                lo = (bracket, v)
-        for attr, bracket in (("lt", ")"), ("le", "]")):
-            v = getattr(m, attr, None)
-            if v is not None and (hi is None or v < hi[0]):
-                hi = (v, bracket)
-    if side is True:
-        hi = None
+    b = field_bounds(getattr(info, "metadata", ()))
+    lo = None if b.lo is None else ("(" if b.lo_open else "[", b.lo)
+    hi = None if b.hi is None or side is True else (b.hi, ")" if b.hi_open else "]")
     if side is False and hi:
         return f"{'below' if hi[1] == ')' else 'at most'} {hi[0]:g}"
     if lo and hi:

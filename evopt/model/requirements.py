@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..inputs.case import Case
 from ..inputs.overrides import apply_overrides
 from ..inputs.schema import VARIABLE_LIMITS, VARIABLE_NAMES, ProblemSpec
-from ..inputs.validation import field_info
+from ..inputs.validation import field_bounds, field_info
 
 
 @dataclass(frozen=True)
@@ -123,15 +123,8 @@ def _range(name: str) -> tuple[float, bool, float]:
     for section in ("costs", "requirements", "penalties"):
         info = field_info(ProblemSpec, [section, name])
         if info is not None:
-            lo, lo_open, hi = 0.0, False, math.inf
-            for m in info.metadata:
-                if getattr(m, "gt", None) is not None:
-                    lo, lo_open = m.gt, True
-                if getattr(m, "ge", None) is not None:
-                    lo, lo_open = m.ge, False
-                if getattr(m, "le", None) is not None:
-                    hi = m.le
-            return lo, lo_open, hi
+            b = field_bounds(info.metadata)
+            return (0.0 if b.lo is None else b.lo), b.lo_open, (math.inf if b.hi is None else b.hi)
     raise KeyError(name)
 
 

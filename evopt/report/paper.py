@@ -72,29 +72,29 @@ def _figures(vs: dict, ctx: dict) -> list[str]:
     return md
 
 
-def _loads(vs: dict, ctx: dict) -> list[str]:
-    md = ["## 4 Varying loads", "",
-          "The payload fixed at each value (`variables.payload_kg` fixed, re-solved through its NLP parameter), battery and motor "
-          "re-optimised; points after the first warm-started from the previous optimum (IPOPT alone) and checked against cold "
-          "DIRECT -> IPOPT solves (warm_start_checks.csv). CSV: payload_sweep.csv.", "",
-          f"![payload sweep](figures/{ctx['study_figs']['payload'].name})", ""]
+def _sweep_section(vs: dict, ctx: dict, title: str, text: str, figure: str, trends, table) -> list[str]:
+    """A re-solve sweep's section: its text and figure, each vehicle's trends and table, the checks."""
+    md = [title, "", text, "", f"![{figure} sweep](figures/{ctx['study_figs'][figure].name})", ""]
     for v in vs.values():
-        md += [f"### {v['short']}", ""] + payload_trends(v) + [""] + payload_table(v) + [""]
-    md += checks_md(vs, "payload", ctx["check_rel_tol"])
-    return md
+        md += [f"### {v['short']}", ""] + trends(v) + [""] + table(v) + [""]
+    return md + checks_md(vs, figure, ctx["check_rel_tol"])
+
+
+def _loads(vs: dict, ctx: dict) -> list[str]:
+    return _sweep_section(
+        vs, ctx, "## 4 Varying loads",
+        "The payload fixed at each value (`variables.payload_kg` fixed, re-solved through its NLP parameter), battery and motor "
+        "re-optimised; points after the first warm-started from the previous optimum (IPOPT alone) and checked against cold "
+        "DIRECT -> IPOPT solves (warm_start_checks.csv). CSV: payload_sweep.csv.", "payload", payload_trends, payload_table)
 
 
 def _capacities(vs: dict, ctx: dict) -> list[str]:
-    md = ["## 5 Varying capacities", "",
-          "The battery fixed at each capacity. J*: the penalty optimum over P_max and payload. The least feasible P_max: the "
-          "constrained optimum with the range requirement released, i.e. the cheapest motor that meets the performance, cycle-power "
-          "and C-rate requirements with that battery (the C-rate caps P_max at C_max eta_inv E_bat; where the performance power "
-          "exceeds that cap no motor is feasible). CSV: capacity_sweep.csv.", "",
-          f"![capacity sweep](figures/{ctx['study_figs']['capacity'].name})", ""]
-    for v in vs.values():
-        md += [f"### {v['short']}", ""] + capacity_trends(v) + [""] + capacity_table(v) + [""]
-    md += checks_md(vs, "capacity", ctx["check_rel_tol"])
-    return md
+    return _sweep_section(
+        vs, ctx, "## 5 Varying capacities",
+        "The battery fixed at each capacity. J*: the penalty optimum over P_max and payload. The least feasible P_max: the "
+        "constrained optimum with the range requirement released, i.e. the cheapest motor that meets the performance, cycle-power "
+        "and C-rate requirements with that battery (the C-rate caps P_max at C_max eta_inv E_bat; where the performance power "
+        "exceeds that cap no motor is feasible). CSV: capacity_sweep.csv.", "capacity", capacity_trends, capacity_table)
 
 
 def _cost(vs: dict, ctx: dict) -> list[str]:
