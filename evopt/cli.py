@@ -164,7 +164,7 @@ def cmd_import_fastsim(args) -> int:
     from .inputs.fastsim import import_fastsim
 
     command = "evopt import-fastsim " + shlex.join(args.argv)
-    imported = import_fastsim(args.vehicle, args.template, command)
+    imported = import_fastsim(args.vehicle, args.template, command, thermal=not args.no_thermal)
     for note in imported.notes:
         print(f"evopt: not mapped: {note}", file=sys.stderr)
     if args.out:
@@ -351,6 +351,8 @@ def _add_solving(sub) -> None:
     p.add_argument("-o", "--out", metavar="PROBLEM.toml", help="write the problem file here (default: stdout)")
     p.add_argument("--template", metavar="PROBLEM.toml",
                    help="prices, requirements, penalties, bounds and cycle from this file (default: the paper's Zoe)")
+    p.add_argument("--no-thermal", action="store_true",
+                   help="leave the cabin, HVAC and battery thermal models out (they are inert at FASTSim's 22 °C)")
 
     p = _add(sub, "solve", "find the least-cost design", cmd_solve)
     _solver_arg(p)

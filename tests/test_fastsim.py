@@ -96,7 +96,7 @@ def test_importer_reports_what_does_not_map(tmp_path):
     y["colour"] = "red"
     path = tmp_path / "odd.yaml"
     path.write_text(yaml.safe_dump(y))
-    imp, _ = _imported(path)
+    imp = import_fastsim(path, thermal=False)
     assert "chassis.spoiler_angle_degrees: unknown key, not mapped" in imp.notes
     assert "colour: unknown key, not mapped" in imp.notes
     for known in ("hvac.*", "cabin.*", "pt_type.BatteryElectricVehicle.res.thrml.*", "chassis.drive_type"):

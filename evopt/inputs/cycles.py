@@ -27,6 +27,8 @@ class Cycle:
     speed_ms: np.ndarray
     grade: np.ndarray
     source: str = ""
+    ambient_c: np.ndarray | None = None  # temp_amb_c column: ambient temperature per sample [°C]
+    solar_w: np.ndarray | None = None  # solar_load_w column: solar heat into the cabin per sample [W]
 
     @property
     def duration_s(self) -> float:
@@ -50,7 +52,8 @@ class Cycle:
         period_s = self.duration_s + (self.time_s[1] - self.time_s[0])
         time_s = np.concatenate([self.time_s + i * period_s for i in range(times)])
         speed_ms, grade = np.tile(self.speed_ms, times), np.tile(self.grade, times)
-        return Cycle(f"{self.name}x{times}", time_s, speed_ms, grade, self.source)
+        tile = lambda a: None if a is None else np.tile(a, times)  # noqa: E731
+        return Cycle(f"{self.name}x{times}", time_s, speed_ms, grade, self.source, tile(self.ambient_c), tile(self.solar_w))
 
 
 def shipped_cycles() -> list[str]:
@@ -82,7 +85,8 @@ def load_cycle_file(path: str | Path) -> Cycle:
     return parse_cycle_csv(text, source_name=str(path), name=path.stem)
 
 
-COLUMNS = ("time_s", "speed_kmh", "speed_mps", "grade", "elevation_m")
+COLUMNS = ("time_s", "speed_kmh", "speed_mps", "grade", "elevation_m", "temp_amb_c", "solar_load_w")
+AMBIENT_RANGE_C = (-50.0, 60.0)
 SPEEDS = {"speed_kmh": KMH_TO_MS, "speed_mps": 1.0}  # accepted speed columns -> factor to m/s
 _SPEED_UNITS = {"speed_kmh": "km/h", "speed_mps": "m/s"}
 _EXPECTED = "expected the header time_s,speed_kmh (or speed_mps)[,grade or elevation_m]"
@@ -186,7 +190,13 @@ def parse_cycle_csv(text: str, source_name: str, name: str) -> Cycle:
         raise InputError(f"{source_name}:{line_of[k]}", column,
                          f"the grade must be within [-1, 1] (rise over run: 0.05 for 5 %), got {grade[k]:g}")
     source = comments[0] if comments else source_name
-    return Cycle(name, time_s, speed_ms, grade, source)
+    ambient = np.asarray(rows["temp_amb_c"]) if "temp_amb_c" in rows else None
+    solar = np.asarray(rows["solar_load_w"]) if "solar_load_w" in rows else None
+    for column, values, (lo, hi) in (("temp_amb_c", ambient, AMBIENT_RANGE_C), ("solar_load_w", solar, (0.0, 1e5))):
+        if values is not None and np.any((values < lo) | (values > hi)):
+            k = int(np.argmax((values < lo) | (values > hi)))
+            raise InputError(f"{source_name}:{line_of[k]}", column, f"must be within [{lo:g}, {hi:g}], got {values[k]:g}")
+    return Cycle(name, time_s, speed_ms, grade, source, ambient, solar)
 
 
 MAX_SPEED_MS = 1000 / 3.6  # no road vehicle is faster

@@ -27,13 +27,14 @@ MAPPED = {
     "chassis.wheel_rr_coef", "chassis.wheel_radius_meters", "chassis.wheel_inertia_kilogram_square_meters",
     "chassis.num_wheels", "PT.res.energy_capacity_joules", "PT.res.eff_interp.*", "PT.res.min_soc", "PT.res.max_soc",
     "PT.res.pwr_out_max_watts", "PT.res.mass_kilograms", "PT.em.pwr_out_max_watts", "PT.em.eff_interp_achieved.*",
-    "PT.transmission.eff_interp.*",
+    "PT.transmission.eff_interp.*", "cabin.LumpedCabin.*", "hvac.LumpedCabin.*", "hvac.LumpedCabinAndRES.*",
+    "PT.res.thrml.RESLumpedThermal.*",
 }
 # Keys known not to map, each with its one-line reason.
 NOT_MAPPED = {
-    "hvac.*": "HVAC model not modelled (FASTSim's HVAC aux is 0 W at its default 22 °C ambient; not equivalent at other temperatures)",
-    "cabin.*": "cabin thermal model not modelled (inert at 22 °C)",
-    "PT.res.thrml.*": "battery thermal model not modelled (no effect with a constant battery efficiency)",
+    "hvac.*": "HVAC model not mapped (only LumpedCabin and LumpedCabinAndRES are)",
+    "cabin.*": "cabin thermal model not mapped (only LumpedCabin is)",
+    "PT.res.thrml.*": "battery thermal model not mapped (only RESLumpedThermal is)",
     "PT.res.specific_energy_joules_per_kilogram": "component mass scaling unused by FASTSim 3.1.0 here; battery kg/kWh from the template",
     "PT.em.eff_interp_at_max_input.*": "rebuilt by FASTSim from eff_interp_achieved at init; used only at the power limits",
     "PT.em.specific_pwr_watts_per_kilogram": "component mass scaling: no motor mass model in evopt",
@@ -134,6 +135,83 @@ def _motor_map(em: dict, kind: str, source: str) -> dict:
     return {"fraction": grid, "efficiency": values, "interpolation": strategy}
 
 
+_HEAT_SOURCES = {"ResistanceHeater": "resistance_heater", "HeatPump": "heat_pump", "None": "none"}
+_STATE_KEYS = {"save_interval", "state", "history"}
+
+
+def _thermal_values(y: dict, res: dict, kind: str, source: str) -> dict[str, list[tuple[str, object, str]]]:
+    """[cabin], [hvac] and [battery_thermal] from a FASTSim thermal vehicle (none for another)."""
+    cab = (y.get("cabin") or {}).get("LumpedCabin") if isinstance(y.get("cabin"), dict) else None
+    if not cab:
+        return {}
+    P, out = f"pt_type.{kind}", {}
+    n = lambda d, k, full: _num(_get(d, k, source), full, source)  # noqa: E731
+    out["cabin"] = [(evopt, n(cab, key, f"cabin.LumpedCabin.{key}"), f"cabin.LumpedCabin.{key}") for evopt, key in (
+        ("heat_capacity_j_per_k", "heat_capacitance_joules_per_kelvin"),
+        ("shell_htc_w_per_m2_k", "cab_shell_htc_to_amb_watts_per_square_meter_kelvin"),
+        ("stop_htc_w_per_m2_k", "cab_htc_to_amb_stop_watts_per_square_meter_kelvin"),
+        ("length_m", "length_meters"), ("width_m", "width_meters"))]
+    hvac = y.get("hvac") if isinstance(y.get("hvac"), dict) else {}
+    if "LumpedCabinAndRES" in hvac:
+        h, where = hvac["LumpedCabinAndRES"], "hvac.LumpedCabinAndRES"
+        keys = {"set_point_c": "te_set_cab_kelvin", "deadband_k": "te_deadband_cab_kelvin", "p_w_per_k": "p_cabin_watts_per_kelvin",
+                "i_w_per_k_s": "i_cabin", "i_max_w": "pwr_i_max_cabin_watts", "d_j_per_k": "d_cabin",
+                "thermal_max_w": "pwr_thrml_max_watts", "frac_of_ideal_cop": "frac_of_ideal_cop",
+                "aux_max_w": "pwr_aux_for_hvac_cab_max_watts", "battery_set_point_c": "te_set_res_kelvin",
+                "battery_deadband_k": "te_deadband_res_kelvin", "battery_p_w_per_k": "p_res_watts_per_kelvin",
+                "battery_i_w_per_k_s": "i_res", "battery_i_max_w": "pwr_i_max_res_watts", "battery_d_j_per_k": "d_res",
+                "battery_aux_max_w": "pwr_aux_for_hvac_res_max_watts"}
+        sources = {"heat_source": ("cabin_heat_source", _HEAT_SOURCES),
+                   "battery_heat_source": ("res_heat_source", _HEAT_SOURCES),
+                   "battery_cooling": ("res_cooling_source", {"HVAC": "hvac", "None": "none"})}
+    elif "LumpedCabin" in hvac:
+        h, where = hvac["LumpedCabin"], "hvac.LumpedCabin"
+        keys = {"set_point_c": "te_set_kelvin", "deadband_k": "te_deadband_kelvin", "p_w_per_k": "p_watts_per_kelvin",
+                "i_w_per_k_s": "i", "i_max_w": "pwr_i_max_watts", "d_j_per_k": "d", "thermal_max_w": "pwr_thrml_max_watts",
+                "frac_of_ideal_cop": "frac_of_ideal_cop", "aux_max_w": "pwr_aux_for_hvac_max_watts"}
+        sources = {"heat_source": ("heat_source", _HEAT_SOURCES)}
+    else:
+        h = None
+    if h is not None:
+        rows = []
+        for evopt, key in keys.items():
+            value = n(h, key, f"{where}.{key}")
+            rows.append((evopt, value - 273.15 if key.startswith("te_set") else value,
+                         f"{where}.{key}" + (" - 273.15" if key.startswith("te_set") else "")))
+        for evopt, (key, names) in sources.items():
+            if h.get(key) not in names:
+                raise InputError(source, f"{where}.{key}", f"must be one of {', '.join(names)}, got {h.get(key)!r}")
+            rows.append((evopt, names[h[key]], f"{where}.{key}"))
+        out["hvac"] = rows
+    thrml = (res.get("thrml") or {}).get("RESLumpedThermal") if isinstance(res.get("thrml"), dict) else None
+    if thrml:
+        w = f"{P}.res.thrml.RESLumpedThermal"
+        out["battery_thermal"] = [(evopt, n(thrml, key, f"{w}.{key}"), f"{w}.{key}") for evopt, key in (
+            ("heat_capacity_j_per_k", "heat_capacitance_joules_per_kelvin"),
+            ("conductance_to_ambient_w_per_k", "conductance_to_amb_watts_per_kelvin"),
+            ("conductance_to_cabin_w_per_k", "conductance_to_cab_watts_per_kelvin"))] + _efficiency_table(res, P, source)
+    return out
+
+
+def _efficiency_table(res: dict, P: str, source: str) -> list[tuple[str, object, str]]:
+    """battery_thermal's efficiency table from a CRateTemperature eff_interp (none for a constant)."""
+    interp = res.get("eff_interp")
+    if not (isinstance(interp, dict) and "CRateTemperature" in interp):
+        return []
+    key = f"{P}.res.eff_interp.CRateTemperature"
+    try:
+        data = interp["CRateTemperature"]["data"]
+        c_rates, temps = [float(v) for v in data["grid"][0]["data"]], [float(v) for v in data["grid"][1]["data"]]
+        flat = [float(v) for v in data["values"]["data"]]
+    except (KeyError, IndexError, TypeError):
+        raise InputError(source, key, "must be a 2-D interpolator (data.grid[0..1].data and data.values.data)") from None
+    if interp["CRateTemperature"].get("strategy") != "Linear" or len(flat) != len(c_rates) * len(temps):
+        raise InputError(source, key, "must be a Linear table of one value per C-rate and temperature")
+    table = [flat[i * len(temps):(i + 1) * len(temps)] for i in range(len(c_rates))]
+    return [("efficiency_c_rate_per_h", c_rates, f"{key}.data.grid[0]"), ("efficiency_temperature_c", temps, f"{key}.data.grid[1]"),
+            ("efficiency", table, f"{key}.data.values (row-major: C-rate, temperature)")]
+
+
 def _lit(v) -> str:
     """A TOML literal (floats round-trip exactly)."""
     if isinstance(v, bool):
@@ -147,7 +225,13 @@ def _lit(v) -> str:
     return repr(float(v))
 
 
-def _mapped_values(y: dict, template: dict, source: str) -> dict[str, list[tuple[str, object, str]]]:
+THERMAL = ("cabin.LumpedCabin.*", "hvac.LumpedCabin.*", "hvac.LumpedCabinAndRES.*", "PT.res.thrml.RESLumpedThermal.*")
+LEFT_OUT = {"hvac.*": "HVAC model left out (--no-thermal): inert at FASTSim's default 22 °C ambient",
+            "cabin.*": "cabin thermal model left out (--no-thermal): inert at 22 °C",
+            "PT.res.thrml.*": "battery thermal model left out (--no-thermal): no effect with a constant battery efficiency at 22 °C"}
+
+
+def _mapped_values(y: dict, template: dict, source: str, thermal: bool = True) -> dict[str, list[tuple[str, object, str]]]:
     """Section -> [(key, value, comment)] for the sections built from the FASTSim file."""
     kind, pt = _powertrain(y, source)
     res, em, tr, ch = pt.get("res") or {}, pt.get("em") or {}, pt.get("transmission") or {}, y.get("chassis") or {}
@@ -188,8 +272,8 @@ def _mapped_values(y: dict, template: dict, source: str) -> dict[str, list[tuple
             ("nominal_voltage_v", template["battery"]["nominal_voltage_v"], "template (FASTSim has no pack voltage)"),
             ("usable_fraction", max_soc - min_soc, f"{P}.res.max_soc - {P}.res.min_soc"),
             ("soc_initial", max_soc, f"{P}.res.max_soc: SimDrive.run() starts a BEV there"),
-            ("efficiency", _constant(_get(res, "eff_interp", source), f"{P}.res.eff_interp", source), f"{P}.res.eff_interp.Constant"),
-        ],
+        ] + ([] if thermal and _has_table(res) else [
+            ("efficiency", _constant(_get(res, "eff_interp", source), f"{P}.res.eff_interp", source), f"{P}.res.eff_interp.Constant")]),
         "regen": [
             ("enabled", True, "FASTSim regenerates every braking power"),
             ("efficiency", 1.0, "no friction-brake blending in FASTSim's BEV"),
@@ -203,26 +287,40 @@ def _mapped_values(y: dict, template: dict, source: str) -> dict[str, list[tuple
                       for k, v in _motor_map(em, kind, source).items()]
                      + [("regen", "zero_fraction", "FASTSim 3.1.0 looks braking up at max(P / P_max, 0) = 0")],
         "model": [("acceleration", "backward", "FASTSim's step (t[i-1], t[i]], interval-mean speed")],
+        **(_thermal_values(y, res, kind, source) if thermal else {}),
     }
 
 
-def _unmapped(y: dict, kind: str) -> list[str]:
+def _has_table(res: dict) -> bool:
+    """A CRateTemperature efficiency that battery_thermal carries (with a battery thermal model)."""
+    interp, thrml = res.get("eff_interp"), res.get("thrml")
+    return (isinstance(interp, dict) and "CRateTemperature" in interp and isinstance(thrml, dict)
+            and "RESLumpedThermal" in thrml)
+
+
+def _unmapped(y: dict, kind: str, thermal: bool = True) -> list[str]:
+    mapped = MAPPED if thermal else MAPPED - set(THERMAL)
+    not_mapped = NOT_MAPPED if thermal else {**NOT_MAPPED, **LEFT_OUT}
     notes, seen = [], set()
     for key, value in _flat(y):
         norm = key.replace(f"pt_type.{kind}.", "PT.", 1)
-        if _covered(norm, MAPPED) or (value in (None, "None") and _covered(norm, NOT_MAPPED)):
+        if set(norm.split(".")) & _STATE_KEYS and _covered(norm, mapped):
+            continue  # a thermal model's state or history setting
+        if _covered(norm, mapped) or (value in (None, "None") and _covered(norm, not_mapped)):
             continue  # mapped, or a known component that is absent
-        pat = _covered(norm, NOT_MAPPED)
+        pat = _covered(norm, not_mapped)
         if pat is None:
             notes.append(f"{key}: unknown key, not mapped")
         elif pat not in seen:
             seen.add(pat)
-            notes.append(f"{pat.replace('PT.', f'pt_type.{kind}.')}: {NOT_MAPPED[pat]}")
+            notes.append(f"{pat.replace('PT.', f'pt_type.{kind}.')}: {not_mapped[pat]}")
     return notes
 
 
-def import_fastsim(path: str | Path, template: str | Path | None = None, command: str | None = None) -> Imported:
-    """Read a FASTSim vehicle YAML (PyYAML) and return the evopt problem file's text and notes."""
+def import_fastsim(path: str | Path, template: str | Path | None = None, command: str | None = None,
+                   thermal: bool = True) -> Imported:
+    """Read a FASTSim vehicle YAML (PyYAML) and return the evopt problem file's text and notes
+    (``thermal=False``: without the cabin, HVAC and battery thermal models)."""
     try:
         import yaml
     except ImportError:  # a core dependency; this only helps a broken install
@@ -237,9 +335,9 @@ def import_fastsim(path: str | Path, template: str | Path | None = None, command
     if not template.is_file():
         raise InputError(str(template), None, "template problem file not found (give one with --template)")
     tpl = tomllib.loads(template.read_text(encoding="utf-8"))
-    sections = _mapped_values(y, tpl, source)
+    sections = _mapped_values(y, tpl, source, thermal)
     kind, _ = _powertrain(y, source)
-    notes = _unmapped(y, kind)
+    notes = _unmapped(y, kind, thermal)
     name = y.get("name") or Path(path).stem
     lines = [f"# {name}: imported from FASTSim's {Path(path).name} (FASTSim 3.1.0 semantics).",
              f"# Regenerate (from the repository root): {command or f'evopt import-fastsim {path}'}",

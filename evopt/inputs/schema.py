@@ -17,6 +17,7 @@ from pydantic_core import PydanticUndefined
 
 from ..errors import InputError
 from .cycles import shipped_cycles
+from .thermal_schema import Ambient, BatteryThermal, Cabin, Hvac, check_thermal
 from .validation import KeyedError, describe, show, validate
 
 # strict: an int is accepted for a float, a bool or a numeric string is not
@@ -410,6 +411,20 @@ class ProblemSpec(_Section):
     penalties: Penalties
     variables: Variables
     variable_costs: VariableCosts = VariableCosts()
+    ambient: Ambient = Ambient()
+    cabin: Cabin | None = doc("-", "lumped cabin thermal model (optional section; absent: no thermal models)", None)
+    hvac: Hvac | None = doc("-", "HVAC of the cabin and optionally the battery (optional section, needs [cabin])", None)
+    battery_thermal: BatteryThermal | None = doc("-", "lumped battery thermal model (optional section, needs [cabin])", None)
+
+    @property
+    def thermal(self) -> bool:
+        """The thermal models are on (a [cabin] section)."""
+        return self.cabin is not None
+
+    @model_validator(mode="after")
+    def _thermal(self):
+        check_thermal(self)
+        return self
 
     @model_validator(mode="after")
     def _codesign(self):

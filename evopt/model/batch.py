@@ -53,7 +53,7 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.case import Case
-from .cycle import METRIC_KEYS, cycle_metrics, drive_chain, expressions, power_chain
+from .cycle import METRIC_KEYS, battery_has_losses, cycle_metrics, drive_chain, expressions, power_chain
 from .envelope import upper_envelope
 from .mix import combine_cycles, metric_keys, mix_expressions
 from .ops import Exact, NumpyExact
@@ -119,7 +119,9 @@ class BatchModel:
         self._distance_km = problem.cycle.distance_km
         self._dt = np.asarray(self.vehicle.steps["dt_s"], dtype=float)
         self._v = np.asarray(self.vehicle.steps["speed_ms"], dtype=float)
-        self._model_path = spec.motor_map is not None or spec.battery.has_losses or spec.transmission.efficiency != 1
+        self._thermal = spec.thermal
+        self._model_path = (spec.motor_map is not None or spec.battery.has_losses or spec.transmission.efficiency != 1
+                            or self._thermal)
         self.mass_range_kg = self._mass_range(mass_range_kg)
         self._build_casadi()
         self.method = method
@@ -238,7 +240,7 @@ class BatchModel:
 
     def _build_casadi(self):
         e, p, load = ca.MX.sym("e"), ca.MX.sym("p"), ca.MX.sym("m_load")  # MX: builds in a third of the time
-        ex = expressions(self.vehicle, e, p, load, Exact)
+        ex = expressions(self.vehicle, e, p, load, Exact, with_thermal=False)  # thermal models: numeric only
         tr, me = ex["traces"], ex["metrics"]
         d, f = tr["demand_w"], tr["f_trac_n"]
         dd = ca.jacobian(d, load)  # d mass / d m_load = 1: derivatives with respect to the mass
@@ -466,7 +468,7 @@ class BatchModel:
                 drive = self._drive(e, p, m - self._m_ref)
                 d, p_out, p_regen = drive["demand_w"], drive["p_out_w"], drive["p_regen_w"]
                 energy = drive["p_term_w"] @ self._dt / 3600  # eq. 15, at the terminals
-                chem = drive["p_chem_w"] @ self._dt / 3600 if self.problem.spec.battery.has_losses else None
+                chem = drive["p_chem_w"] @ self._dt / 3600 if battery_has_losses(self.vehicle) else None
             else:
                 t = (m - self._m_ref)[:, None]
                 d = (self._A * t + self._B) * t + self._C
@@ -479,6 +481,12 @@ class BatchModel:
                 out[k][idx] = metrics[k]
 
     def _casadi_rows(self, X, rows, out, size: int = 256):
+        if self._thermal:  # the reference: the model's expressions on numbers, one design at a time
+            for i in rows:
+                me = expressions(self.vehicle, *map(float, X[i]), Exact)["metrics"]
+                for k in self.metric_keys:
+                    out[k][i] = float(me[k])
+            return
         size = max(1, min(size, rows.size))
         fn = self._metrics_fn.map(size)
         for lo in range(0, rows.size, size):

@@ -41,8 +41,15 @@ Fidelity options (each off by default, and then the paper's model bit for bit), 
   kg/m³ whatever its files say (``vehicle.air_density_kg_m3``). FASTSim's regeneration (every
   braking power offered, no blending) is ``regen.efficiency = 1`` with the pack's power limit.
 
+- ``[cabin]``, ``[hvac]``, ``[battery_thermal]``, ``[ambient]``: FASTSim's thermal models
+  (:mod:`evopt.model.thermal`). The HVAC's auxiliary power joins the terminal power at every step
+  (``p_hvac_w``); with a ``battery_thermal`` efficiency table the pack's efficiency follows its
+  C-rate and temperature step by step (``eta_battery``), else it is ``battery.efficiency``. The
+  temperatures are traces ``t_cabin_c`` and ``t_battery_c``. The chain depends on the design
+  (the battery's heat comes from its own losses), so it is built per step.
+
 Not modelled: FASTSim's cos(grade) on rolling resistance (level cycles here), its traction
-limit, its thermal and HVAC models (inert at its default 22 °C).
+limit.
 """
 
 from __future__ import annotations
@@ -51,6 +58,7 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.schema import key_value
+from . import thermal
 from .ops import Exact
 from .vehicle import Vehicle, is_zero
 
@@ -59,22 +67,28 @@ TRACE_KEYS = (
     "f_trac_n", "p_mech_w", "torque_nm", "omega_rad_s", "p_loss_w", "demand_w", "p_out_w",
     "p_dc_w", "p_batt_w", "current_a", "soc", "distance_km", "p_regen_w", "p_shaft_w", "p_term_w", "p_chem_w",
 )
+def trace_keys(problem) -> tuple[str, ...]:
+    """The traces of a problem's model: TRACE_KEYS, and the thermal ones with thermal models."""
+    return TRACE_KEYS + (thermal.TRACE_KEYS if problem.spec.thermal else ())
+
+
 METRIC_KEYS = (
     "distance_km", "energy_wh", "spec_wh_per_km", "range_km", "peak_power_kw", "peak_out_kw",
     "soc_end", "mass_kg", "perf_power_kw", "regen_wh",
 )
 
 
-def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> dict:
+def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact, with_thermal: bool = True) -> dict:
     """Per-step traces (column vectors) and cycle results as CasADi expressions of the design
-    (and of the spec values ``vehicle.values`` makes symbols)."""
+    (and of the spec values ``vehicle.values`` makes symbols); ``with_thermal=False`` leaves the
+    thermal models out (the drive chain before the HVAC)."""
     value = vehicle.value
     st = vehicle.steps
     v = ca.DM(st["speed_ms"])
     dt = ca.DM(st["dt_s"])
     m = vehicle.mass_kg(e_bat_kwh, m_load_kg)
     forces = road_forces(vehicle, m)
-    drive = drive_chain(vehicle, ops, forces["f_trac_n"], v, e_bat_kwh, p_max_kw)
+    drive = drive_chain(vehicle, ops, forces["f_trac_n"], v, e_bat_kwh, p_max_kw, with_thermal)
     p_term, p_chem = drive["p_term_w"], drive["p_chem_w"]
     v_nom = value("battery.nominal_voltage_v")
     current = p_chem / v_nom  # eq. 11 (with battery losses: the chemical power, so the SoC counts it)
@@ -83,7 +97,7 @@ def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> 
     energy_wh = ca.dot(p_term, dt) / 3600  # eq. 15 (with eq. 14's max inside p_batt): at the terminals
     chem_wh = ca.dot(p_chem, dt) / 3600 if battery_has_losses(vehicle) else energy_wh
     traces = {"time_s": ca.DM(st["time_s"]), "speed_ms": v, "accel_ms2": ca.DM(st["accel_ms2"]), **forces,
-              **{k: drive[k] for k in TRACE_KEYS if k in drive}, "current_a": current, "soc": soc,
+              **{k: drive[k] for k in trace_keys(vehicle.problem) if k in drive}, "current_a": current, "soc": soc,
               "distance_km": ca.DM(_cumulative_km(vehicle.problem.cycle.speed_ms, st["time_s"]))}
     regen_wh = ca.dot(drive["p_regen_w"], dt) / 3600 if vehicle.problem.spec.regen.enabled else 0 * e_bat_kwh
     metrics = cycle_metrics(vehicle, e_bat_kwh, m, energy_wh, ops.max_all(drive["demand_w"]),
@@ -106,7 +120,7 @@ def road_forces(vehicle: Vehicle, mass_kg) -> dict:
     return {"f_roll_n": f_roll, "f_aero_n": f_aero, "f_grade_n": f_grade, "f_inert_n": f_inert, "f_trac_n": f_trac}
 
 
-def drive_chain(vehicle: Vehicle, ops, f_trac_n, v_ms, e_bat_kwh, p_max_kw) -> dict:
+def drive_chain(vehicle: Vehicle, ops, f_trac_n, v_ms, e_bat_kwh, p_max_kw, with_thermal: bool = True) -> dict:
     """From the wheel force [N] to the battery: shaft and motor (eqs. 6-8, the transmission),
     eqs. 9-14 (:func:`power_chain`) and the pack's terminal and chemical power [W]. Written once
     for CasADi and for the batch evaluator's per-step numpy path (``ops`` = NumpyExact)."""
@@ -114,13 +128,23 @@ def drive_chain(vehicle: Vehicle, ops, f_trac_n, v_ms, e_bat_kwh, p_max_kw) -> d
     shaft = vehicle.shaft(f_trac_n, v_ms, ops.pos)
     chain = power_chain(spec, ops, shaft["demand_w"], p_max_kw, vehicle.value)
     p_term = chain["p_batt_w"] + vehicle.value("powertrain.aux_power_w")  # eq. 11: the auxiliaries at the terminals
-    p_chem = chemical_power_w(spec, ops, p_term, e_bat_kwh, vehicle) if battery_has_losses(vehicle) else p_term
-    return {**shaft, **chain, "p_term_w": p_term, "p_chem_w": p_chem}
+    heat = {}
+    if spec.thermal and with_thermal:  # (module docstring) the HVAC at the terminals, the table's efficiency per step
+        heat = thermal.chain(vehicle, p_term, e_bat_kwh)
+        p_term = p_term + heat["p_hvac_w"]
+    if heat and spec.battery_thermal is not None and spec.battery_thermal.has_table:
+        eta, p_pos = heat["eta_battery"], ops.pos(p_term)
+        p_chem = p_pos / eta + eta * (p_term - p_pos)
+    else:
+        p_chem = chemical_power_w(spec, ops, p_term, e_bat_kwh, vehicle) if battery_has_losses(vehicle) else p_term
+    return {**shaft, **chain, **heat, "p_term_w": p_term, "p_chem_w": p_chem}
 
 
 def battery_has_losses(vehicle: Vehicle) -> bool:
-    """The pack has losses in the spec, or one of its loss values is a symbol."""
-    return vehicle.problem.spec.battery.has_losses or vehicle.symbolic(*BATTERY_LOSS_KEYS)
+    """The pack has losses in the spec (or an efficiency table), or one of its loss values is a symbol."""
+    spec = vehicle.problem.spec
+    table = spec.battery_thermal is not None and spec.battery_thermal.has_table
+    return spec.battery.has_losses or table or vehicle.symbolic(*BATTERY_LOSS_KEYS)
 
 
 BATTERY_LOSS_KEYS = ("battery.efficiency", "battery.internal_resistance_ohm", "battery.open_circuit_voltage_v")

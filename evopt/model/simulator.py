@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import InputError
 from ..frames import pandas
 from ..inputs.case import Case
-from .cycle import TRACE_KEYS, expressions
+from .cycle import expressions, trace_keys
 from .mix import metric_keys, mix_expressions
 from .ops import Exact
 from .vehicle import Vehicle
@@ -56,15 +56,17 @@ LONG_CYCLE_STEPS = 100_000  # from this many steps on, designs are evaluated num
 
 class Simulator:
     """Exact numeric evaluation of the model for one problem: a compiled CasADi Function, or for a
-    long cycle (``LONG_CYCLE_STEPS`` and more) the same expressions evaluated on numbers, whose
-    memory grows linearly with the cycle (no expression graph is built)."""
+    long cycle (``LONG_CYCLE_STEPS`` and more) or thermal models the same expressions evaluated on
+    numbers, whose memory grows linearly with the cycle (no expression graph is built; the
+    thermal models' step-by-step graph takes far longer to build than to evaluate on numbers)."""
 
     def __init__(self, problem: Case):
         self.problem = problem
         self.metric_keys = metric_keys(problem)
         self.parts = tuple(Simulator(sub) for sub in problem.per_cycle()) if problem.is_mix else ()
         self.vehicle = self.parts[0].vehicle if self.parts else Vehicle(problem)  # mass, performance: one per design
-        self.numeric = any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
+        self.trace_keys = trace_keys(problem)
+        self.numeric = problem.spec.thermal or any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
         if self.numeric:
             return
         x = ca.SX.sym("x", 3)
@@ -72,7 +74,8 @@ class Simulator:
             me = mix_expressions(problem, x[0], x[1], x[2], Exact)["metrics"]
         else:
             ex = expressions(self.vehicle, x[0], x[1], x[2], Exact)
-            self._traces = ca.Function("traces", [x], [ca.vec(ex["traces"][k]) for k in TRACE_KEYS], ["x"], list(TRACE_KEYS))
+            self._traces = ca.Function("traces", [x], [ca.vec(ex["traces"][k]) for k in self.trace_keys], ["x"],
+                                       list(self.trace_keys))
             me = ex["metrics"]
         names = [f"m{i}" for i in range(len(self.metric_keys))]  # CasADi names cannot hold brackets
         self._metrics = ca.Function("metrics", [x], [ca.vec(me[k]) for k in self.metric_keys], ["x"], names)
@@ -91,7 +94,7 @@ class Simulator:
         design = dict(zip(("battery_capacity_kwh", "peak_power_kw", "payload_kg"), map(float, x)))
         if self.parts:
             parts = tuple(p.simulate(*x) for p in self.parts)
-            traces = {k: np.concatenate([p.traces[k] for p in parts]) for k in TRACE_KEYS}
+            traces = {k: np.concatenate([p.traces[k] for p in parts]) for k in self.trace_keys}
             traces["time_s"] = self.problem.cycle.time_s.copy()
             offsets = np.cumsum([0.0] + [p.traces["distance_km"][-1] for p in parts[:-1]])
             traces["distance_km"] = np.concatenate([p.traces["distance_km"] + o for p, o in zip(parts, offsets)])
@@ -99,10 +102,10 @@ class Simulator:
             return Simulation(design, traces, self.metrics(*x), parts)
         if self.numeric:
             ex = expressions(self.vehicle, *map(float, x), Exact)
-            traces = {k: np.asarray(ex["traces"][k], dtype=float).ravel() for k in TRACE_KEYS}
+            traces = {k: np.asarray(ex["traces"][k], dtype=float).ravel() for k in self.trace_keys}
             return Simulation(design, traces, {k: float(ex["metrics"][k]) for k in self.metric_keys})
         out = self._traces(x=x)
-        traces = {k: np.asarray(out[k]).ravel() for k in TRACE_KEYS}
+        traces = {k: np.asarray(out[k]).ravel() for k in self.trace_keys}
         return Simulation(design, traces, self.metrics(*x))
 
 

@@ -1,0 +1,147 @@
+"""The problem-file sections of the thermal models: ambient, cabin, HVAC, battery thermal.
+
+Every section is optional and off by default (the paper's problems are unchanged). The models
+are NREL FASTSim 3.1.0's lumped cabin, its two HVAC systems and its lumped battery
+(:mod:`evopt.model.thermal` gives the equations). ``evopt import-fastsim`` fills them from a
+FASTSim "thrml" vehicle file.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from .validation import KeyedError, describe
+
+Positive = Annotated[float, Field(gt=0, strict=True, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, strict=True, allow_inf_nan=False)]
+Fraction = Annotated[float, Field(gt=0, le=1, strict=True, allow_inf_nan=False)]
+TEMPERATURE_RANGE_C = (-50.0, 60.0)  # the ambient and starting temperatures a problem may ask for
+Celsius = Annotated[float, Field(ge=TEMPERATURE_RANGE_C[0], le=TEMPERATURE_RANGE_C[1], strict=True, allow_inf_nan=False)]
+
+
+def doc(unit: str, text: str, default: Any = ..., **limits):
+    return Field(default, description=text, json_schema_extra={"unit": unit}, **limits)
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+class Ambient(_Section):
+    """Ambient conditions of the thermal models (a cycle's ``temp_amb_c`` and ``solar_load_w`` columns replace the constants)."""
+
+    temperature_c: Celsius = doc("°C", "ambient air temperature (FASTSim's temp_amb_air_kelvin), -50 to 60", 22.0)
+    solar_load_w: NonNegative = doc(
+        "W", "solar heat into the cabin (FASTSim's pwr_solar_load_watts, which its 3.1.0 cabin does not use)", 0.0, le=1e5)
+    cabin_initial_c: Celsius | None = doc("°C", "cabin temperature at the start (absent: the ambient's at the start)", None)
+    battery_initial_c: Celsius | None = doc("°C", "battery temperature at the start (absent: the ambient's at the start)", None)
+    elevation_m: float = doc("m", "elevation of the air-density formula in the cabin's convection (FASTSim's default cycle"
+                             " elevation, 400 ft)", 121.92, ge=-500, le=9000, strict=True, allow_inf_nan=False)
+
+
+class Cabin(_Section):
+    """FASTSim's lumped cabin: one heat capacity, a shell and the flow over a flat plate L x W."""
+
+    heat_capacity_j_per_k: Positive = doc("J/K", "cabin heat capacity", le=1e9)
+    shell_htc_w_per_m2_k: Positive = doc("W/(m² K)", "cabin shell heat-transfer coefficient to its outer surface", le=1e6)
+    stop_htc_w_per_m2_k: Positive = doc("W/(m² K)", "outer surface to ambient at a standstill (speed <= 2 mph)", le=1e6)
+    length_m: Positive = doc("m", "cabin length along the flow (the flat plate's L, Reynolds number)", le=100)
+    width_m: Positive = doc("m", "cabin width (area L x W)", le=100)
+
+
+class Hvac(_Section):
+    """The HVAC's controller toward a set point, its heat source and limits; with
+    ``battery_set_point_c`` it also conditions the battery (FASTSim's HVACSystemForLumpedCabinAndRES),
+    without it the cabin only (HVACSystemForLumpedCabin, whose limits differ: docs/model.md)."""
+
+    set_point_c: Celsius = doc("°C", "cabin set point", 22.0)
+    deadband_k: NonNegative = doc("K", "half-width of the cabin's deadband: no HVAC within set point +- it", 0.5, le=50)
+    p_w_per_k: NonNegative = doc("W/K", "proportional gain of the cabin loop", le=1e7)
+    i_w_per_k_s: NonNegative = doc("W/(K s)", "integral gain of the cabin loop", le=1e7)
+    i_max_w: NonNegative = doc("W", "limit of the cabin loop's integral term", le=1e7)
+    d_j_per_k: NonNegative = doc("J/K", "derivative gain of the cabin loop", le=1e9)
+    thermal_max_w: Positive = doc("W", "largest heating or cooling power of each loop", le=1e7)
+    frac_of_ideal_cop: Fraction = doc("-", "COP of the vapour-compression cycle as a share of the ideal (Carnot) COP")
+    heat_source: Literal["resistance_heater", "heat_pump"] = doc("-", "what heats the cabin", "resistance_heater")
+    aux_max_w: Positive = doc("W", "largest auxiliary power of the cabin loop", le=1e7)
+    battery_set_point_c: Celsius | None = doc("°C", "battery set point (absent: the HVAC conditions the cabin only)", None)
+    battery_deadband_k: NonNegative = doc("K", "half-width of the battery's deadband", 15.0, le=50)
+    battery_p_w_per_k: NonNegative = doc("W/K", "proportional gain of the battery loop", 0.0, le=1e7)
+    battery_i_w_per_k_s: NonNegative = doc("W/(K s)", "integral gain of the battery loop", 0.0, le=1e7)
+    battery_i_max_w: NonNegative = doc("W", "limit of each step's integral increment of the battery loop", 0.0, le=1e7)
+    battery_d_j_per_k: NonNegative = doc("J/K", "derivative gain of the battery loop", 0.0, le=1e9)
+    battery_heat_source: Literal["resistance_heater", "heat_pump", "none"] = doc("-", "what heats the battery", "resistance_heater")
+    battery_cooling: Literal["hvac", "none"] = doc("-", "hvac: the vapour-compression cycle also cools the battery", "hvac")
+    battery_aux_max_w: Positive = doc("W", "largest auxiliary power of the battery loop", 5000.0, le=1e7)
+
+    @model_validator(mode="after")
+    def _battery_loop(self):
+        if self.battery_set_point_c is None:
+            given = sorted(k for k in self.model_fields_set if k.startswith("battery_"))
+            if given:
+                raise KeyedError(f"hvac.{given[0]}", "belongs to the battery loop: give hvac.battery_set_point_c too")
+        return self
+
+
+class BatteryThermal(_Section):
+    """FASTSim's lumped battery: a heat capacity, conductances to ambient and cabin, and
+    optionally its efficiency over C-rate and temperature (FASTSim's CRateTemperature)."""
+
+    heat_capacity_j_per_k: Positive = doc("J/K", "battery heat capacity", le=1e10)
+    conductance_to_ambient_w_per_k: NonNegative = doc("W/K", "thermal conductance battery to ambient", le=1e6)
+    conductance_to_cabin_w_per_k: NonNegative = doc("W/K", "thermal conductance battery to cabin", le=1e6)
+    efficiency_c_rate_per_h: tuple[float, ...] | None = doc(
+        "1/h", "C-rate grid of the efficiency table (terminal power / capacity; negative charging), increasing", None)
+    efficiency_temperature_c: tuple[float, ...] | None = doc("°C", "temperature grid of the efficiency table, increasing", None)
+    efficiency: tuple[tuple[float, ...], ...] | None = doc(
+        "-", "one-way efficiency, one row per C-rate and one value per temperature (bilinear, held beyond the"
+        " grid); replaces battery.efficiency", None)
+
+    @field_validator("efficiency_c_rate_per_h", "efficiency_temperature_c", "efficiency", mode="before")
+    @classmethod
+    def _array(cls, value: Any):
+        if value is None:
+            return value
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"must be an array, got {describe(value)}")
+        return tuple(tuple(v) if isinstance(v, list) else v for v in value)
+
+    @model_validator(mode="after")
+    def _table(self):
+        parts = {"efficiency_c_rate_per_h": self.efficiency_c_rate_per_h,
+                 "efficiency_temperature_c": self.efficiency_temperature_c, "efficiency": self.efficiency}
+        given = [k for k, v in parts.items() if v is not None]
+        if given and len(given) < 3:
+            missing = next(k for k in parts if k not in given)
+            raise KeyedError(f"battery_thermal.{missing}", f"is needed with battery_thermal.{given[0]} (the table's three keys go together)")
+        if not given:
+            return self
+        for key in ("efficiency_c_rate_per_h", "efficiency_temperature_c"):
+            grid = parts[key]
+            if len(grid) < 2 or any(b <= a for a, b in zip(grid, grid[1:])):
+                raise KeyedError(f"battery_thermal.{key}", f"must hold at least 2 increasing values, got {list(grid)}")
+        rows, cols = len(self.efficiency_c_rate_per_h), len(self.efficiency_temperature_c)
+        if len(self.efficiency) != rows or any(len(r) != cols for r in self.efficiency):
+            raise KeyedError("battery_thermal.efficiency", f"must be {rows} rows (C-rates) of {cols} values (temperatures)")
+        if any(not 0 < v <= 1 for r in self.efficiency for v in r):
+            raise KeyedError("battery_thermal.efficiency", "every value must be within (0, 1]")
+        return self
+
+    @property
+    def has_table(self) -> bool:
+        return self.efficiency is not None
+
+
+def check_thermal(spec) -> None:
+    """The thermal sections' dependencies: HVAC and battery need the cabin, the battery loop the battery."""
+    if spec.cabin is None:
+        for section in ("hvac", "battery_thermal"):
+            if getattr(spec, section) is not None:
+                raise KeyedError(section, "needs the cabin it exchanges heat with: add a [cabin] section")
+        if spec.ambient.model_fields_set:
+            key = sorted(spec.ambient.model_fields_set)[0]
+            raise KeyedError(f"ambient.{key}", "has no effect without the thermal models: add a [cabin] section (and [hvac])")
+    if spec.hvac is not None and spec.hvac.battery_set_point_c is not None and spec.battery_thermal is None:
+        raise KeyedError("hvac.battery_set_point_c", "conditions the battery: add a [battery_thermal] section")
