@@ -79,7 +79,9 @@ class Hvac(_Section):
     @model_validator(mode="after")
     def _battery_loop(self):
         if self.battery_set_point_c is None:
-            given = sorted(k for k in self.model_fields_set if k.startswith("battery_"))
+            default = Hvac.model_fields
+            given = [k for k in default if k.startswith("battery_") and k != "battery_set_point_c"
+                     and getattr(self, k) != default[k].default]
             if given:
                 raise KeyedError(f"hvac.{given[0]}", "belongs to the battery loop: give hvac.battery_set_point_c too")
         return self
@@ -140,8 +142,9 @@ def check_thermal(spec) -> None:
         for section in ("hvac", "battery_thermal"):
             if getattr(spec, section) is not None:
                 raise KeyedError(section, "needs the cabin it exchanges heat with: add a [cabin] section")
-        if spec.ambient.model_fields_set:
-            key = sorted(spec.ambient.model_fields_set)[0]
+        changed = [k for k, v in spec.ambient.model_dump().items() if v != getattr(Ambient(), k)]
+        if changed:
+            key = changed[0]
             raise KeyedError(f"ambient.{key}", "has no effect without the thermal models: add a [cabin] section (and [hvac])")
     if spec.hvac is not None and spec.hvac.battery_set_point_c is not None and spec.battery_thermal is None:
         raise KeyedError("hvac.battery_set_point_c", "conditions the battery: add a [battery_thermal] section")
