@@ -48,12 +48,12 @@ def _problem_args(p: argparse.ArgumentParser) -> None:
 
 
 def _load(args):
-    from .problem import load_problem
+    from .problem import Problem
 
     overrides = list(args.overrides)
     if args.cycle:
         overrides.append(f"cycle.name={args.cycle}")
-    return load_problem(args.problem, overrides)
+    return Problem.from_file(args.problem, overrides, given_by="--set")
 
 
 def problem_header(problem, overrides: list[str]) -> dict:
@@ -102,7 +102,7 @@ def cmd_keys(args) -> int:
         row = {"key": r["key"], "unit": r["unit"]}
         if problem is not None:
             row["value"] = value_of(problem.spec, r["key"])
-        row["re-solve"] = "parameter" if nlp_parameter(r["key"]) else "rebuild"
+        row["re-solve"] = "parameter" if nlp_parameter(r["key"], problem) else "rebuild"
         row.update(default=r["default"], range=r["range"], meaning=r["meaning"])
         rows.append(row)
     if args.markdown:

@@ -30,20 +30,27 @@ def test_changes_by_dotted_key_equal_the_short_alias(zoe):
 
 
 def test_a_model_key_rebuilds_the_problem(zoe):
-    # curb mass is not an NLP parameter: evopt.solve rebuilds the problem, as load_problem would
-    a = evopt.solve(zoe, changes={"vehicle.curb_mass_kg": 1500.0})
+    # curb mass is not an NLP parameter: evopt.solve and Sizer.solve rebuild the problem, as
+    # load_problem would (the expected value: the optimum of the problem loaded with the key)
     b = evopt.solve(evopt.load_problem(zoe.source, {"vehicle.curb_mass_kg": 1500.0}))
+    a = evopt.solve(zoe, changes={"vehicle.curb_mass_kg": 1500.0})
+    sizer = evopt.Sizer(zoe)
+    c = sizer.solve(changes={"vehicle.curb_mass_kg": 1500.0})
     assert a.objective_eur == pytest.approx(b.objective_eur, rel=1e-12)
-    with pytest.raises(InputError, match="changes the model"):
-        evopt.Sizer(zoe).solve(changes={"vehicle.curb_mass_kg": 1500.0})
+    assert c.objective_eur == pytest.approx(b.objective_eur, rel=1e-12)
+    assert sizer.rebuilt({"vehicle.curb_mass_kg": 1500.0}) is sizer.rebuilt({"vehicle.curb_mass_kg": 1500.0})
 
 
 @pytest.mark.parametrize("changes,match", [
     ({"requirements.range_min": 300}, "unknown key 'range_min' (did you mean 'range_min_km'?)"),
     ({"requirement.range_min_km": 300}, "did you mean 'requirements'"),
     ({"range_min": 300}, "unknown parameter (did you mean 'range_min_km'?)"),
-    ({"requirements.range_min_km": float("nan")}, "must be a finite number"),
-    ({"requirements.range_min_km": "300"}, "must be a finite number"),
+    ({"requirements.range_min_km": float("nan")}, "changes: requirements.range_min_km: must be finite, got nan"),
+    ({"requirements.range_min_km": "300"}, "must be a number, got the string '300' (remove the quotes)"),
+    ({"costs.battery_eur_per_kwh": -1.0}, "must be non-negative (>= 0), got -1.0"),
+    ({"delta_perf_kw": float("inf")}, "delta_perf_kw: must be a finite number"),
+    ({"requirements.soc_min": 0.99}, "must be below battery.soc_initial"),  # a cross-key check, as in a file
+    ({"range_min_km": 300, "requirements.range_min_km": 310}, "is given twice"),
 ])
 def test_bad_changes_are_one_input_error(zoe, changes, match):
     with pytest.raises(InputError) as err:

@@ -103,12 +103,15 @@ def test_strict_numbers_still_take_integers_and_strings_take_raw_text():
     assert p.bounds[2] == (100.0, 600.0)
 
 
-def test_override_of_a_valid_file_is_blamed_on_set_not_the_file():
+def test_override_of_a_valid_file_is_blamed_on_the_override_not_the_file(capsys):
+    # the error names the entry point that gave the value: the API's overrides, the CLI's --set
     from evopt import InputError
 
     with pytest.raises(InputError) as err:
         load_problem(ZOE, ["vehicle.curb_mass_kg=-1"])
-    assert err.value.source == "--set" and err.value.key == "vehicle.curb_mass_kg"
+    assert err.value.source == "overrides" and err.value.key == "vehicle.curb_mass_kg"
+    assert main(["solve", str(ZOE), "--set", "vehicle.curb_mass_kg=-1"]) == 2
+    assert "evopt: error: --set: vehicle.curb_mass_kg: must be positive" in capsys.readouterr().err
 
 
 def _print_all() -> None:

@@ -54,7 +54,7 @@ def test_nan_during_evaluation(zoe, monkeypatch):
 
 
 def test_nan_parameter_is_an_input_error(zoe):
-    with pytest.raises(InputError, match="electricity_eur_per_kwh: must be a finite number, got nan"):
+    with pytest.raises(InputError, match="electricity_eur_per_kwh: must be finite, got nan"):
         Sizer(zoe, "ipopt").solve("penalty", electricity_eur_per_kwh=float("nan"))
 
 

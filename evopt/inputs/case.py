@@ -88,13 +88,14 @@ class Case:
         return build(cls, data, source, base_dir or Path.cwd())
 
     @classmethod
-    def from_file(cls, path: str | Path, overrides: list[str] | dict | None = None):
-        """A problem file (a path, or the name of a shipped problem), with ``overrides``."""
+    def from_file(cls, path: str | Path, overrides: list[str] | dict | None = None, given_by: str = "overrides"):
+        """A problem file (a path, or the name of a shipped problem), with ``overrides``; an
+        error in one of them names ``given_by`` (``--set`` on the command line)."""
         path = problem_file(path)
         text = read_text(path)
         data = parse_toml(text, str(path))
-        data, keys = apply_with_keys(data, overrides)
-        return build(cls, data, str(path), path.parent, text=text, overridden=keys)
+        data, keys = apply_with_keys(data, overrides, given_by)
+        return build(cls, data, str(path), path.parent, text=text, overridden=keys, given_by=given_by)
 
     @property
     def decision_names(self) -> tuple[str, ...]:
@@ -161,14 +162,15 @@ class Case:
         refs = self.spec.cycle.mix or (self.spec.cycle,)
         return files + [_cycle_path(r.file, self.base_dir) for r in refs if r.file]
 
-    def with_overrides(self, overrides: list[str] | dict):
-        data, keys = apply_with_keys(lists(self.spec.model_dump(mode="python")), overrides)
-        return build(type(self), data, self.source, self.base_dir, overridden=keys)
+    def with_overrides(self, overrides: list[str] | dict, source: str = "overrides"):
+        """This case with ``overrides`` applied (as ``from_file``'s); errors name ``source``."""
+        data, keys = apply_with_keys(lists(self.spec.model_dump(mode="python")), overrides, source)
+        return build(type(self), data, self.source, self.base_dir, overridden=keys, given_by=source)
 
 
 
 def build(cls: type[Case], data: dict, source: str, base_dir: Path, text: str | None = None,
-          overridden: Iterable[str] = ()) -> Case:
+          overridden: Iterable[str] = (), given_by: str = "overrides") -> Case:
     """A ``cls`` (Case or a subclass) from problem-file data; a missing cycle file is an InputError."""
     overridden = list(overridden)
     try:
@@ -178,7 +180,7 @@ def build(cls: type[Case], data: dict, source: str, base_dir: Path, text: str | 
             return cls(spec, _back_to_back(mix), source, mix)
         cycle = _load_cycle(spec.cycle, source, base_dir)
     except InputError as err:
-        raise relocate(err, source, text, overridden) from None
+        raise relocate(err, source, text, overridden, given_by) from None
     return cls(spec, cycle, source)
 
 

@@ -127,13 +127,13 @@ def join_key(parts: list[str]) -> str:
 
 
 
-def relocate(err: InputError, source: str, text: str | None, overridden: list[str]) -> InputError:
-    """Blame --set for a value it gave; otherwise add the file's line number where it is found."""
+def relocate(err: InputError, source: str, text: str | None, overridden: list[str], given_by: str = "--set") -> InputError:
+    """Blame ``given_by`` for a value it gave; otherwise add the file's line number where it is found."""
     if err.source != source or not err.key:
         return err
     plain = _INDEX.sub("", err.key)  # cycle.mix[1].weight -> cycle.mix.weight
     if any(plain == k or plain.startswith(k + ".") or k.startswith(plain + ".") for k in overridden):
-        return InputError("--set", err.key, err.problem)
+        return InputError(given_by, err.key, err.problem)
     line = _locate(text, split_key(plain)) if text is not None else None
     return InputError(f"{source}:{line}", err.key, err.problem) if line else err
 

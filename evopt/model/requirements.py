@@ -10,15 +10,16 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 from difflib import get_close_matches
 
 import numpy as np
 
 from ..errors import InputError
 from ..inputs.case import Case
-from ..inputs.overrides import apply_overrides
-from ..inputs.schema import VARIABLE_LIMITS, VARIABLE_NAMES, ProblemSpec
-from ..inputs.validation import field_bounds, field_info
+from ..inputs.overrides import apply_overrides, lists
+from ..inputs.schema import VARIABLE_NAMES, ProblemSpec
+from ..inputs.validation import field_info, validate
 
 
 @dataclass(frozen=True)
@@ -60,8 +61,8 @@ DELTAS = ("delta_power_kw", "delta_perf_kw", "delta_c_rate_kw", "delta_accel_s",
 
 
 def param_values(problem: Case, changes: Mapping[str, float] | None = None, **aliases: float) -> dict[str, float]:
-    """The parameter values a problem file gives, with ``changes`` (dotted problem keys or short
-    names, :func:`parameter_changes`) and ``aliases`` (short names as keywords) applied."""
+    """The parameter values a problem file gives, with ``changes`` and ``aliases`` applied; they
+    must all be parameters of ``problem``'s NLP (:func:`split_changes`)."""
     s = problem.spec
     values: dict[str, float] = {}
     for name in VARIABLE_NAMES:
@@ -70,62 +71,67 @@ def param_values(problem: Case, changes: Mapping[str, float] | None = None, **al
     for section in (s.costs, s.requirements, s.penalties):
         values.update({k: float(v or 0.0) for k, v in section.model_dump().items() if k in PARAM_NAMES})
     values.update(dict.fromkeys(DELTAS, 0.0))
-    new = parameter_changes({**(changes or {}), **aliases})
-    if "accel_time_s" in new and s.requirements.accel_time_s is None:
-        raise InputError(problem.source, "requirements.accel_time_s", "the problem sets no acceleration requirement:"
-                         " load it with the key (load_problem(..., overrides) or Problem.with_overrides)")
+    rebuild, new = split_changes(problem, {**(changes or {}), **aliases})
+    if rebuild:
+        key = next(iter(rebuild))
+        raise InputError("changes", key, "changes the model, not a parameter of the built NLP: load the problem"
+                                         " with it (load_problem(..., overrides) or Problem.with_overrides)")
     values.update(new)
     return values
 
 
-# short names accepted beside the dotted problem keys: each parameter's own name, and the
-# requirement tightenings (delta_*: the parameters whose multipliers are the shadow prices)
-def parameter_changes(changes: Mapping[str, float] | None, source: str = "changes") -> dict[str, float]:
-    """``{dotted problem key or short name: value}`` -> ``{NLP parameter: value}``.
+def split_changes(problem: Case, changes: Mapping[str, Any] | None,
+                  source: str = "changes") -> tuple[dict[str, Any], dict[str, float]]:
+    """The one rule for a change of a problem key, in every entry point: ``{key: value}`` ->
+    (``{dotted key: value}`` that rebuild the problem, ``{NLP parameter: value}``).
 
-    A dotted key (``requirements.range_min_km``, ``costs.battery_eur_per_kwh``,
-    ``variables.payload_kg``) names a key of the problem file; a short name (``range_min_km``,
-    ``delta_perf_kw``) a parameter itself. Unknown names, keys that change the model (they need
-    a rebuilt problem: ``Problem.with_overrides``) and values that are not finite numbers raise
-    InputError naming the key (and the nearest valid one)."""
-    out: dict[str, float] = {}
+    A key is a dotted problem key (``requirements.range_min_km``, ``variables.payload_kg``) or a
+    short name (:func:`dotted_key`); ``delta_*`` (a requirement's tightening) is a parameter
+    only. A number for a key that is a parameter of ``problem``'s NLP (:func:`nlp_parameter`:
+    prices, limits, weights, the value of a fixed variable) re-solves the built NLP; any other
+    change rebuilds the problem with it, exactly as ``load_problem(..., overrides)`` would (so a
+    number for a decision variable fixes it). Every change is validated as a problem file would
+    be; a bad one is an InputError naming ``source`` and the key (and the nearest valid one)."""
+    rebuild: dict[str, Any] = {}
+    params: dict[str, float] = {}
+    checked: dict[str, Any] = {}
     for key, value in (changes or {}).items():
         if not isinstance(key, str):
             raise InputError(source, repr(key), "keys are strings such as 'requirements.range_min_km'")
-        if "." in key:
-            apply_overrides({}, {key: 0.0}, source)  # an unknown key: InputError with the nearest name
-            name = nlp_parameter(key)
-            if name is None:
-                raise InputError(source, key, "changes the model, not a parameter of the built NLP: load the problem"
-                                              " with it (load_problem(..., overrides) or Problem.with_overrides)")
-        elif key in PARAM_NAMES:
-            name = key
+        value = value.item() if isinstance(value, np.generic) else value
+        if key in DELTAS:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise InputError(source, key, f"must be a finite number, got {value!r}")
+            params[key] = float(value)
+            continue
+        dotted = dotted_key(key, source)
+        if dotted in checked:
+            raise InputError(source, key, f"is given twice (as {dotted})")
+        checked[dotted] = value
+        name = nlp_parameter(dotted, problem)
+        if name is not None and isinstance(value, (int, float)) and not isinstance(value, bool):
+            params[name] = float(value)
         else:
-            near = get_close_matches(key, PARAM_NAMES, n=1)
-            hint = f" (did you mean '{near[0]}'?)" if near else " (use a dotted problem key, e.g. 'requirements.range_min_km')"
-            raise InputError(source, key, f"unknown parameter{hint}")
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
-            raise InputError(source, key, f"must be a finite number, got {value!r}")
-        lo, lo_open, hi = _range(name)
-        if value < lo or (lo_open and value == lo) or value > hi:
-            why = " (a negative price or weight would make the cost unbounded)" if value < 0 and lo == 0 else ""
-            raise InputError(source, key, f"must be in {'(' if lo_open else '['}{lo:g}, {hi:g}], got {value!r}{why}")
-        out[name] = float(value)
-    return out
+            rebuild[dotted] = value
+    if checked:  # the schema's checks, the cross-key ones too, as for a problem file
+        data = apply_overrides(lists(problem.spec.model_dump(mode="python")), checked, source)
+        validate(ProblemSpec, data, source, prefer=list(checked))
+    return rebuild, params
 
 
-def _range(name: str) -> tuple[float, bool, float]:
-    """(lower, lower excluded, upper) of a parameter, as the problem-file schema allows it."""
-    if name in VARIABLE_NAMES:
-        return 0.0, name != "payload_kg", VARIABLE_LIMITS[name]
-    if name.startswith("delta_"):
-        return -math.inf, False, math.inf
+def dotted_key(key: str, source: str = "changes") -> str:
+    """A problem key by its dotted name: a dotted key as it is; a parameter's short name
+    (``range_min_km``, ``payload_kg``: the variables by the keys of x) as its dotted key."""
+    if "." in key:
+        return key
+    if key in VARIABLE_NAMES:
+        return f"variables.{key}"
     for section in ("costs", "requirements", "penalties"):
-        info = field_info(ProblemSpec, [section, name])
-        if info is not None:
-            b = field_bounds(info.metadata)
-            return (0.0 if b.lo is None else b.lo), b.lo_open, (math.inf if b.hi is None else b.hi)
-    raise KeyError(name)
+        if key in PARAM_NAMES and field_info(ProblemSpec, [section, key]) is not None:
+            return f"{section}.{key}"
+    near = get_close_matches(key, PARAM_NAMES, n=1)
+    hint = f" (did you mean '{near[0]}'?)" if near else " (use a dotted problem key, e.g. 'requirements.range_min_km')"
+    raise InputError(source, key, f"unknown parameter{hint}")
 
 
 def _eta_inv(problem: Case, x: dict):
@@ -203,12 +209,17 @@ def requirement_values(problem: Case, x: dict, metrics: dict, prm: dict) -> dict
     return out
 
 
-def nlp_parameter(key: str) -> str | None:
+def nlp_parameter(key: str, problem: Case | None = None) -> str | None:
     """The NLP parameter a problem key (``section.key``) sets, so that a re-solve with another
     value reuses the built NLP; None for a key that changes the model (a rebuild; so are the
-    bounds of a dotted decision variable)."""
+    bounds of a dotted decision variable). With ``problem``: a variable is a parameter only where
+    it is fixed (a number for a decision variable fixes it: a rebuild), and
+    ``requirements.accel_time_s`` only where the problem sets it."""
     section, _, name = key.partition(".")
-    if (section == "variables" and name in VARIABLE_NAMES) or (
-            section in ("costs", "requirements", "penalties") and name in PARAM_NAMES):
+    if section == "variables" and name in VARIABLE_NAMES:
+        return name if problem is None or name not in problem.decision_names else None
+    if section in ("costs", "requirements", "penalties") and name in PARAM_NAMES:
+        if name == "accel_time_s" and problem is not None and problem.spec.requirements.accel_time_s is None:
+            return None
         return name
     return None

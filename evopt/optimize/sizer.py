@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..inputs.solvers import SolverConfig, load_solver
-from ..model.requirements import TABLE, nlp_parameter, param_values, requirement_values
+from ..model.requirements import TABLE, param_values, requirement_values, split_changes
 from ..problem import Problem
 from .condensed import Condensed, condensed_reason, scalar_objective
 from .formulations import FORMULATIONS
@@ -46,6 +46,7 @@ class Sizer:
         self._nlps: dict[tuple, NLP] = {}  # built NLPs by (formulation, tables' mass range or None)
         self._tables: dict = {}  # condensed tables by Condensed.range_for (shared with with_config)
         self.condensed_reason = condensed_reason(problem)  # why not condensed ('' when it applies)
+        self._rebuilt: dict[tuple, Sizer] = {}  # Sizers of this problem with model changes, by the changes
 
     def with_config(self, solver: str | SolverConfig) -> "Sizer":
         """The same problem with another solver configuration, sharing the built NLPs and the
@@ -111,16 +112,23 @@ class Sizer:
               **aliases: float) -> SizingResult:
         """Solve in ``formulation`` (``constrained``, ``penalty`` or ``slack``).
 
-        ``changes``: new values of NLP parameters, by dotted problem key
-        (``{"requirements.range_min_km": 350, "costs.battery_eur_per_kwh": 100}``); ``aliases``:
-        the same by short name as keywords (``range_min_km=350``). ``x0``: a start for IPOPT, one
-        value per decision variable (``problem.decision_names``). ``callback(stage)`` is called
-        after each solver stage. ``sensitivities``: also dJ*/dp for every numeric key
-        (:mod:`evopt.optimize.sensitivity`)."""
+        ``changes``: new values of problem keys, by dotted key or short name
+        (``{"requirements.range_min_km": 350, "variables.payload_kg": 200}``); ``aliases``: the
+        same by short name as keywords (``range_min_km=350``). One rule for every entry point
+        (:func:`~evopt.model.requirements.split_changes`): an NLP parameter re-solves the built
+        NLP; any other key (a physics key, a number that fixes a decision variable) solves the
+        problem rebuilt with it, as ``load_problem(..., overrides)`` would (built once per set of
+        such changes). ``x0``: a start for IPOPT, one value per decision variable
+        (``problem.decision_names``). ``callback(stage)`` is called after each solver stage.
+        ``sensitivities``: also dJ*/dp for every numeric key (:mod:`evopt.optimize.sensitivity`)."""
         if formulation not in FORMULATIONS:
             raise InputError("formulation", None, f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
+        rebuild, params = split_changes(self.problem, {**(changes or {}), **aliases})
+        if rebuild:
+            other = self.rebuilt(rebuild)
+            return other.solve(formulation, self._start_for(other, x0), params, callback, sensitivities)
         t0 = time.perf_counter()
-        prm = param_values(self.problem, changes, **aliases)
+        prm = param_values(self.problem, params)
         runs: list[StageRun] = []
         start = None if x0 is None else self._start(x0)
         for stage in STRATEGY_STAGES[self.config.strategy]:
@@ -133,6 +141,21 @@ class Sizer:
             sens = parameter_sensitivities(self, formulation, result.x, prm)
             result = dataclasses.replace(result, sensitivities=sens, wall_s=time.perf_counter() - t0)
         return result
+
+    def rebuilt(self, changes: dict) -> "Sizer":
+        """A Sizer of this problem with the model ``changes`` (dotted keys), built once."""
+        key = tuple(sorted((k, repr(v)) for k, v in changes.items()))
+        if key not in self._rebuilt:
+            self._rebuilt[key] = Sizer(self.problem.with_overrides(changes, source="changes"), self.config)
+        return self._rebuilt[key]
+
+    def _start_for(self, other: "Sizer", x0):
+        """``x0`` (by this problem's decision variables) for ``other``'s, where they name the same."""
+        if x0 is None:
+            return None
+        given = dict(zip(self.problem.decision_names, self._start(x0)))
+        names = other.problem.decision_names
+        return [given[n] for n in names] if all(n in given for n in names) else None
 
     def _start(self, x0) -> np.ndarray:
         names = self.problem.decision_names
@@ -188,13 +211,10 @@ class Sizer:
 def solve(problem: Problem, solver: str | SolverConfig | None = None, formulation: str = "constrained",
           x0=None, changes: Mapping[str, float] | None = None, callback: Callable[[Stage], None] | None = None,
           sensitivities: bool = False, **aliases: float) -> SizingResult:
-    """Size ``problem``: the one-call form of :class:`Sizer`.
-
-    ``changes`` may also hold keys that change the model (``vehicle.curb_mass_kg``): the problem
-    is then rebuilt with them first (a :class:`Sizer` re-solves parameters only)."""
-    model_keys = {k: v for k, v in (changes or {}).items() if isinstance(k, str) and "." in k and nlp_parameter(k) is None}
-    if model_keys:
-        problem = problem.with_overrides(model_keys)
-    params = {k: v for k, v in (changes or {}).items() if k not in model_keys}
+    """Size ``problem``: the one-call form of :class:`Sizer`; ``changes`` and ``aliases`` as
+    in :meth:`Sizer.solve` (a key that changes the model rebuilds the problem first)."""
+    rebuild, params = split_changes(problem, {**(changes or {}), **aliases})
+    if rebuild:
+        problem = problem.with_overrides(rebuild, source="changes")
     return Sizer(problem, solver).solve(formulation, x0=x0, changes=params, callback=callback,
-                                        sensitivities=sensitivities, **aliases)
+                                        sensitivities=sensitivities)
