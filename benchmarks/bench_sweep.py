@@ -63,7 +63,7 @@ def main() -> int:
 
             import distributed
         except ImportError:
-            print("dask: not installed (pip install evopt[dask]); skipped")
+            print("dask: not installed (pip install evopt-sizing[dask]); skipped")
         else:
             t0 = time.perf_counter()
             cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,

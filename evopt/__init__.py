@@ -21,7 +21,8 @@ _API = {
     "Sizer": "optimize.sizer", "solve": "optimize.sizer",
     "sweep": "studies.sweep.run", "run_sweep": "studies.sweep.run",
 }
-__all__ = sorted(_API) + ["__version__"]
+__all__ = sorted(_API) + ["DISTRIBUTION", "__version__"]
+DISTRIBUTION = "evopt-sizing"  # the name on the package index; the import name is evopt
 
 
 def __getattr__(name: str):
@@ -29,7 +30,7 @@ def __getattr__(name: str):
         from importlib.metadata import PackageNotFoundError, version
 
         try:
-            return version("evopt")
+            return version(DISTRIBUTION)
         except PackageNotFoundError:  # a source tree that was never installed
             return "unknown"
     if name in _API:

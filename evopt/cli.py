@@ -57,13 +57,14 @@ def _load(args):
 
 
 def problem_header(problem, overrides: list[str]) -> dict:
-    """What a JSON output says of its problem: name, source file, evopt version, every --set."""
+    """What a JSON output says of its problem: name, source file, the distribution and its version
+    (``evopt-sizing 0.1.0``), every --set."""
     from .inputs.overrides import parse_override
 
     changed = {".".join(key): value for key, value in (parse_override(o) for o in overrides)}
-    from . import __version__
+    from . import DISTRIBUTION, __version__
 
-    return {"evopt_version": __version__, "problem": {"name": problem.spec.name, "source": problem.source,
+    return {"evopt_version": f"{DISTRIBUTION} {__version__}", "problem": {"name": problem.spec.name, "source": problem.source,
                                                     "overrides": changed}}
 
 
@@ -374,7 +375,7 @@ def _add_studies(sub) -> None:
     p.add_argument("--workers", type=int, default=1,
                    help="worker processes on this machine (with --scheduler local: the cluster's workers)")
     p.add_argument("--scheduler", metavar="ADDRESS|local",
-                   help="run on a Dask cluster: a scheduler address, or local (pip install evopt[dask])")
+                   help="run on a Dask cluster: a scheduler address, or local (pip install evopt-sizing[dask])")
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and solve the rest")
     p.add_argument("--chain", type=int, default=10, metavar="N",
                    help="warm-start chains of at most N points, each started cold (1: every point cold)")
@@ -394,9 +395,9 @@ def _add_studies(sub) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="evopt", description="Size battery-electric vehicles: battery, motor and payload at least cost.",
                      formatter_class=_FORMAT)
-    from . import __version__
+    from . import DISTRIBUTION, __version__
 
-    parser.add_argument("--version", action="version", version=f"evopt {__version__}")
+    parser.add_argument("--version", action="version", version=f"{DISTRIBUTION} {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
     _add_listings(sub)
     _add_solving(sub)

@@ -6,5 +6,5 @@ def pandas():
     try:
         import pandas as pd
     except ImportError:
-        raise ImportError("to_frame() needs pandas: pip install 'evopt[pandas]'") from None
+        raise ImportError("to_frame() needs pandas: pip install 'evopt-sizing[pandas]'") from None
     return pd

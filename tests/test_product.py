@@ -8,6 +8,7 @@ import pickle
 import re
 import subprocess
 import sys
+import tomllib
 from importlib import resources
 from pathlib import Path
 
@@ -103,7 +104,21 @@ def test_reference_covers_every_key_of_a_shipped_problem(capsys):
 
 def test_version_and_python_dash_m():
     out = subprocess.run([sys.executable, "-m", "evopt", "--version"], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == f"evopt {evopt.__version__}"
+    assert out.strip() == f"evopt-sizing {evopt.__version__}"
+
+
+def test_distribution_name_licence_and_notices():
+    # the index name differs from the import name (the name evopt is another project's); the
+    # metadata of the installed distribution carries the licence of pyproject.toml
+    from importlib.metadata import metadata
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert project["name"] == evopt.DISTRIBUTION == "evopt-sizing" and project["license"] == "MIT"
+    assert evopt.__version__ == project["version"]
+    assert metadata(evopt.DISTRIBUTION)["License-Expression"] == "MIT"
+    for name in project["license-files"]:
+        assert (ROOT / name).is_file(), name
+    assert "Apache License" in (ROOT / "tests/data/fastsim/FASTSIM_LICENSE").read_text()
 
 
 def _options():
@@ -137,7 +152,7 @@ def test_penalty_with_an_unmet_requirement_warns(capsys):
 def test_solve_json_names_its_problem_and_inputs(capsys):
     assert main(["solve", "renault_zoe", "--json", "--set", "costs.battery_eur_per_kwh=130"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["evopt_version"] == evopt.__version__
+    assert out["evopt_version"] == f"evopt-sizing {evopt.__version__}"
     assert out["problem"]["name"] == "Renault Zoe, paper baseline"
     assert out["problem"]["source"].endswith("renault_zoe.toml")
     assert out["problem"]["overrides"] == {"costs.battery_eur_per_kwh": 130}

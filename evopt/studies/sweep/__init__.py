@@ -62,7 +62,7 @@ Parallel runs
     builds each NLP once. A process
     solves one point at a time (IPOPT's linear solvers are not all thread-safe), so run Dask
     workers with one thread each (``dask worker ADDRESS --nthreads 1 --nworkers N``). Dask is
-    an optional extra (``pip install evopt[dask]``), imported only when a scheduler is given;
+    an optional extra (``pip install evopt-sizing[dask]``), imported only when a scheduler is given;
     the workers must be able to import ``evopt``.
 
 The output file

@@ -189,7 +189,7 @@ class _Dask:
             import distributed
         except ImportError as err:
             raise InputError("--scheduler", None, f"needs Dask distributed, which is not installed ({err}); "
-                             "install it with: pip install 'evopt[dask]'") from None
+                             "install it with: pip install 'evopt-sizing[dask]'") from None
         self.distributed, self.cluster, self.own_client = distributed, None, True
         if isinstance(scheduler, distributed.Client):
             self.client, self.own_client = scheduler, False
