@@ -47,25 +47,36 @@ def _problem_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
+def overrides_of(args) -> list[str]:
+    """The command's changes of the problem: every --set, then --cycle as cycle.name=NAME."""
+    return list(args.overrides) + ([f"cycle.name={args.cycle}"] if args.cycle else [])
+
+
 def _load(args):
     from .problem import Problem
 
-    overrides = list(args.overrides)
-    if args.cycle:
-        overrides.append(f"cycle.name={args.cycle}")
-    return Problem.from_file(args.problem, overrides, given_by="--set")
+    return Problem.from_file(args.problem, overrides_of(args), given_by="--set")
+
+
+def _changed(overrides: list[str]) -> dict:
+    from .inputs.overrides import join_key, parse_override
+
+    return {join_key(key): value for key, value in (parse_override(o) for o in overrides)}
 
 
 def problem_header(problem, overrides: list[str]) -> dict:
     """What a JSON output says of its problem: name, source file, the distribution and its version
-    (``evopt-sizing 0.1.0``), every --set."""
-    from .inputs.overrides import parse_override
-
-    changed = {".".join(key): value for key, value in (parse_override(o) for o in overrides)}
+    (``evopt-sizing 0.1.0``), every --set and --cycle (by dotted key)."""
     from . import DISTRIBUTION, __version__
 
     return {"evopt_version": f"{DISTRIBUTION} {__version__}", "problem": {"name": problem.spec.name, "source": problem.source,
-                                                    "overrides": changed}}
+                                                    "overrides": _changed(overrides)}}
+
+
+def overrides_line(overrides: list[str]) -> list[str]:
+    """The text header's line of the changes (none without any): ``with cycle.name=udds, ...``."""
+    changed = _changed(overrides)
+    return [f"with {', '.join(f'{k}={v}' for k, v in changed.items())}"] if changed else []
 
 
 def cmd_cycles(args) -> int:
@@ -129,22 +140,23 @@ def cmd_simulate(args) -> int:
 
     problem = _load(args)
     plot = _plot_path(args.plot, problem) if args.plot else None
-    given = {"--e-bat-kwh": args.e_bat_kwh, "--p-max-kw": args.p_max_kw, "--m-load-kg": args.m_load_kg}
+    given = {"--battery-capacity-kwh": args.battery_capacity_kwh, "--peak-power-kw": args.peak_power_kw,
+             "--payload-kg": args.payload_kg}
     for flag, value in given.items():
-        least = None if flag == "--m-load-kg" else 0.0
+        least = None if flag == "--payload-kg" else 0.0
         if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
-    sim = simulate(problem, *given.values())  # values not given: the vehicle as built
+    sim = simulate(problem, **{k.removeprefix("--").replace("-", "_"): v for k, v in given.items()})  # None: as built
     if args.plot:
         from .report.figures import FigureFormat, cycle_profile
 
         cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
     if args.json:
-        print(dumps({**problem_header(problem, args.overrides), "design": sim.design, **sim.metrics}))
+        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics}))
     else:
         from tabulate import tabulate
 
-        print(f"{problem.spec.name} on {problem.cycle.name}")
+        print("\n".join([f"{problem.spec.name} on {problem.cycle.name}", *overrides_line(overrides_of(args))]))
         rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
     return EXIT_OK
@@ -185,9 +197,9 @@ def cmd_solve(args) -> int:
     problem = _load(args)
     result = solve(problem, args.solver, args.formulation, sensitivities=args.sensitivities)
     if args.json:
-        print(dumps({**problem_header(problem, args.overrides), **result.to_dict()}))
+        print(dumps({**problem_header(problem, overrides_of(args)), **result.to_dict()}))
     else:
-        print(format_result(problem, result))
+        print(format_result(problem, result, overrides_of(args)))
     unmet = [n for n, c in result.constraints.items() if c.margin < -1e-6 * max(1.0, abs(c.limit))]
     if result.success and unmet:
         print(f"evopt: warning: the {result.formulation} optimum does not meet {', '.join(unmet)} (penalised, not"
@@ -195,10 +207,11 @@ def cmd_solve(args) -> int:
     return EXIT_OK if result.success else EXIT_SOLVER
 
 
-def format_result(problem, r) -> str:
+def format_result(problem, r, overrides: list[str] = ()) -> str:
     from tabulate import tabulate
 
-    lines = [f"{problem.spec.name}: {r.formulation} formulation, {r.solver} -> {r.status} ({'success' if r.success else 'FAILED'})"]
+    lines = ["\n".join([f"{problem.spec.name}: {r.formulation} formulation, {r.solver} -> {r.status}"
+                        f" ({'success' if r.success else 'FAILED'})", *overrides_line(list(overrides))])]
     if r.message:
         lines.append(r.message)
     lines.append(tabulate([(k, v) for k, v in r.x.items()], headers=("variable", "optimum"), floatfmt=".4f"))
@@ -227,14 +240,18 @@ def cmd_compare(args) -> int:
     from .studies.progress import QUIET, Progress
 
     problem = _load(args)
-    stem, out = Path(problem.source).stem, check_output(args.out, inputs=problem.input_files(), folder=True)
+    stem = Path(problem.source).stem
+    out = check_output(args.out or f"comparison_{stem}", inputs=problem.input_files(), folder=True)
     with output_lock(out, folder=True):
         rows = comparison_rows(problem, QUIET if args.json else Progress("evopt compare"))
         table = write_rows(rows, out / f"comparison_{stem}.csv")
         text = comparison_markdown(read_csv(table, ("message", "status", "solver_status")))  # the report reads the CSV
         paths = [write_text(out / f"comparison_{stem}.md", text), table]
     if args.json:
-        print(dumps({"written": [str(p) for p in paths]}))
+        print(dumps({**problem_header(problem, overrides_of(args)), "written": [str(p) for p in paths]}))
+    else:
+        print("\n".join([f"{problem.spec.name}: every formulation and strategy compared", *overrides_line(overrides_of(args)),
+                         *(f"written: {p}" for p in paths)]))
     return EXIT_OK
 
 
@@ -279,9 +296,9 @@ def cmd_sweep(args) -> int:
             raise InputError("--set", key, "is also varied with --vary: give it once")
     problem = _load(args)
     rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers,
-                     args.scheduler, args.out, args.resume, progress=sys.stderr.isatty(), chain=args.chain)
+                     args.scheduler, args.out, args.resume, progress=True, chain=args.chain, given_by="--vary")
     if args.json:
-        print(dumps({**problem_header(problem, args.overrides), "rows": [nested_row(r, list(vary)) for r in rows]}))
+        print(dumps({**problem_header(problem, overrides_of(args)), "rows": [nested_row(r, list(vary)) for r in rows]}))
     elif args.out is None:
         from .rows import to_csv
 
@@ -340,9 +357,12 @@ def _add_listings(sub) -> None:
 
 def _add_solving(sub) -> None:
     p = _add(sub, "simulate", "drive one design over the cycle", cmd_simulate)
-    p.add_argument("--e-bat-kwh", type=float, help="battery capacity [kWh] (default vehicle.battery_capacity_kwh)")
-    p.add_argument("--p-max-kw", type=float, help="peak motor power [kW] (default vehicle.motor_power_kw)")
-    p.add_argument("--m-load-kg", type=float, help="payload [kg] (default 0, or variables.payload_kg when fixed)")
+    p.add_argument("--battery-capacity-kwh", "--e-bat-kwh", type=float, metavar="E",
+                   help="battery capacity [kWh] (default: vehicle.battery_capacity_kwh, as built)")
+    p.add_argument("--peak-power-kw", "--p-max-kw", type=float, metavar="P",
+                   help="peak motor power [kW] (default: vehicle.motor_power_kw, as built)")
+    p.add_argument("--payload-kg", "--m-load-kg", type=float, metavar="M",
+                   help="payload [kg] (default: 0, the empty car; variables.payload_kg where the problem fixes it)")
     p.add_argument("--plot", metavar="FILE.png", help="write speed, output power and SoC over time (.png, .svg or .pdf)")
     p.add_argument("--dpi", type=int, default=120, help="resolution of a PNG figure")
 
@@ -361,7 +381,8 @@ def _add_solving(sub) -> None:
                    help="also dJ*/dp for every numeric key of the problem [EUR per unit of the key]")
 
     p = _add(sub, "compare", "every formulation with every solver strategy, and the penalty-weight study", cmd_compare)
-    p.add_argument("--out", default="results", help="folder for the Markdown and CSV files")
+    p.add_argument("--out", metavar="DIR", help="folder for the Markdown and CSV files (default: comparison_PROBLEM,"
+                   " after the problem file's name)")
 
 
 def _add_studies(sub) -> None:

@@ -44,7 +44,8 @@ def test_a_model_key_rebuilds_the_problem(zoe):
 @pytest.mark.parametrize("changes,match", [
     ({"requirements.range_min": 300}, "unknown key 'range_min' (did you mean 'range_min_km'?)"),
     ({"requirement.range_min_km": 300}, "did you mean 'requirements'"),
-    ({"range_min": 300}, "unknown parameter (did you mean 'range_min_km'?)"),
+    ({"range_min": 300}, "changes: range_min: unknown key 'range_min' (did you mean 'range_min_km'?)"),
+    ({"efficiency": 0.9}, "is a key of several sections: give one of battery.efficiency, regen.efficiency"),
     ({"requirements.range_min_km": float("nan")}, "changes: requirements.range_min_km: must be finite, got nan"),
     ({"requirements.range_min_km": "300"}, "must be a number, got the string '300' (remove the quotes)"),
     ({"costs.battery_eur_per_kwh": -1.0}, "must be non-negative (>= 0), got -1.0"),
@@ -61,12 +62,50 @@ def test_bad_changes_are_one_input_error(zoe, changes, match):
 def test_bad_arguments_name_the_argument(zoe):
     with pytest.raises(InputError, match=r"x0: needs 3 values"):
         evopt.Sizer(zoe, "ipopt").solve(x0=[60.0, 120.0])
-    with pytest.raises(InputError, match="e_bat_kwh: must be a number"):
+    with pytest.raises(InputError, match="design: battery_capacity_kwh: must be a number"):
         evopt.simulate(zoe, "52", 110, 114)
-    with pytest.raises(InputError, match="m_load_kg: must be non-negative"):
+    with pytest.raises(InputError, match="design: payload_kg: must be non-negative"):
         evopt.simulate(zoe, 52, 110, -1)
+    with pytest.raises(InputError, match="design: peak_power: unknown design key .did you mean 'peak_power_kw'"):
+        evopt.simulate(zoe, peak_power=110)
+    with pytest.raises(InputError, match="design: peak_power_kw: is given twice"):
+        evopt.simulate(zoe, 52, 110, p_max_kw=120)
     with pytest.raises(InputError, match="unknown formulation"):
         evopt.solve(zoe, formulation="constraint")
+
+
+@pytest.mark.parametrize("name", evopt.shipped_problems())
+def test_simulate_without_a_design_drives_every_shipped_vehicle_as_built(name):
+    problem = evopt.load_problem(name)
+    sim = evopt.simulate(problem)
+    v, fixed = problem.spec.vehicle, problem.spec.variables.payload_kg
+    assert sim.design == {"battery_capacity_kwh": v.battery_capacity_kwh, "peak_power_kw": v.motor_power_kw,
+                          "payload_kg": fixed if isinstance(fixed, float) else 0.0}  # the empty car unless fixed
+    assert sim.metrics["range_km"] > 0
+
+
+def test_simulate_takes_a_result_or_its_x(zoe, result):
+    # the expected metrics: the solver's own exact evaluation at its optimum (the batch evaluator)
+    by_result, by_x = evopt.simulate(zoe, result), evopt.simulate(zoe, dict(result.x))
+    by_keywords = evopt.simulate(zoe, **result.x)
+    old_names = evopt.simulate(zoe, e_bat_kwh=result.x["battery_capacity_kwh"], p_max_kw=result.x["peak_power_kw"],
+                               m_load_kg=result.x["payload_kg"])
+    for sim in (by_result, by_x, by_keywords, old_names):
+        assert sim.design == result.x
+        assert sim.metrics["range_km"] == pytest.approx(result.metrics["range_km"], rel=1e-9)
+        assert sim.metrics["spec_wh_per_km"] == pytest.approx(result.metrics["spec_wh_per_km"], rel=1e-9)
+    assert evopt.simulate(zoe, result, payload_kg=300.0).design["payload_kg"] == 300.0  # a keyword overrides x
+
+
+def test_simulate_sets_the_dotted_keys_of_a_co_design_x():
+    # expected: the problem loaded with the key set (the x of a co-design optimum holds it by key)
+    problem = evopt.load_problem("renault_zoe_codesign")
+    x = {"battery_capacity_kwh": 70.0, "peak_power_kw": 120.0, "transmission.gear_ratio": 9.0}
+    sim = evopt.simulate(problem, x)
+    expected = evopt.simulate(evopt.load_problem("renault_zoe_codesign", {"transmission.gear_ratio": 9.0}),
+                              battery_capacity_kwh=70.0, peak_power_kw=120.0)
+    assert sim.metrics == expected.metrics
+    assert sim.metrics != evopt.simulate(problem, battery_capacity_kwh=70.0, peak_power_kw=120.0).metrics
 
 
 def test_flat_row_and_one_row_frame(result):

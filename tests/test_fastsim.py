@@ -1,6 +1,7 @@
 """evopt's fidelity options against NREL FASTSim 3.1.0 (stored results; FASTSim is not needed),
 the FASTSim importer, and the options' defaults leaving the paper's model untouched."""
 
+import json
 import shlex
 import tomllib
 
@@ -157,9 +158,9 @@ def test_simulate_without_design_drives_the_vehicle_as_built(capsys):
     assert simulate(p).metrics["mass_kg"] == pytest.approx(1600.0, rel=1e-12)
     assert main(["simulate", str(PRESETS["zoe"]), "--json"]) == 0
     capsys.readouterr()
-    assert main(["simulate", str(ZOE)]) == 2  # the paper file gives no motor_power_kw
-    assert "vehicle.motor_power_kw" in capsys.readouterr().err
-    assert main(["simulate", str(ZOE), "--p-max-kw", "110"]) == 0  # battery as built, payload 0
+    assert main(["simulate", str(ZOE), "--json"]) == 0  # the paper file's motor_power_kw: its assumption
+    assert json.loads(capsys.readouterr().out)["design"] == {"battery_capacity_kwh": 52.0, "peak_power_kw": 100.0,
+                                                             "payload_kg": 0.0}
 
 
 # ------------------------------------------------------------------------------ options in the batch

@@ -1,4 +1,9 @@
-"""``--set section.key=value`` overrides, and the line of a key in a TOML text.
+"""``--set section.key=value`` overrides, short names of keys, and the line of a key in a TOML text.
+
+A short name is a key without its section (``range_min_km``, ``drag_coefficient``): it stands
+for the one key of that name (``battery_capacity_kwh``, ``peak_power_kw`` and ``payload_kg``
+are the variables, the keys of x); a name several sections use (``efficiency``) is refused with
+its dotted keys. The same rule holds in files' overrides, ``--set``, ``changes=`` and sweeps.
 
 The value is read as a TOML value, falling back to the raw text (so ``cycle.name=udds`` needs no
 quotes); for a string key the raw text is always used. ``cycle.name``, ``cycle.file`` and
@@ -13,11 +18,14 @@ import re
 import tomllib
 from typing import Any, get_args
 
+from difflib import get_close_matches
+from functools import cache
+
 from ..errors import InputError
-from .schema import ProblemSpec
+from .schema import VARIABLE_NAMES, ProblemSpec
 from .toml import MAX_NESTING
 from .toml import depth as nesting_depth
-from .validation import field_info, is_section, is_string, unknown
+from .validation import field_info, inner_model, is_section, is_string, unknown
 
 MAX_VALUE_CHARS = 100_000
 
@@ -27,7 +35,7 @@ def parse_override(text: str, source: str = "--set") -> tuple[list[str], Any]:
     if "=" not in text:
         raise InputError(source, text, "expected section.key=value, e.g. variables.payload_kg=450")
     key, raw = text.split("=", 1)
-    parts = split_key(key.strip())
+    parts = split_key(dotted_key(key.strip(), source) if key.strip() else "")
     if not key.strip():
         raise InputError(source, text, "empty key: expected section.key=value, e.g. variables.payload_kg=450")
     if not all(parts):
@@ -64,7 +72,7 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
     items = overrides.items() if isinstance(overrides, dict) else (parse_override(o, source) for o in overrides)
     keys = []
     for key, value in items:
-        parts = split_key(key) if isinstance(key, str) else list(key)
+        parts = split_key(dotted_key(key, source)) if isinstance(key, str) else list(key)
         dotted = join_key(parts)
         if not all(p.strip() for p in parts):
             raise InputError(source, dotted or repr(key), "malformed key: expected section.key")
@@ -105,6 +113,33 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
             data["cycle"].pop("range_on", None)
     return data, keys
 
+
+
+@cache
+def _short_names() -> dict[str, tuple[str, ...]]:
+    """Each key's name without its section -> the dotted keys of that name."""
+    out: dict[str, tuple[str, ...]] = {}
+    for section, info in ProblemSpec.model_fields.items():
+        model = inner_model(info.annotation)
+        for name in (model.model_fields if is_section(model) else ()):
+            out[name] = out.get(name, ()) + (f"{section}.{name}",)
+    return {**out, **{n: (f"variables.{n}",) for n in VARIABLE_NAMES}}  # the variables: the keys of x
+
+
+def dotted_key(key: str, source: str = "--set", others: tuple[str, ...] = ()) -> str:
+    """A key as its dotted problem key: a dotted key (or a top-level key or section) as it is, a
+    short name as the one key it names (module docstring); ``others``: further valid names
+    (for the did-you-mean of an unknown one)."""
+    if "." in key or key in ProblemSpec.model_fields or not key.strip():
+        return key
+    homes = _short_names().get(key, ())
+    if len(homes) == 1:
+        return homes[0]
+    if homes:
+        raise InputError(source, key, f"is a key of several sections: give one of {', '.join(homes)}")
+    near = get_close_matches(key, [*_short_names(), *others], n=1)
+    hint = f" (did you mean '{near[0]}'?)" if near else " (a dotted problem key such as requirements.range_min_km, or its name)"
+    raise InputError(source, key, f"unknown key '{key}'{hint}")
 
 
 def split_key(key: str) -> list[str]:

@@ -11,15 +11,14 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
-from difflib import get_close_matches
 
 import numpy as np
 
 from ..errors import InputError
 from ..inputs.case import Case
-from ..inputs.overrides import apply_overrides, lists
+from ..inputs.overrides import apply_overrides, dotted_key, lists
 from ..inputs.schema import VARIABLE_NAMES, ProblemSpec
-from ..inputs.validation import field_info, validate
+from ..inputs.validation import validate
 
 
 @dataclass(frozen=True)
@@ -86,7 +85,7 @@ def split_changes(problem: Case, changes: Mapping[str, Any] | None,
     (``{dotted key: value}`` that rebuild the problem, ``{NLP parameter: value}``).
 
     A key is a dotted problem key (``requirements.range_min_km``, ``variables.payload_kg``) or a
-    short name (:func:`dotted_key`); ``delta_*`` (a requirement's tightening) is a parameter
+    short name (:func:`~evopt.inputs.overrides.dotted_key`); ``delta_*`` (a requirement's tightening) is a parameter
     only. A number for a key that is a parameter of ``problem``'s NLP (:func:`nlp_parameter`:
     prices, limits, weights, the value of a fixed variable) re-solves the built NLP; any other
     change rebuilds the problem with it, exactly as ``load_problem(..., overrides)`` would (so a
@@ -104,7 +103,7 @@ def split_changes(problem: Case, changes: Mapping[str, Any] | None,
                 raise InputError(source, key, f"must be a finite number, got {value!r}")
             params[key] = float(value)
             continue
-        dotted = dotted_key(key, source)
+        dotted = dotted_key(key, source, DELTAS)
         if dotted in checked:
             raise InputError(source, key, f"is given twice (as {dotted})")
         checked[dotted] = value
@@ -117,21 +116,6 @@ def split_changes(problem: Case, changes: Mapping[str, Any] | None,
         data = apply_overrides(lists(problem.spec.model_dump(mode="python")), checked, source)
         validate(ProblemSpec, data, source, prefer=list(checked))
     return rebuild, params
-
-
-def dotted_key(key: str, source: str = "changes") -> str:
-    """A problem key by its dotted name: a dotted key as it is; a parameter's short name
-    (``range_min_km``, ``payload_kg``: the variables by the keys of x) as its dotted key."""
-    if "." in key:
-        return key
-    if key in VARIABLE_NAMES:
-        return f"variables.{key}"
-    for section in ("costs", "requirements", "penalties"):
-        if key in PARAM_NAMES and field_info(ProblemSpec, [section, key]) is not None:
-            return f"{section}.{key}"
-    near = get_close_matches(key, PARAM_NAMES, n=1)
-    hint = f" (did you mean '{near[0]}'?)" if near else " (use a dotted problem key, e.g. 'requirements.range_min_km')"
-    raise InputError(source, key, f"unknown parameter{hint}")
 
 
 def _eta_inv(problem: Case, x: dict):

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from difflib import get_close_matches
 
 import casadi as ca
 import numpy as np
@@ -106,9 +108,13 @@ class Simulator:
         return Simulation(design, traces, self.metrics(*x))
 
 
-def check_design(e_bat_kwh, p_max_kw, m_load_kg) -> None:
+DESIGN_KEYS = ("battery_capacity_kwh", "peak_power_kw", "payload_kg")  # the keys of x, in the model's order
+OLD_NAMES = dict(zip(("e_bat_kwh", "p_max_kw", "m_load_kg"), DESIGN_KEYS))  # still accepted by simulate()
+
+
+def check_design(e_bat_kwh, p_max_kw, m_load_kg, names=tuple(OLD_NAMES)) -> None:
     """A design's values: finite numbers, battery and motor positive, payload non-negative."""
-    for name, value, least in (("e_bat_kwh", e_bat_kwh, 0.0), ("p_max_kw", p_max_kw, 0.0), ("m_load_kg", m_load_kg, None)):
+    for name, value, least in zip(names, (e_bat_kwh, p_max_kw, m_load_kg), (0.0, 0.0, None)):
         if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
             raise InputError("design", name, f"must be a number, got {value!r}")
         if not math.isfinite(value) or (value <= least if least is not None else value < 0):
@@ -116,21 +122,56 @@ def check_design(e_bat_kwh, p_max_kw, m_load_kg) -> None:
             raise InputError("design", name, f"must be {what} and finite, got {value!r}")
 
 
-def production_design(problem: Case) -> tuple[float | None, float | None, float]:
-    """The vehicle as built: ``vehicle.battery_capacity_kwh``, ``vehicle.motor_power_kw`` (None
-    when the file has none) and the payload: ``variables.payload_kg`` when fixed, else 0."""
+def production_design(problem: Case) -> dict[str, float | None]:
+    """The vehicle as built, by the keys of x: ``vehicle.battery_capacity_kwh``,
+    ``vehicle.motor_power_kw`` (None when the file has none) and the payload: 0 kg (the empty
+    car), or ``variables.payload_kg`` where the problem fixes it; a dotted decision variable
+    keeps the file's value of its key."""
     v = problem.spec.vehicle
     load = problem.spec.variables.payload_kg
-    return v.battery_capacity_kwh, v.motor_power_kw, load if isinstance(load, float) else 0.0
+    return dict(zip(DESIGN_KEYS, (v.battery_capacity_kwh, v.motor_power_kw, load if isinstance(load, float) else 0.0)))
 
 
-def simulate(problem: Case, e_bat_kwh: float | None = None, p_max_kw: float | None = None,
-             m_load_kg: float | None = None) -> Simulation:
-    """Drive one design over the problem's cycle(s) (exact model); values not given are the
-    vehicle as built (:func:`production_design`)."""
-    built = production_design(problem)
-    x = [b if v is None else v for v, b in zip((e_bat_kwh, p_max_kw, m_load_kg), built)]
-    if x[1] is None:
+def simulate(problem: Case, design=None, *old, **values) -> Simulation:
+    """Drive one design over the problem's cycle(s) (exact model).
+
+    ``design``: a :class:`~evopt.optimize.result.SizingResult` (its ``x``), or a mapping with the
+    keys of ``x`` (``{"battery_capacity_kwh": 60, "peak_power_kw": 120, "payload_kg": 100}``,
+    and the dotted keys of co-design variables, which set those keys of the problem); keyword
+    ``values`` by the same keys (``peak_power_kw=120``; None: not given) override it. Keys not given: the vehicle
+    as built (:func:`production_design`: payload 0 kg unless the problem fixes it). The earlier
+    form ``simulate(problem, e_bat_kwh, p_max_kw, m_load_kg)``, and those names as keywords,
+    still work."""
+    given = _design_values(problem, design, old, values)
+    dotted = {k: v for k, v in given.items() if k not in DESIGN_KEYS}
+    if dotted:
+        problem = problem.with_overrides(dotted, source="design")
+    x = {**production_design(problem), **{k: v for k, v in given.items() if k in DESIGN_KEYS}}
+    if x["peak_power_kw"] is None:
         raise InputError(problem.source, "vehicle.motor_power_kw",
-                         "is not given: pass the peak motor power (p_max_kw, --p-max-kw) or set the key")
-    return Simulator(problem).simulate(*x)
+                         "is not given: pass the peak motor power (peak_power_kw, --peak-power-kw) or set the key")
+    check_design(*x.values(), names=DESIGN_KEYS)
+    return Simulator(problem).simulate(*x.values())
+
+
+def _design_values(problem: Case, design, old: tuple, values: dict) -> dict:
+    """simulate()'s arguments as one ``{key of x: value}``."""
+    if design is not None and not isinstance(design, Mapping) and not hasattr(design, "x"):
+        design, old = None, (design, *old)  # the earlier positional form: E, P, payload
+    if len(old) > len(DESIGN_KEYS):
+        raise InputError("design", None, f"takes at most {len(DESIGN_KEYS)} values ({', '.join(DESIGN_KEYS)})")
+    given = dict(getattr(design, "x", design) or {})
+    seen: set[str] = set()
+    for key, value in [*zip(DESIGN_KEYS, old), *((OLD_NAMES.get(k, k), v) for k, v in values.items())]:
+        if key in seen:
+            raise InputError("design", key, "is given twice")
+        seen.add(key)
+        if value is not None:  # None: not given
+            given[key] = value  # over the design's value
+    valid = DESIGN_KEYS + tuple(problem.spec.variables.dotted)
+    for key in given:
+        if key not in valid and "." not in key:
+            near = get_close_matches(key, valid + tuple(OLD_NAMES), n=1)
+            hint = f"did you mean '{near[0]}'?" if near else f"the keys of x: {', '.join(valid)}"
+            raise InputError("design", key, f"unknown design key ({hint})")
+    return given

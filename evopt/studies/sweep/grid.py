@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...errors import InputError
-from ...inputs.overrides import apply_overrides, lists
+from ...inputs.overrides import apply_overrides, dotted_key, lists
 from ...inputs.schema import VARIABLE_NAMES, ProblemSpec
 from ...inputs.validation import validate
 from ...model.requirements import PARAM_NAMES
@@ -31,6 +31,7 @@ def parse_vary(spec: str, source: str = "--vary") -> tuple[str, np.ndarray]:
     key, rng = (s.strip() for s in spec.split("=", 1))
     if not key:
         raise InputError(source, spec, f"empty key: expected KEY=START:STOP:COUNT, {SPEC_EXAMPLE}")
+    key = dotted_key(key, source)
     parts = [p.strip() for p in rng.split(":")]
     if len(parts) != 3:
         raise InputError(source, key, f"expected START:STOP:COUNT after '=', got {rng!r} ({SPEC_EXAMPLE})")
@@ -62,6 +63,7 @@ class Axis:
 
 
 def axis(problem: Problem, key: str, values, source: str) -> Axis:
+    key = dotted_key(key, source)  # a short name: its dotted key (the CSV column)
     apply_overrides({}, {key: 0.0}, source)  # unknown section or key: InputError with the nearest name
     parts = key.split(".")
     if len(parts) != 2:
@@ -115,17 +117,17 @@ class Chain:
         return tuple(float(b + t * (b - a)) for a, b in zip(x0, x1))
 
 
-def base_problem(problem: Problem, axes: list[Axis], points: list[dict]) -> Problem:
+def base_problem(problem: Problem, axes: list[Axis], points: list[dict], source: str = "--vary") -> Problem:
     """Validate every point; fix the varied variables (at their first values) so they are parameters."""
     data = lists(problem.spec.model_dump(mode="python"))
     keys = [a.key for a in axes]
     for values in points:
-        validate(ProblemSpec, apply_overrides(data, values, "--vary"), "--vary", prefer=keys)
+        validate(ProblemSpec, apply_overrides(data, values, source), source, prefer=keys)
     fixed = {a.key: a.values[0] for a in axes if a.key.startswith("variables.")}
     if fixed and len(set(problem.decision_names) - {k.split(".", 1)[1] for k in fixed}) == 0:
-        raise InputError("--vary", None, "varies every decision variable; keep at least one of "
+        raise InputError(source, None, "varies every decision variable; keep at least one of "
                          f"{', '.join(VARIABLE_NAMES)} as [lower, upper] bounds to optimise")
-    return problem.with_overrides(fixed) if fixed else problem
+    return problem.with_overrides(fixed, source) if fixed else problem
 
 
 def chains(axes: list[Axis], n_points: int, formulations: list[str], chain: int) -> list[Chain]:

@@ -26,10 +26,12 @@ class _Plan:
     """A sweep's points, chains and finished rows: which task comes next on a chain."""
 
     def __init__(self, problem: Problem, vary: Mapping[str, Sequence[float]], formulations: list[str],
-                 config: SolverConfig, chain: int):
-        axes = [axis(problem, key, values, "--vary") for key, values in vary.items()]
+                 config: SolverConfig, chain: int, given_by: str):
+        axes = [axis(problem, key, values, given_by) for key, values in vary.items()]
+        if len({a.key for a in axes}) < len(axes):
+            raise InputError(given_by, None, f"a key is given twice: {', '.join(vary)}")
         self.points = grid_points({a.key: a.values for a in axes})
-        self.base = base_problem(problem, axes, self.points)
+        self.base = base_problem(problem, axes, self.points, given_by)
         if "slack" in formulations and self.base.spec.regen.enabled:
             raise InputError("--formulation", "slack", "needs regen.enabled = false; use penalty or constrained")
         self.token = uuid.uuid4().hex
@@ -107,19 +109,21 @@ def _drive(plan: _Plan, pool, output: Output, bar, guard: "_CtrlC", callback) ->
 def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulations: Sequence[str] = ("penalty",),
               solver: str | Path | SolverConfig | None = None, workers: int = 1, scheduler=None,
               out: str | Path | None = None, resume: bool = False, progress: bool = False,
-              chain: int = DEFAULT_CHAIN, callback: Callable[[dict], None] | None = None) -> list[dict]:
+              chain: int = DEFAULT_CHAIN, callback: Callable[[dict], None] | None = None,
+              given_by: str = "vary") -> list[dict]:
     """Solve ``problem`` at every point of the grid over ``vary`` (``{'section.key': values}``) in
     each formulation; return the rows sorted by (point, formulation) and, with ``out``, write
     them to a CSV as they finish (see the package docstring for warm starts, ``resume`` and the
     parallel runs). ``progress``: a tqdm bar (a terminal's or a notebook's); ``callback(row)``
-    is called with each row as it arrives (in completion order)."""
+    is called with each row as it arrives (in completion order); an error in ``vary`` names
+    ``given_by`` (``--vary`` on the command line)."""
     formulations = _checked_formulations(vary, formulations, workers, chain, resume, out)
     config = load_solver(solver)
-    plan = _Plan(problem, vary, formulations, config, chain)
+    plan = _Plan(problem, vary, formulations, config, chain, given_by)
     if out is None:
         return _run(plan, Output(None, False), config, workers, scheduler, progress, callback)
     out = check_output(out, inputs=problem.input_files())
-    fp = fingerprint(problem, config, formulations, {k: list(vary[k]) for k in plan.keys}, chain)
+    fp = fingerprint(problem, config, formulations, {k: list(v) for k, v in zip(plan.keys, vary.values())}, chain)
     with output_lock(out):
         if resume and (out.exists() or Output.partial_of(out).exists()):
             check(out, fp)
@@ -198,7 +202,9 @@ def _progress(progress: bool, total: int, initial: int):
         return _NoBar()
     from tqdm.auto import tqdm  # a notebook widget in Jupyter, text on a terminal
 
-    return tqdm(total=total, initial=initial, unit="solve", desc="evopt sweep", file=sys.stderr, dynamic_ncols=True)
+    # disable=None: tqdm's convention, a bar on a terminal or in a notebook only (not in a log file)
+    return tqdm(total=total, initial=initial, unit="solve", desc="evopt sweep", file=sys.stderr, dynamic_ncols=True,
+                disable=None)
 
 
 def sweep(problem: Problem | str | Path, vary: Mapping[str, Sequence[float]], formulation: str | Sequence[str] = "constrained",
