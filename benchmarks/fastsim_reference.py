@@ -42,7 +42,11 @@ OUT = ROOT / "tests" / "data" / "fastsim"
 VEHICLES = {
     "zoe": ("2022_Renault_Zoe_ZE50_R135.yaml", "2022_Renault_Zoe_ZE50_R135.yaml"),
     "model3": ("2022 Tesla Model 3 RWD thrml.yaml", "2022_Tesla_Model_3_RWD.yaml"),
+    "leaf": ("2016 Nissan Leaf 30 kWh thrml.yaml", "2016_Nissan_Leaf_30_kWh.yaml"),
+    "bolt": ("2020 Chevrolet Bolt EV thrml.yaml", "2020_Chevrolet_Bolt_EV.yaml"),
 }
+TO_FILE = ("yaml", "json")  # each vehicle is also written by FASTSim's own Vehicle.to_file: <short>.to_file.<fmt>
+HELD_HEAT_CAPACITANCE_J_PER_K = 1e300  # the pack's thermal model held at its 22 C start ("thermal models off")
 CYCLE_NAMES = ("wltc_class3b", "udds", "hwfet")
 
 BEV = "veh.pt_type.BEV."
@@ -183,7 +187,24 @@ def summarize(h: dict[str, np.ndarray], t: np.ndarray, v: np.ndarray) -> dict[st
     }
 
 
+def held_at_22c(vehicle_yaml: str) -> str:
+    """The vehicle with its pack's lumped thermal model (if any) held at its start, 22 C: a heat
+    capacitance of 1e300 J/K. FASTSim cannot run a CRateTemperature pack without a thermal model,
+    so this is its thermal model switched off; cabin and HVAC stay (0 W at the 22 C ambient)."""
+    import yaml
+
+    veh = yaml.safe_load(vehicle_yaml)
+    res = next(iter(veh["pt_type"].values())).get("res") or {}
+    thrml = res.get("thrml")
+    if not isinstance(thrml, dict) or "RESLumpedThermal" not in thrml:
+        return vehicle_yaml
+    thrml["RESLumpedThermal"]["heat_capacitance_joules_per_kelvin"] = HELD_HEAT_CAPACITANCE_J_PER_K
+    return fsim.Vehicle.from_yaml(yaml.safe_dump(veh)).to_yaml()
+
+
 def run(vehicle_yaml: str, name: str, t: np.ndarray, v: np.ndarray) -> dict[str, np.ndarray]:
+    """FASTSim's walk of the vehicle (its pack thermal model held at 22 C) over the cycle."""
+    vehicle_yaml = held_at_22c(vehicle_yaml)
     cyc = fsim.Cycle.from_dict(
         {"name": name, "time_seconds": t.tolist(), "speed_meters_per_second": v.tolist()},
         data_fmt="json",
@@ -205,6 +226,8 @@ def main() -> None:
     for short, (resource, fname) in VEHICLES.items():
         text = embedded_resource(resource)
         (OUT / fname).write_bytes(text)
+        for fmt in TO_FILE:
+            fsim.Vehicle.from_resource(resource).to_file(str(OUT / f"{short}.to_file.{fmt}"))
         for cname in CYCLE_NAMES:
             t, v = read_cycle(cname)
             h = run(text.decode(), cname, t, v)
@@ -221,7 +244,7 @@ def main() -> None:
         w.writeheader()
         for r in rows:
             w.writerow({"fastsim_version": fsim.__version__,
-                        **{k: x if isinstance(x, str) else f"{float(x):.6f}" for k, x in r.items()}})
+                        **{k: x if isinstance(x, str) else f"{float(x):.15g}" for k, x in r.items()}})
 
 
 if __name__ == "__main__":

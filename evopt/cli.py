@@ -161,20 +161,23 @@ def _plot_path(given: str, problem):
 
 def cmd_import_fastsim(args) -> int:
     from .inputs.case import Case
-    from .inputs.fastsim import import_fastsim
+    from .inputs.fastsim import TEMPLATE, import_fastsim
+    from .inputs.shipped import problem_file
 
     command = "evopt import-fastsim " + shlex.join(args.argv)
-    imported = import_fastsim(args.vehicle, args.template, command)
+    if not args.out:
+        imported = import_fastsim(args.vehicle, args.template, command)
+        print(imported.text, end="")
+    else:  # checked before any work, locked, written atomically once it loads back
+        from .atomic import check_output, output_lock, write_text
+
+        template = Case.from_file(problem_file(args.template or TEMPLATE))
+        out = check_output(args.out, inputs=[args.vehicle, *template.input_files()], what="-o")
+        with output_lock(out, what="-o"):
+            imported = import_fastsim(args.vehicle, args.template, command, out.absolute().parent)
+            write_text(out, imported.text)
     for note in imported.notes:
         print(f"evopt: not mapped: {note}", file=sys.stderr)
-    if args.out:
-        from .atomic import check_output, write_text
-
-        inputs = [args.vehicle] + ([args.template] if args.template else [])
-        write_text(check_output(args.out, inputs=inputs, what="-o"), imported.text)
-        Case.from_file(args.out)  # the written file loads and validates
-    else:
-        print(imported.text, end="")
     return EXIT_OK
 
 
@@ -347,10 +350,12 @@ def _add_solving(sub) -> None:
 
     p = _add(sub, "import-fastsim", "a FASTSim 3.x BEV vehicle file as an evopt problem file", cmd_import_fastsim,
              problem=False)
-    p.add_argument("vehicle", help="FASTSim vehicle YAML, e.g. tests/data/fastsim/2022_Renault_Zoe_ZE50_R135.yaml")
+    p.add_argument("vehicle", help="FASTSim vehicle file (YAML, JSON or TOML, as Vehicle.to_file writes it), e.g."
+                   " tests/data/fastsim/2022_Renault_Zoe_ZE50_R135.yaml")
     p.add_argument("-o", "--out", metavar="PROBLEM.toml", help="write the problem file here (default: stdout)")
     p.add_argument("--template", metavar="PROBLEM.toml",
-                   help="prices, requirements, penalties, bounds and cycle from this file (default: the paper's Zoe)")
+                   help="prices, requirements, penalties, bounds and cycle from this problem (a shipped name or a path;"
+                   " default: the paper's renault_zoe)")
 
     p = _add(sub, "solve", "find the least-cost design", cmd_solve)
     _solver_arg(p)

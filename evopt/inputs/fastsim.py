@@ -1,25 +1,37 @@
 """``evopt import-fastsim``: a FASTSim 3.x battery-electric vehicle file as an evopt problem file.
 
-Every value taken from the YAML is written with its source key in a comment; what does not map
-is listed, one line each, on stderr and as comments at the end of the file. FASTSim has no
-prices, requirements, penalties or variable bounds: those (and the cycle, the nominal voltage
-and the battery's kg per kWh) come from a template problem file, by default the paper's Zoe.
-What the mapping rests on (FASTSim 3.1.0's BEV step, equation by equation) is in the module
-docstring of :mod:`evopt.model.cycle` and in tests/data/fastsim/README.md.
+Every value taken from the vehicle file is written with its source key in a comment; what does
+not map is listed, one line each, on stderr and as comments at the end of the file. FASTSim has
+no prices, requirements, penalties or variable bounds: those (and the cycle, the nominal voltage
+and the battery's kg per kWh) come from a template problem file (a shipped name or a path), by
+default the paper's Zoe; a relative cycle file of the template is re-based onto the output's
+folder. What the mapping rests on (FASTSim 3.1.0's BEV step, equation by equation) is in the
+module docstring of :mod:`evopt.model.cycle` and in tests/data/fastsim/README.md.
+
+The text is built from escaped keys and strings only (a name or key with a newline or a quote
+cannot inject a line), and :func:`import_fastsim` checks that it loads back as a problem.
 """
 
 from __future__ import annotations
 
+import os
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
+from .case import Case
+from .fastsim_file import read_vehicle
+from .fastsim_interp import constant, interp_1d, interp_2d, number
+from .shipped import problem_file
+from .toml import read_toml
 
-TEMPLATE = Path(__file__).resolve().parents[2] / "problems" / "renault_zoe.toml"
+TEMPLATE = "renault_zoe"  # the shipped template's name
 # FASTSim 3.1.0 constants, not in the vehicle file
 AIR_DENSITY_KG_M3 = 1.1728476932776806  # Air::get_density(None, None): p(180 m) / (287 x 295.15 K)
 GRAVITY_M_S2 = 9.80  # uc.rs: "9.801548... rounded to 3 sig figs"
+MAX_UNKNOWN_LISTED = 20  # unknown keys named one by one; the rest counted
 
 # Keys read (for the unknown-key report); a trailing ".*" covers a whole subtree.
 MAPPED = {
@@ -33,7 +45,7 @@ MAPPED = {
 NOT_MAPPED = {
     "hvac.*": "HVAC model not modelled (FASTSim's HVAC aux is 0 W at its default 22 °C ambient; not equivalent at other temperatures)",
     "cabin.*": "cabin thermal model not modelled (inert at 22 °C)",
-    "PT.res.thrml.*": "battery thermal model not modelled (no effect with a constant battery efficiency)",
+    "PT.res.thrml.*": "battery thermal model not modelled (a constant efficiency does not see it; a [battery_map] is read at battery.temperature_c)",
     "PT.res.specific_energy_joules_per_kilogram": "component mass scaling unused by FASTSim 3.1.0 here; battery kg/kWh from the template",
     "PT.em.eff_interp_at_max_input.*": "rebuilt by FASTSim from eff_interp_achieved at init; used only at the power limits",
     "PT.em.specific_pwr_watts_per_kilogram": "component mass scaling: no motor mass model in evopt",
@@ -58,7 +70,8 @@ NOT_MAPPED = {
     "min_fastsim_version": "file metadata", "doc": "file metadata", "year": "file metadata", "make": "file metadata",
     "model": "file metadata", "trim": "file metadata",
 }
-_SECTIONS_FROM_TEMPLATE = ("cycle", "costs", "requirements", "penalties", "variables")
+_SECTIONS_FROM_TEMPLATE = ("cycle", "costs", "requirements", "penalties", "variables", "variable_costs")
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 
 
 @dataclass
@@ -85,18 +98,21 @@ def _covered(key: str, patterns) -> str | None:
     return None
 
 
-def _num(value, key: str, source: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(source, key, f"must be a number, got {value!r}")
-    return float(value)
-
-
-def _get(y: dict, dotted: str, source: str):
+def _get(y: dict, dotted: str, source: str, full: str | None = None):
     node = y
     for part in dotted.split("."):
         if not isinstance(node, dict) or node.get(part) is None:
-            raise InputError(source, dotted, "is missing (FASTSim 3.1.0 cannot simulate the vehicle without it)")
+            raise InputError(source, full or dotted, "is missing (FASTSim 3.1.0 cannot simulate the vehicle without it)")
         node = node[part]
+    return node
+
+
+def _section(y: dict, key: str, source: str, full: str) -> dict:
+    node = y.get(key)
+    if node is None:
+        return {}
+    if not isinstance(node, dict):
+        raise InputError(source, full, f"must be a mapping of the component's fields, got a {type(node).__name__}")
     return node
 
 
@@ -106,64 +122,54 @@ def _powertrain(y: dict, source: str) -> tuple[str, dict]:
         raise InputError(source, "pt_type", "must hold exactly one powertrain")
     (kind, body), = pt.items()
     if kind not in ("BEV", "BatteryElectricVehicle"):
-        raise InputError(source, "pt_type", f"only battery-electric vehicles (BEV) map to evopt, got {kind}")
+        raise InputError(source, "pt_type", f"only battery-electric vehicles (BEV) map to evopt, got {_comment(str(kind))[:60]}")
+    if not isinstance(body, dict):
+        raise InputError(source, f"pt_type.{kind}", f"must be a mapping of res, em and transmission, got a {type(body).__name__}")
     return kind, body
 
 
-def _constant(value, key: str, source: str) -> float:
-    if isinstance(value, dict) and set(value) == {"Constant"}:
-        value = value["Constant"]
-    if isinstance(value, dict):
-        raise InputError(source, key, f"only a constant efficiency maps to evopt, got {sorted(value)}")
-    return _num(value, key, source)
+def _motor_map(em: dict, key: str, source: str) -> list[tuple[str, object, str]]:
+    xs, ys, strategy = interp_1d(_get(em, "eff_interp_achieved", source, key), key, source)
+    if xs[0] != 0:
+        raise InputError(source, f"{key}.data.grid", f"must start at 0 (a [-1, 1] grid is not supported), got {xs[0]}")
+    return [("fraction", xs, key), ("efficiency", ys, key), ("interpolation", strategy, f"{key}.strategy"),
+            ("regen", "zero_fraction", "FASTSim 3.1.0 looks braking up at max(P / P_max, 0) = 0")]
 
 
-def _motor_map(em: dict, kind: str, source: str) -> dict:
-    key = f"pt_type.{kind}.em.eff_interp_achieved"
-    interp = _get(em, "eff_interp_achieved", source)
-    try:
-        grid = [float(v) for v in interp["data"]["grid"][0]["data"]]
-        values = [float(v) for v in interp["data"]["values"]["data"]]
-    except (KeyError, IndexError, TypeError):
-        raise InputError(source, key, "must be a 1-D interpolator (data.grid[0].data and data.values.data)") from None
-    strategy = {"Linear": "linear", "LeftNearest": "left_nearest"}.get(interp.get("strategy"))
-    if strategy is None:
-        raise InputError(source, f"{key}.strategy", f"must be Linear or LeftNearest, got {interp.get('strategy')!r}")
-    if grid[0] != 0:
-        raise InputError(source, f"{key}.data.grid", f"must start at 0 (a [-1, 1] grid is not supported), got {grid[0]}")
-    return {"fraction": grid, "efficiency": values, "interpolation": strategy}
+def _battery_efficiency(res: dict, key: str, source: str) -> tuple[list, list]:
+    """([battery] rows, [battery_map] rows) from res.eff_interp: a constant or a CRateTemperature table."""
+    node = _get(res, "eff_interp", source, key)
+    if isinstance(node, dict) and set(node) == {"CRateTemperature"}:
+        c, t, table = interp_2d(node["CRateTemperature"], f"{key}.CRateTemperature", source)
+        where = f"{key}.CRateTemperature"
+        return [("temperature_c", 22.0, "FASTSim's default: its thermal model starts the pack at the 22 °C ambient")], [
+            ("c_rate", c, f"{where}.data.grid[0]"), ("temperature_c", t, f"{where}.data.grid[1]"),
+                    ("efficiency", table, f"{where}.data.values")]
+    if isinstance(node, dict) and len(node) == 1 and set(node) != {"Constant"}:
+        (name,), = [tuple(node)]
+        raise InputError(source, key, f"only a constant efficiency or a CRateTemperature table maps to evopt, got {_comment(str(name))[:60]}")
+    return [("efficiency", constant(node, key, source), f"{key}.Constant")], []
 
 
-def _lit(v) -> str:
-    """A TOML literal (floats round-trip exactly)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_lit(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{k} = {_lit(x)}" for k, x in v.items()) + "}"
-    return repr(float(v))
-
-
-def _mapped_values(y: dict, template: dict, source: str) -> dict[str, list[tuple[str, object, str]]]:
+def _mapped_values(y: dict, template, source: str) -> dict[str, list[tuple[str, object, str]]]:
     """Section -> [(key, value, comment)] for the sections built from the FASTSim file."""
     kind, pt = _powertrain(y, source)
-    res, em, tr, ch = pt.get("res") or {}, pt.get("em") or {}, pt.get("transmission") or {}, y.get("chassis") or {}
     P = f"pt_type.{kind}"
-    g = lambda d, k, full: _num(_get(d, k, source), full, source)  # noqa: E731
+    res, em, tr = (_section(pt, k, source, f"{P}.{k}") for k in ("res", "em", "transmission"))
+    ch = _section(y, "chassis", source, "chassis")
+    g = lambda d, k, full: number(_get(d, k, source, full), full, source)  # noqa: E731
     capacity_kwh = g(res, "energy_capacity_joules", f"{P}.res.energy_capacity_joules") / 3.6e6
-    tv = template["vehicle"]
+    tv = template.spec.vehicle
     if res.get("mass_kilograms") is not None:
-        battery_kg, battery_note = _num(res["mass_kilograms"], f"{P}.res.mass_kilograms", source), f"{P}.res.mass_kilograms"
+        battery_kg, battery_note = number(res["mass_kilograms"], f"{P}.res.mass_kilograms", source), f"{P}.res.mass_kilograms"
     else:
-        battery_kg = tv["battery_mass_kg"] / tv["battery_capacity_kwh"] * capacity_kwh
+        battery_kg = tv.battery_mass_kg / tv.battery_capacity_kwh * capacity_kwh
         battery_note = f"template's kg/kWh x capacity ({P}.res.mass_kilograms is ~)"
     max_soc, min_soc = g(res, "max_soc", f"{P}.res.max_soc"), g(res, "min_soc", f"{P}.res.min_soc")
     inertia = g(ch, "wheel_inertia_kilogram_square_meters", "chassis.wheel_inertia_kilogram_square_meters")
     wheels = g(ch, "num_wheels", "chassis.num_wheels")
-    return {
+    battery_rows, map_rows = _battery_efficiency(res, f"{P}.res.eff_interp", source)
+    sections = {
         "vehicle": [
             ("curb_mass_kg", g(y, "mass_kilograms", "mass_kilograms"), "mass_kilograms: the mass FASTSim simulates"),
             ("battery_mass_kg", battery_kg, battery_note),
@@ -183,12 +189,14 @@ def _mapped_values(y: dict, template: dict, source: str) -> dict[str, list[tuple
             ("iron_loss_w_s2_per_rad2", 0.0, "the motor map holds every motor loss"),
             ("inverter_efficiency", 1.0, "FASTSim's em efficiency includes the inverter"),
             ("aux_power_w", g(y, "pwr_aux_base_watts", "pwr_aux_base_watts"), "pwr_aux_base_watts"),
+            *[(k, getattr(template.spec.powertrain, k), "template (FASTSim has no motor speed limits)")
+              for k in ("base_speed_rpm", "max_speed_rpm") if getattr(template.spec.powertrain, k) is not None],
         ],
         "battery": [
-            ("nominal_voltage_v", template["battery"]["nominal_voltage_v"], "template (FASTSim has no pack voltage)"),
+            ("nominal_voltage_v", template.spec.battery.nominal_voltage_v, "template (FASTSim has no pack voltage)"),
             ("usable_fraction", max_soc - min_soc, f"{P}.res.max_soc - {P}.res.min_soc"),
             ("soc_initial", max_soc, f"{P}.res.max_soc: SimDrive.run() starts a BEV there"),
-            ("efficiency", _constant(_get(res, "eff_interp", source), f"{P}.res.eff_interp", source), f"{P}.res.eff_interp.Constant"),
+            *battery_rows,
         ],
         "regen": [
             ("enabled", True, "FASTSim regenerates every braking power"),
@@ -197,62 +205,130 @@ def _mapped_values(y: dict, template: dict, source: str) -> dict[str, list[tuple
         ],
         "transmission": [
             ("gear_ratio", 1.0, "FASTSim has no gear ratio (no torque-based losses with a map)"),
-            ("efficiency", _constant(_get(tr, "eff_interp", source), f"{P}.transmission.eff_interp", source), f"{P}.transmission.eff_interp"),
+            ("efficiency", constant(_get(tr, "eff_interp", source, f"{P}.transmission.eff_interp"), f"{P}.transmission.eff_interp", source),
+             f"{P}.transmission.eff_interp"),
         ],
-        "motor_map": [(k, v, f"{P}.em.eff_interp_achieved" + (".strategy" if k == "interpolation" else ""))
-                      for k, v in _motor_map(em, kind, source).items()]
-                     + [("regen", "zero_fraction", "FASTSim 3.1.0 looks braking up at max(P / P_max, 0) = 0")],
+        "motor_map": _motor_map(em, f"{P}.em.eff_interp_achieved", source),
+        "battery_map": map_rows,
         "model": [("acceleration", "backward", "FASTSim's step (t[i-1], t[i]], interval-mean speed")],
     }
+    return {k: rows for k, rows in sections.items() if rows}
 
 
 def _unmapped(y: dict, kind: str) -> list[str]:
-    notes, seen = [], set()
+    notes, seen, unknown = [], set(), []
     for key, value in _flat(y):
         norm = key.replace(f"pt_type.{kind}.", "PT.", 1)
         if _covered(norm, MAPPED) or (value in (None, "None") and _covered(norm, NOT_MAPPED)):
             continue  # mapped, or a known component that is absent
         pat = _covered(norm, NOT_MAPPED)
         if pat is None:
-            notes.append(f"{key}: unknown key, not mapped")
+            unknown.append(key)
         elif pat not in seen:
             seen.add(pat)
             notes.append(f"{pat.replace('PT.', f'pt_type.{kind}.')}: {NOT_MAPPED[pat]}")
+    notes += [f"{_comment(k)[:200]}: unknown key, not mapped" for k in unknown[:MAX_UNKNOWN_LISTED]]
+    if len(unknown) > MAX_UNKNOWN_LISTED:
+        notes.append(f"... and {len(unknown) - MAX_UNKNOWN_LISTED:,} more unknown keys, not mapped")
     return notes
 
 
-def import_fastsim(path: str | Path, template: str | Path | None = None, command: str | None = None) -> Imported:
-    """Read a FASTSim vehicle YAML (PyYAML) and return the evopt problem file's text and notes."""
-    try:
-        import yaml
-    except ImportError:  # a core dependency; this only helps a broken install
-        raise InputError(str(path), None, "reading FASTSim files needs PyYAML (pip install pyyaml)") from None
-    source, template = str(path), Path(template or TEMPLATE)
-    try:
-        y = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as err:
-        raise InputError(source, None, f"cannot read the FASTSim file: {err}") from None
-    if not isinstance(y, dict):
-        raise InputError(source, None, "not a FASTSim vehicle file (expected a mapping at the top)")
-    if not template.is_file():
-        raise InputError(str(template), None, "template problem file not found (give one with --template)")
-    tpl = tomllib.loads(template.read_text(encoding="utf-8"))
-    sections = _mapped_values(y, tpl, source)
+def _comment(text: str) -> str:
+    """Text safe in a one-line comment: every control or non-printable character escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def _string(text: str) -> str:
+    """A TOML basic string (every control character escaped)."""
+    out = []
+    for c in text:
+        if c in '"\\':
+            out.append("\\" + c)
+        elif ord(c) < 0x20 or ord(c) == 0x7F:
+            out.append(f"\\u{ord(c):04x}")
+        elif 0xD800 <= ord(c) <= 0xDFFF:
+            raise InputError("name", None, "holds an unpaired surrogate: not writable as UTF-8 text")
+        else:
+            out.append(c)
+    return '"' + "".join(out) + '"'
+
+
+def _key(key: str) -> str:
+    return key if _BARE_KEY.fullmatch(key) else _string(key)
+
+
+def _lit(v) -> str:
+    """A TOML literal (floats round-trip exactly)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return _string(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_lit(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_key(str(k))} = {_lit(x)}" for k, x in v.items()) + "}"
+    return repr(float(v))
+
+
+def _rebased(cycle: dict, template_dir: Path, out_dir: Path) -> dict:
+    """The template's [cycle] with relative files re-read from ``out_dir`` (relative where possible)."""
+    def move(entry):
+        if not isinstance(entry, dict) or not isinstance(entry.get("file"), str) or Path(entry["file"]).is_absolute():
+            return entry
+        full = os.path.abspath(template_dir / entry["file"])
+        try:
+            return {**entry, "file": os.path.relpath(full, out_dir)}
+        except ValueError:  # another drive
+            return {**entry, "file": full}
+    out = move(cycle)
+    if isinstance(out.get("mix"), list):
+        out = {**out, "mix": [move(e) for e in out["mix"]]}
+    return out
+
+
+def import_fastsim(path: str | Path, template: str | Path | None = None, command: str | None = None,
+                   out_dir: str | Path | None = None) -> Imported:
+    """Read a FASTSim vehicle file (YAML, JSON or TOML) and return the evopt problem file's text
+    and notes; the text loads back as a problem read from ``out_dir`` (default: the working folder)."""
+    source = str(path)
+    y = read_vehicle(path)
+    template_path = problem_file(template or TEMPLATE)
+    tpl_case = Case.from_file(template_path)
+    tpl = read_toml(template_path)
+    out_dir = Path(out_dir or Path.cwd()).absolute()
+    sections = _mapped_values(y, tpl_case, source)
     kind, _ = _powertrain(y, source)
     notes = _unmapped(y, kind)
     name = y.get("name") or Path(path).stem
-    lines = [f"# {name}: imported from FASTSim's {Path(path).name} (FASTSim 3.1.0 semantics).",
-             f"# Regenerate (from the repository root): {command or f'evopt import-fastsim {path}'}",
-             f"# Prices, requirements, penalties, bounds and the cycle: from the template {template.name}.",
-             f"name = {_lit(str(name))}  # name", ""]
+    if not isinstance(name, str):
+        raise InputError(source, "name", f"must be a string, got a {type(name).__name__}")
+    lines = [f"# {_comment(name)}: imported from FASTSim's {_comment(Path(path).name)} (FASTSim 3.1.0 semantics).",
+             f"# Regenerate (from the repository root): {_comment(command or f'evopt import-fastsim {path}')}",
+             f"# Prices, requirements, penalties, bounds and the cycle: from the template {_comment(template_path.name)}.",
+             f"name = {_lit(name)}  # name", ""]
     for section, rows in sections.items():
         lines.append(f"[{section}]")
         lines += [f"{k} = {_lit(v)}  # {c}" for k, v, c in rows]
         lines.append("")
+    tpl = {**tpl, "cycle": _rebased(tpl["cycle"], template_path.parent, out_dir)}
     for section in _SECTIONS_FROM_TEMPLATE:
-        lines.append(f"[{section}]  # template {template.name}")
-        lines += [f"{k} = {_lit(v)}" for k, v in tpl[section].items()]
+        if section not in tpl:
+            continue
+        lines.append(f"[{section}]  # template {_comment(template_path.name)}")
+        lines += [f"{_key(k)} = {_lit(v)}" for k, v in tpl[section].items()]
         lines.append("")
     lines.append("# Not mapped from the FASTSim file:")
     lines += [f"#   {n}" for n in notes]
-    return Imported("\n".join(lines) + "\n", notes)
+    text = "\n".join(lines) + "\n"
+    _loads_back(text, source, out_dir)
+    return Imported(text, notes)
+
+
+def _loads_back(text: str, source: str, out_dir: Path) -> None:
+    """The written text parses and validates as a problem file (else one line, nothing written)."""
+    try:
+        Case.from_dict(tomllib.loads(text), source, out_dir)
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(source, None, f"the imported problem would not read back ({err})") from None
+    except InputError as err:
+        raise InputError(source, err.key, f"the imported problem is not valid: {err.problem}") from None

@@ -10,33 +10,15 @@ from __future__ import annotations
 import math
 from difflib import get_close_matches
 from pathlib import Path
-from typing import Annotated, Any, ClassVar, Literal, get_args
+from typing import Any, ClassVar, Literal, get_args
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
-from pydantic_core import PydanticUndefined
+from pydantic import ConfigDict, field_validator, model_validator
 
 from ..errors import InputError
 from .cycles import shipped_cycles
+from .fields import Fraction, NonNegative, Positive, Text, Unit, _Section, doc
+from .maps import BatteryMap, MotorMap
 from .validation import KeyedError, describe, show, validate
-
-# strict: an int is accepted for a float, a bool or a numeric string is not
-Positive = Annotated[float, Field(gt=0, strict=True, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, strict=True, allow_inf_nan=False)]
-Fraction = Annotated[float, Field(gt=0, le=1, strict=True, allow_inf_nan=False)]
-Unit = Annotated[float, Field(ge=0, le=1, strict=True, allow_inf_nan=False)]
-Text = Annotated[str, Field(min_length=1, strict=True)]
-
-
-def doc(unit: str, text: str, default: Any = PydanticUndefined, **limits):
-    """A key's documentation: its unit (``-`` for none) and meaning (the problem-file reference
-    in docs/ and ``evopt keys`` are generated from these), and physically grounded ``limits``
-    (``le=``, ``lt=``) beyond which the physics would overflow or the input is surely a mistake."""
-    return Field(default, description=text, json_schema_extra={"unit": unit}, **limits)
-
-
-class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
-
 
 class Vehicle(_Section):
     """The vehicle body: masses, road-load coefficients, wheel (the paper's eqs. 1-7)."""
@@ -95,6 +77,8 @@ class Battery(_Section):
         "ohm", "internal resistance R of the production pack (scales as battery_capacity_kwh / E_bat, cells in"
         " parallel): terminal P = V_oc I - R I², chemical = V_oc I (P must stay below V_oc² / 4R)", 0.0)
     open_circuit_voltage_v: Positive | None = doc("V", "open-circuit voltage V_oc with internal_resistance_ohm (default: nominal_voltage_v)", None)
+    temperature_c: float = doc("°C", "pack temperature at which [battery_map] is read (FASTSim's default 22 °C)", 22.0,
+                               ge=-100, le=200, strict=True, allow_inf_nan=False)
 
     @property
     def has_losses(self) -> bool:
@@ -113,40 +97,6 @@ class Transmission(_Section):
     @property
     def active(self) -> bool:
         return self.gear_ratio != 1 or self.efficiency != 1 or self.motor_inertia_kg_m2 != 0
-
-
-class MotorMap(_Section):
-    """Motor + inverter efficiency over the fraction of peak power (FASTSim's em.eff_interp_achieved).
-
-    The table scales with P_max: at output P the efficiency is the table's at P / P_max. It
-    replaces nothing else: the eq. 8 losses and inverter_efficiency still apply (set them to 0
-    and 1 for a map that holds all motor and inverter losses, as the FASTSim importer does).
-    """
-
-    fraction: tuple[Unit, ...] = doc("-", "output power / P_max at the table points: from 0, increasing")
-    efficiency: tuple[Fraction, ...] = doc("-", "motor + inverter efficiency at those points (mechanical / electrical)")
-    interpolation: Literal["linear", "left_nearest"] = doc(
-        "-", "linear between points (held beyond the last), or left_nearest: the value of the largest point <= the"
-        " fraction (FASTSim's LeftNearest)", "linear")
-    regen: Literal["zero_fraction", "same_fraction"] = doc(
-        "-", "efficiency while braking: the table's at fraction 0 (FASTSim 3.1.0, which looks up max(P / P_max, 0))"
-        " or at |P| / P_max", "zero_fraction")
-
-    @field_validator("fraction", "efficiency", mode="before")
-    @classmethod
-    def _array(cls, value: Any):
-        if not isinstance(value, (list, tuple)):
-            raise ValueError(f"must be an array of numbers, got {describe(value)}")
-        return tuple(value)
-
-    @model_validator(mode="after")
-    def _table(self):
-        xs = self.fraction
-        if len(xs) < 2 or len(xs) != len(self.efficiency):
-            raise KeyedError("motor_map.efficiency", f"needs one value per fraction (at least 2), got {len(self.efficiency)} for {len(xs)}")
-        if xs[0] != 0 or any(b <= a for a, b in zip(xs, xs[1:])):
-            raise KeyedError("motor_map.fraction", f"must start at 0 and increase, got {list(xs)}")
-        return self
 
 
 class ModelOptions(_Section):
@@ -403,6 +353,7 @@ class ProblemSpec(_Section):
     regen: Regen = Regen()
     transmission: Transmission = Transmission()
     motor_map: MotorMap | None = doc("-", "motor efficiency map (optional section; absent: the eq. 8 losses alone)", None)
+    battery_map: BatteryMap | None = doc("-", "pack efficiency map (optional section; absent: battery.efficiency)", None)
     model: ModelOptions = ModelOptions()
     cycle: CycleRef
     costs: Costs
@@ -429,6 +380,17 @@ class ProblemSpec(_Section):
             raise KeyedError("powertrain.base_speed_rpm", "is needed with requirements.accel_time_s (the motor's torque"
                              " limit: peak torque P_max / omega_base up to it)",
                              ("requirements.accel_time_s", "needs powertrain.base_speed_rpm (the motor's torque limit)"))
+        return self
+
+    @property
+    def battery_has_losses(self) -> bool:
+        """The pack has an efficiency below 1, a map or an internal resistance."""
+        return self.battery.has_losses or self.battery_map is not None
+
+    @model_validator(mode="after")
+    def _one_battery_efficiency(self):
+        if self.battery_map is not None and self.battery.efficiency != 1:
+            raise KeyedError("battery.efficiency", "must be left at 1 with a [battery_map] (the map gives the efficiency)")
         return self
 
     @model_validator(mode="after")

@@ -119,7 +119,7 @@ class BatchModel:
         self._distance_km = problem.cycle.distance_km
         self._dt = np.asarray(self.vehicle.steps["dt_s"], dtype=float)
         self._v = np.asarray(self.vehicle.steps["speed_ms"], dtype=float)
-        self._model_path = spec.motor_map is not None or spec.battery.has_losses or spec.transmission.efficiency != 1
+        self._model_path = spec.motor_map is not None or spec.battery_has_losses or spec.transmission.efficiency != 1
         self.mass_range_kg = self._mass_range(mass_range_kg)
         self._build_casadi()
         self.method = method
@@ -466,7 +466,7 @@ class BatchModel:
                 drive = self._drive(e, p, m - self._m_ref)
                 d, p_out, p_regen = drive["demand_w"], drive["p_out_w"], drive["p_regen_w"]
                 energy = drive["p_term_w"] @ self._dt / 3600  # eq. 15, at the terminals
-                chem = drive["p_chem_w"] @ self._dt / 3600 if self.problem.spec.battery.has_losses else None
+                chem = drive["p_chem_w"] @ self._dt / 3600 if self.problem.spec.battery_has_losses else None
             else:
                 t = (m - self._m_ref)[:, None]
                 d = (self._A * t + self._B) * t + self._C

@@ -52,6 +52,7 @@ import numpy as np
 
 from ..inputs.schema import key_value
 from .ops import Exact
+from .tables import map_efficiency, pack_efficiency
 from .vehicle import Vehicle, is_zero
 
 TRACE_KEYS = (
@@ -120,7 +121,7 @@ def drive_chain(vehicle: Vehicle, ops, f_trac_n, v_ms, e_bat_kwh, p_max_kw) -> d
 
 def battery_has_losses(vehicle: Vehicle) -> bool:
     """The pack has losses in the spec, or one of its loss values is a symbol."""
-    return vehicle.problem.spec.battery.has_losses or vehicle.symbolic(*BATTERY_LOSS_KEYS)
+    return vehicle.problem.spec.battery_has_losses or vehicle.symbolic(*BATTERY_LOSS_KEYS)
 
 
 BATTERY_LOSS_KEYS = ("battery.efficiency", "battery.internal_resistance_ohm", "battery.open_circuit_voltage_v")
@@ -138,8 +139,12 @@ def chemical_power_w(spec, ops, p_term_w, e_bat_kwh, vehicle: Vehicle | None = N
         r_ohm = r_prod * value("vehicle.battery_capacity_kwh") / e_bat_kwh
         current = 2 * p / (v_oc + (v_oc * v_oc - 4 * r_ohm * p) ** 0.5)  # P = V_oc I - R I², the root at R -> 0
         p = v_oc * current
-    eff = value("battery.efficiency")
-    if symbolic("battery.efficiency") or eff < 1:
+    table = spec.battery_map
+    if table is not None:  # FASTSim's CRateTemperature, read at the terminal power's C-rate
+        eff = pack_efficiency(table, ops, p_term_w, e_bat_kwh, value("battery.temperature_c"))
+    else:
+        eff = value("battery.efficiency")
+    if table is not None or symbolic("battery.efficiency") or eff < 1:
         p_pos = ops.pos(p)
         p = p_pos / eff + eff * (p - p_pos)  # FASTSim: / eta discharging, x eta charging
     return p
@@ -173,25 +178,6 @@ def power_chain(spec, ops, demand_w, p_max_kw, value=None) -> dict:
     else:
         p_regen = 0 * demand_w
     return {"p_out_w": p_out, "p_dc_w": p_dc, "p_batt_w": p_batt, "p_regen_w": p_regen}
-
-
-def map_efficiency(table, ops, p_w, p_max_w):
-    """The motor map's efficiency at output p_w >= 0 [W] of peak p_max_w: a constant plus a sum of
-    slope changes times (p - x_i P_max)_+ (linear; held beyond the last point) or of steps
-    (left_nearest). Exact with Exact/NumpyExact, smooth with Smooth (its width in watts)."""
-    xs, ys = table.fraction, table.efficiency
-    eta = ys[0]
-    if table.interpolation == "left_nearest":
-        for i in range(1, len(xs)):
-            eta = eta + (ys[i] - ys[i - 1]) * ops.step(p_w - xs[i] * p_max_w)
-        return eta
-    slopes = [(ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]) for i in range(len(xs) - 1)] + [0.0]
-    previous, kinks = 0.0, 0
-    for x_i, s_i in zip(xs, slopes):
-        if s_i != previous:
-            kinks = kinks + (s_i - previous) * ops.pos(p_w - x_i * p_max_w)  # [W]
-        previous = s_i
-    return eta + kinks / p_max_w
 
 
 def cycle_metrics(vehicle: Vehicle, e_bat_kwh, mass_kg, energy_wh, peak_demand_w, peak_out_w, regen_wh,

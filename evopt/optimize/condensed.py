@@ -60,7 +60,7 @@ def condensed_reason(case: Case) -> str:
         return f"decision variable {other[0]} is not one of {', '.join(CONDENSABLE)}"
     if s.motor_map is not None:
         return "a motor map makes the battery power non-piecewise-linear in the demand"
-    if s.battery.has_losses:
+    if s.battery_has_losses:
         return "battery losses make the battery power non-piecewise-linear in the demand"
     if s.transmission.efficiency != 1:
         return "a transmission efficiency below 1 makes the demand non-quadratic in the mass"

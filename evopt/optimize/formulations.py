@@ -206,7 +206,7 @@ def refuse_slack(case: Case) -> None:
             "the slack formulation needs regen.enabled = false (its battery-power slacks stand for max(P_dc, 0)"
             " and cannot carry the recuperated power); use the penalty or constrained formulation",
         )
-    if s.motor_map is not None or s.battery.has_losses:
+    if s.motor_map is not None or s.battery_has_losses:
         key = "motor_map" if s.motor_map is not None else "battery.efficiency"
         raise InputError(case.source, key, "the slack formulation's battery-power slacks stand for max(demand / eta_inv, 0):"
                          " no motor map or battery losses; use the penalty or constrained formulation")
