@@ -31,3 +31,11 @@ with tempfile.TemporaryDirectory() as tmp:
     written = sorted(p.name for p in Path(tmp).rglob("*") if p.is_file())
     assert "paper_reproduction.md" in written and any(n.endswith(".png") for n in written), written
     print(f"installed evopt reproduce --fast: {len(written)} files")
+
+with tempfile.TemporaryDirectory() as tmp:  # a file FASTSim's own Vehicle.to_file wrote, the template by its shipped name
+    written = Path(tmp) / "zoe.toml"
+    subprocess.run(evopt + ["import-fastsim", str(repo / "tests" / "data" / "fastsim" / "zoe.to_file.yaml"), "--template",
+                            "renault_zoe", "-o", str(written)], check=True, stderr=subprocess.DEVNULL, cwd=tmp)
+    sim = json.loads(subprocess.run(evopt + ["simulate", str(written), "--json"], capture_output=True, text=True,
+                                    check=True, cwd=tmp).stdout)
+    print(f"installed evopt import-fastsim: FASTSim-written Zoe -> {sim['spec_wh_per_km']:.2f} Wh/km on its template's cycle")
