@@ -8,11 +8,11 @@ stdout); 3 the solver did not succeed (the result is still printed); 130 interru
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import shlex
 import sys
 
+from .cli_output import dumps, format_result, nested_row, overrides_line, print_rows, problem_header
 from .errors import InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
@@ -23,20 +23,6 @@ DEFAULT_FORMULATION = "constrained"  # its optimum meets every requirement (or s
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # argparse's own errors: one line, exit 2
         raise InputError("command line", None, message)
-
-
-def dumps(obj) -> str:
-    """Strict JSON: a non-finite number becomes null."""
-    def clean(v):
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        return v
-
-    return json.dumps(clean(obj), indent=2, default=float, allow_nan=False)
 
 
 def _problem_args(p: argparse.ArgumentParser) -> None:
@@ -58,27 +44,6 @@ def _load(args):
     return Problem.from_file(args.problem, overrides_of(args), given_by="--set")
 
 
-def _changed(overrides: list[str]) -> dict:
-    from .inputs.overrides import join_key, parse_override
-
-    return {join_key(key): value for key, value in (parse_override(o) for o in overrides)}
-
-
-def problem_header(problem, overrides: list[str]) -> dict:
-    """What a JSON output says of its problem: name, source file, the distribution and its version
-    (``evopt-sizing 0.1.0``), every --set and --cycle (by dotted key)."""
-    from . import DISTRIBUTION, __version__
-
-    return {"evopt_version": f"{DISTRIBUTION} {__version__}", "problem": {"name": problem.spec.name, "source": problem.source,
-                                                    "overrides": _changed(overrides)}}
-
-
-def overrides_line(overrides: list[str]) -> list[str]:
-    """The text header's line of the changes (none without any): ``with cycle.name=udds, ...``."""
-    changed = _changed(overrides)
-    return [f"with {', '.join(f'{k}={v}' for k, v in changed.items())}"] if changed else []
-
-
 def cmd_cycles(args) -> int:
     from .inputs.cycles import load_shipped, shipped_cycles
 
@@ -87,7 +52,7 @@ def cmd_cycles(args) -> int:
         c = load_shipped(name)
         rows.append({"cycle": name, "samples": c.n_samples, "duration_s": c.duration_s,
                      "distance_km": round(c.distance_km, 3), "max_speed_kmh": round(c.max_speed_kmh, 1)})
-    _print_rows(rows, args.json)
+    print_rows(rows, args.json)
     return EXIT_OK
 
 
@@ -100,7 +65,7 @@ def cmd_problems(args) -> int:
         path = PROBLEM_DIR / f"{name}.toml"
         first = next((ln.lstrip("# ").strip() for ln in path.read_text().splitlines() if ln.startswith("#")), "")
         rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first})
-    _print_rows(rows, args.json)
+    print_rows(rows, args.json)
     return EXIT_OK
 
 
@@ -122,17 +87,8 @@ def cmd_keys(args) -> int:
 
         print(markdown(), end="")
     else:
-        _print_rows(rows, args.json)
+        print_rows(rows, args.json)
     return EXIT_OK
-
-
-def _print_rows(rows: list[dict], as_json: bool) -> None:
-    if as_json:
-        print(dumps(rows))
-    else:
-        from tabulate import tabulate
-
-        print(tabulate(rows, headers="keys", disable_numparse=True))
 
 
 def cmd_simulate(args) -> int:
@@ -208,28 +164,6 @@ def cmd_solve(args) -> int:
         print(f"evopt: warning: the {result.formulation} optimum does not meet {', '.join(unmet)} (penalised, not"
               " required); --formulation constrained meets every requirement", file=sys.stderr)
     return EXIT_OK if result.success else EXIT_SOLVER
-
-
-def format_result(problem, r, overrides: list[str] = ()) -> str:
-    from tabulate import tabulate
-
-    lines = ["\n".join([f"{problem.spec.name}: {r.formulation} formulation, {r.solver} -> {r.status}"
-                        f" ({'success' if r.success else 'FAILED'})", *overrides_line(list(overrides))])]
-    if r.message:
-        lines.append(r.message)
-    lines.append(tabulate([(k, v) for k, v in r.x.items()], headers=("variable", "optimum"), floatfmt=".4f"))
-    costs = [("objective J (exact)", r.objective_eur), ("CAPEX", r.capex_eur), ("OPEX", r.opex_eur), ("penalties", r.penalty_eur)]
-    lines.append(tabulate(costs, headers=("cost", "EUR"), floatfmt=",.2f"))
-    req = [(n, c.value, c.limit, c.unit, c.margin, "yes" if c.active else "", "" if c.multiplier is None else c.multiplier)
-           for n, c in r.constraints.items()]
-    lines.append(tabulate(req, headers=("requirement", "value", "limit", "unit", "margin", "active", "EUR per unit"), floatfmt=".4g"))
-    if r.sensitivities:
-        sens = sorted(r.sensitivities.items(), key=lambda kv: -abs(kv[1]))
-        lines.append(tabulate(sens, headers=("parameter", "dJ*/dp [EUR per unit]"), floatfmt=".6g"))
-    stages = [(s.name, s.status, s.solver_status, s.objective_eur, s.evaluations, s.iterations, s.wall_s) for s in r.stages]
-    lines.append(tabulate(stages, headers=("stage", "status", "solver status", "J [EUR]", "evaluations", "iterations", "wall [s]"),
-                          floatfmt=",.3f"))
-    return "\n\n".join(lines)
 
 
 def cmd_compare(args) -> int:
@@ -310,21 +244,6 @@ def cmd_sweep(args) -> int:
         failed = sum(not r["success"] for r in rows)
         print(f"{len(rows)} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
     return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
-
-
-def nested_row(row: dict, varied: list[str]) -> dict:
-    """A flat sweep row (dotted columns) as the nested object of ``solve --json``, the varied
-    problem keys under ``values``: flattening it with dots gives the CSV columns back."""
-    out: dict = {}
-    for key, value in row.items():
-        if key in varied:
-            out.setdefault("values", {})[key] = value
-            continue
-        node, parts = out, key.split(".")
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-        node[parts[-1]] = value
-    return out
 
 
 _FORMAT = argparse.ArgumentDefaultsHelpFormatter

@@ -1,0 +1,88 @@
+"""What the ``evopt`` command line prints: strict JSON, the run record of a problem (its
+changes), a result as text, sweep rows as nested objects, tables of rows."""
+
+from __future__ import annotations
+
+import json
+import math
+
+
+def dumps(obj) -> str:
+    """Strict JSON: a non-finite number becomes null."""
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+
+    return json.dumps(clean(obj), indent=2, default=float, allow_nan=False)
+
+
+def changed_keys(overrides: list[str]) -> dict:
+    from .inputs.overrides import join_key, parse_override
+
+    return {join_key(key): value for key, value in (parse_override(o) for o in overrides)}
+
+
+def problem_header(problem, overrides: list[str]) -> dict:
+    """What a JSON output says of its problem: name, source file, the distribution and its version
+    (``evopt-sizing 0.1.0``), every --set and --cycle (by dotted key)."""
+    from . import DISTRIBUTION, __version__
+
+    return {"evopt_version": f"{DISTRIBUTION} {__version__}", "problem": {"name": problem.spec.name, "source": problem.source,
+                                                    "overrides": changed_keys(overrides)}}
+
+
+def overrides_line(overrides: list[str]) -> list[str]:
+    """The text header's line of the changes (none without any): ``with cycle.name=udds, ...``."""
+    changed = changed_keys(overrides)
+    return [f"with {', '.join(f'{k}={v}' for k, v in changed.items())}"] if changed else []
+
+
+def print_rows(rows: list[dict], as_json: bool) -> None:
+    if as_json:
+        print(dumps(rows))
+    else:
+        from tabulate import tabulate
+
+        print(tabulate(rows, headers="keys", disable_numparse=True))
+
+
+def format_result(problem, r, overrides: list[str] = ()) -> str:
+    from tabulate import tabulate
+
+    lines = ["\n".join([f"{problem.spec.name}: {r.formulation} formulation, {r.solver} -> {r.status}"
+                        f" ({'success' if r.success else 'FAILED'})", *overrides_line(list(overrides))])]
+    if r.message:
+        lines.append(r.message)
+    lines.append(tabulate([(k, v) for k, v in r.x.items()], headers=("variable", "optimum"), floatfmt=".4f"))
+    costs = [("objective J (exact)", r.objective_eur), ("CAPEX", r.capex_eur), ("OPEX", r.opex_eur), ("penalties", r.penalty_eur)]
+    lines.append(tabulate(costs, headers=("cost", "EUR"), floatfmt=",.2f"))
+    req = [(n, c.value, c.limit, c.unit, c.margin, "yes" if c.active else "", "" if c.multiplier is None else c.multiplier)
+           for n, c in r.constraints.items()]
+    lines.append(tabulate(req, headers=("requirement", "value", "limit", "unit", "margin", "active", "EUR per unit"), floatfmt=".4g"))
+    if r.sensitivities:
+        sens = sorted(r.sensitivities.items(), key=lambda kv: -abs(kv[1]))
+        lines.append(tabulate(sens, headers=("parameter", "dJ*/dp [EUR per unit]"), floatfmt=".6g"))
+    stages = [(s.name, s.status, s.solver_status, s.objective_eur, s.evaluations, s.iterations, s.wall_s) for s in r.stages]
+    lines.append(tabulate(stages, headers=("stage", "status", "solver status", "J [EUR]", "evaluations", "iterations", "wall [s]"),
+                          floatfmt=",.3f"))
+    return "\n\n".join(lines)
+
+
+def nested_row(row: dict, varied: list[str]) -> dict:
+    """A flat sweep row (dotted columns) as the nested object of ``solve --json``, the varied
+    problem keys under ``values``: flattening it with dots gives the CSV columns back."""
+    out: dict = {}
+    for key, value in row.items():
+        if key in varied:
+            out.setdefault("values", {})[key] = value
+            continue
+        node, parts = out, key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
