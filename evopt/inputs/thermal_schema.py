@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from .validation import KeyedError, describe
+from .validation import KeyedError
 
 Positive = Annotated[float, Field(gt=0, strict=True, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, strict=True, allow_inf_nan=False)]
@@ -88,52 +88,12 @@ class Hvac(_Section):
 
 
 class BatteryThermal(_Section):
-    """FASTSim's lumped battery: a heat capacity, conductances to ambient and cabin, and
-    optionally its efficiency over C-rate and temperature (FASTSim's CRateTemperature)."""
+    """FASTSim's lumped battery: a heat capacity and conductances to ambient and cabin (a
+    [battery_map] is then read at its temperature)."""
 
     heat_capacity_j_per_k: Positive = doc("J/K", "battery heat capacity", le=1e10)
     conductance_to_ambient_w_per_k: NonNegative = doc("W/K", "thermal conductance battery to ambient", le=1e6)
     conductance_to_cabin_w_per_k: NonNegative = doc("W/K", "thermal conductance battery to cabin", le=1e6)
-    efficiency_c_rate_per_h: tuple[float, ...] | None = doc(
-        "1/h", "C-rate grid of the efficiency table (terminal power / capacity; negative charging), increasing", None)
-    efficiency_temperature_c: tuple[float, ...] | None = doc("°C", "temperature grid of the efficiency table, increasing", None)
-    efficiency: tuple[tuple[float, ...], ...] | None = doc(
-        "-", "one-way efficiency, one row per C-rate and one value per temperature (bilinear, held beyond the"
-        " grid); replaces battery.efficiency", None)
-
-    @field_validator("efficiency_c_rate_per_h", "efficiency_temperature_c", "efficiency", mode="before")
-    @classmethod
-    def _array(cls, value: Any):
-        if value is None:
-            return value
-        if not isinstance(value, (list, tuple)):
-            raise ValueError(f"must be an array, got {describe(value)}")
-        return tuple(tuple(v) if isinstance(v, list) else v for v in value)
-
-    @model_validator(mode="after")
-    def _table(self):
-        parts = {"efficiency_c_rate_per_h": self.efficiency_c_rate_per_h,
-                 "efficiency_temperature_c": self.efficiency_temperature_c, "efficiency": self.efficiency}
-        given = [k for k, v in parts.items() if v is not None]
-        if given and len(given) < 3:
-            missing = next(k for k in parts if k not in given)
-            raise KeyedError(f"battery_thermal.{missing}", f"is needed with battery_thermal.{given[0]} (the table's three keys go together)")
-        if not given:
-            return self
-        for key in ("efficiency_c_rate_per_h", "efficiency_temperature_c"):
-            grid = parts[key]
-            if len(grid) < 2 or any(b <= a for a, b in zip(grid, grid[1:])):
-                raise KeyedError(f"battery_thermal.{key}", f"must hold at least 2 increasing values, got {list(grid)}")
-        rows, cols = len(self.efficiency_c_rate_per_h), len(self.efficiency_temperature_c)
-        if len(self.efficiency) != rows or any(len(r) != cols for r in self.efficiency):
-            raise KeyedError("battery_thermal.efficiency", f"must be {rows} rows (C-rates) of {cols} values (temperatures)")
-        if any(not 0 < v <= 1 for r in self.efficiency for v in r):
-            raise KeyedError("battery_thermal.efficiency", "every value must be within (0, 1]")
-        return self
-
-    @property
-    def has_table(self) -> bool:
-        return self.efficiency is not None
 
 
 def check_thermal(spec) -> None:

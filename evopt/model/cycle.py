@@ -43,8 +43,8 @@ Fidelity options (each off by default, and then the paper's model bit for bit), 
 
 - ``[cabin]``, ``[hvac]``, ``[battery_thermal]``, ``[ambient]``: FASTSim's thermal models
   (:mod:`evopt.model.thermal`). The HVAC's auxiliary power joins the terminal power at every step
-  (``p_hvac_w``); with a ``battery_thermal`` efficiency table the pack's efficiency follows its
-  C-rate and temperature step by step (``eta_battery``), else it is ``battery.efficiency``. The
+  (``p_hvac_w``); with ``[battery_thermal]`` a ``[battery_map]`` is read at the pack's modelled
+  temperature step by step (``eta_battery``), not at ``battery.temperature_c``. The
   temperatures are traces ``t_cabin_c`` and ``t_battery_c``. The chain depends on the design
   (the battery's heat comes from its own losses), so it is built per step.
 
@@ -60,6 +60,7 @@ import numpy as np
 from ..inputs.schema import key_value
 from . import thermal
 from .ops import Exact
+from .tables import map_efficiency, pack_efficiency
 from .vehicle import Vehicle, is_zero
 
 TRACE_KEYS = (
@@ -130,9 +131,9 @@ def drive_chain(vehicle: Vehicle, ops, f_trac_n, v_ms, e_bat_kwh, p_max_kw, with
     p_term = chain["p_batt_w"] + vehicle.value("powertrain.aux_power_w")  # eq. 11: the auxiliaries at the terminals
     heat = {}
     if spec.thermal and with_thermal:  # (module docstring) the HVAC at the terminals, the table's efficiency per step
-        heat = thermal.chain(vehicle, p_term, e_bat_kwh)
+        heat = thermal.chain(vehicle, ops, p_term, e_bat_kwh)
         p_term = p_term + heat["p_hvac_w"]
-    if heat and spec.battery_thermal is not None and spec.battery_thermal.has_table:
+    if heat and spec.battery_map is not None and spec.battery_thermal is not None:  # the map at the pack's temperature
         eta, p_pos = heat["eta_battery"], ops.pos(p_term)
         p_chem = p_pos / eta + eta * (p_term - p_pos)
     else:
@@ -141,10 +142,8 @@ def drive_chain(vehicle: Vehicle, ops, f_trac_n, v_ms, e_bat_kwh, p_max_kw, with
 
 
 def battery_has_losses(vehicle: Vehicle) -> bool:
-    """The pack has losses in the spec (or an efficiency table), or one of its loss values is a symbol."""
-    spec = vehicle.problem.spec
-    table = spec.battery_thermal is not None and spec.battery_thermal.has_table
-    return spec.battery.has_losses or table or vehicle.symbolic(*BATTERY_LOSS_KEYS)
+    """The pack has losses in the spec, or one of its loss values is a symbol."""
+    return vehicle.problem.spec.battery_has_losses or vehicle.symbolic(*BATTERY_LOSS_KEYS)
 
 
 BATTERY_LOSS_KEYS = ("battery.efficiency", "battery.internal_resistance_ohm", "battery.open_circuit_voltage_v")
@@ -162,8 +161,12 @@ def chemical_power_w(spec, ops, p_term_w, e_bat_kwh, vehicle: Vehicle | None = N
         r_ohm = r_prod * value("vehicle.battery_capacity_kwh") / e_bat_kwh
         current = 2 * p / (v_oc + (v_oc * v_oc - 4 * r_ohm * p) ** 0.5)  # P = V_oc I - R I², the root at R -> 0
         p = v_oc * current
-    eff = value("battery.efficiency")
-    if symbolic("battery.efficiency") or eff < 1:
+    table = spec.battery_map
+    if table is not None:  # FASTSim's CRateTemperature, read at the terminal power's C-rate
+        eff = pack_efficiency(table, ops, p_term_w, e_bat_kwh, value("battery.temperature_c"))
+    else:
+        eff = value("battery.efficiency")
+    if table is not None or symbolic("battery.efficiency") or eff < 1:
         p_pos = ops.pos(p)
         p = p_pos / eff + eff * (p - p_pos)  # FASTSim: / eta discharging, x eta charging
     return p
@@ -197,25 +200,6 @@ def power_chain(spec, ops, demand_w, p_max_kw, value=None) -> dict:
     else:
         p_regen = 0 * demand_w
     return {"p_out_w": p_out, "p_dc_w": p_dc, "p_batt_w": p_batt, "p_regen_w": p_regen}
-
-
-def map_efficiency(table, ops, p_w, p_max_w):
-    """The motor map's efficiency at output p_w >= 0 [W] of peak p_max_w: a constant plus a sum of
-    slope changes times (p - x_i P_max)_+ (linear; held beyond the last point) or of steps
-    (left_nearest). Exact with Exact/NumpyExact, smooth with Smooth (its width in watts)."""
-    xs, ys = table.fraction, table.efficiency
-    eta = ys[0]
-    if table.interpolation == "left_nearest":
-        for i in range(1, len(xs)):
-            eta = eta + (ys[i] - ys[i - 1]) * ops.step(p_w - xs[i] * p_max_w)
-        return eta
-    slopes = [(ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]) for i in range(len(xs) - 1)] + [0.0]
-    previous, kinks = 0.0, 0
-    for x_i, s_i in zip(xs, slopes):
-        if s_i != previous:
-            kinks = kinks + (s_i - previous) * ops.pos(p_w - x_i * p_max_w)  # [W]
-        previous = s_i
-    return eta + kinks / p_max_w
 
 
 def cycle_metrics(vehicle: Vehicle, e_bat_kwh, mass_kg, energy_wh, peak_demand_w, peak_out_w, regen_wh,

@@ -27,9 +27,9 @@ state at the end of step i-1, in FASTSim's order:
    HVAC (no battery set point) leaves Q_to_battery out, as FASTSim does.
 3. Battery: C_bat dT = (Q_hvac + Q_loss,prev + G_cab (T_cab,new - T_bat) + G_amb (T_amb -
    T_bat)) dt, Q_loss,prev = |P_term,prev| (1 - eta_prev).
-4. Battery power: P_term = propulsion + base auxiliaries + HVAC auxiliaries; eta at C-rate =
-   P_term / capacity [1/h] and the new battery temperature (bilinear, clamped to the table);
-   P_chem = P_term / eta discharging, P_term x eta charging.
+4. Battery power: P_term = propulsion + base auxiliaries + HVAC auxiliaries; eta from the
+   [battery_map] at C-rate = P_term / capacity [1/h] and the new battery temperature (else
+   battery.efficiency); P_chem = P_term / eta discharging, P_term x eta charging.
 """
 
 from __future__ import annotations
@@ -38,6 +38,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+
+from .tables import pack_efficiency
 
 KELVIN = 273.15
 MPH_2_MS = 2 * 0.44704  # FASTSim: the cabin is "moving" above 2 mph
@@ -88,20 +90,6 @@ def interp_clamped(xs, ys, x):
     if is_number(x):
         return np.interp(x, xs, ys) if isinstance(x, np.ndarray) else float(np.interp(x, xs, ys))
     return _interpolant((tuple(xs),), tuple(ys))(clamp(x, xs[0], xs[-1]))
-
-
-def bilinear_clamped(xs, ys, table, x, y):
-    """Bilinear interpolation of ``table[i][j]`` at (xs[i], ys[j]), clamped to the grid."""
-    if is_number(x) and is_number(y):
-        gx, gy, v = np.asarray(xs), np.asarray(ys), np.asarray(table)
-        xc, yc = np.clip(x, gx[0], gx[-1]), np.clip(y, gy[0], gy[-1])
-        i = np.minimum(np.searchsorted(gx, xc, side="right") - 1, gx.size - 2)
-        j = np.minimum(np.searchsorted(gy, yc, side="right") - 1, gy.size - 2)
-        u, w = (xc - gx[i]) / (gx[i + 1] - gx[i]), (yc - gy[j]) / (gy[j + 1] - gy[j])
-        out = (1 - u) * (1 - w) * v[i, j] + u * (1 - w) * v[i + 1, j] + (1 - u) * w * v[i, j + 1] + u * w * v[i + 1, j + 1]
-        return out if isinstance(out, np.ndarray) and out.ndim else float(out)
-    values = tuple(table[i][j] for j in range(len(ys)) for i in range(len(xs)))  # the first axis fastest
-    return _interpolant((tuple(xs), tuple(ys)), values)(ca.vertcat(clamp(x, xs[0], xs[-1]), clamp(y, ys[0], ys[-1])))
 
 
 def air_density_kg_m3(t_k, elevation_m: float):
@@ -243,23 +231,19 @@ def cabin_gain_w(plant: Plant, t_cab_c, t_amb_c, speed_ms):
     return where(speed_ms > MPH_2_MS, area * h * delta, standing)
 
 
-def run(plant: Plant, time_s: np.ndarray, speed_ms: np.ndarray, p_base_w, capacity_wh, efficiency) -> dict:
+def run(plant: Plant, time_s: np.ndarray, speed_ms: np.ndarray, p_base_w, efficiency) -> dict:
     """Advance the thermal models over the cycle (module docstring).
 
     ``speed_ms``: the cycle's speed at the samples; ``p_base_w``: the battery-terminal power
     without the HVAC (propulsion and base auxiliaries) per sample (a sequence or a column
-    expression); ``capacity_wh``: the pack's capacity; ``efficiency(c_rate_per_h, t_bat_c)``: the
-    pack's one-way efficiency. Returns per-sample lists: ``t_cabin_c``, ``t_battery_c``,
+    expression); ``efficiency(p_term_w, t_bat_c)``: the pack's one-way efficiency. Returns per-sample lists: ``t_cabin_c``, ``t_battery_c``,
     ``p_hvac_w`` (auxiliary power of the HVAC), ``q_hvac_cabin_w``, ``eta_battery``.
     """
     n = len(time_s)
     if isinstance(p_base_w, ca.DM):  # numbers: the loop runs on floats
         p_base_w = np.asarray(p_base_w, dtype=float).ravel()
-    if isinstance(capacity_wh, ca.DM):
-        capacity_wh = float(capacity_wh)
     if isinstance(p_base_w, np.ndarray) and p_base_w.ndim == 2:  # designs x steps: one column per step
         p_base_w = list(p_base_w.T)
-        capacity_wh = np.asarray(capacity_wh).ravel()
     t0_cab, t0_bat = plant.cabin_initial_c, plant.battery_initial_c
     s = {"t_cab": t0_cab, "t_cab_prev": t0_cab, "t_bat": t0_bat, "t_bat_prev": t0_bat, "i_cab": 0.0,
          "i_bat": 0.0, "q_cab_to_bat": 0.0, "loss": 0.0}
@@ -270,7 +254,7 @@ def run(plant: Plant, time_s: np.ndarray, speed_ms: np.ndarray, p_base_w, capaci
             out[k].append(v)
 
     p0 = p_base_w[0]
-    record(t0_cab, t0_bat, 0.0, 0.0, efficiency(p0 / capacity_wh, t0_bat))
+    record(t0_cab, t0_bat, 0.0, 0.0, efficiency(p0, t0_bat))
     for i in range(1, n):
         dt = float(time_s[i] - time_s[i - 1])
         t_amb = float(plant.ambient_c[i])
@@ -287,7 +271,7 @@ def run(plant: Plant, time_s: np.ndarray, speed_ms: np.ndarray, p_base_w, capaci
             t_bat = s["t_bat"] + q_in / plant.battery_heat_capacity_j_per_k * dt
         aux = h["aux_cab"] + h["aux_bat"]
         p_term = p_base_w[i] + aux
-        eta = efficiency(p_term / capacity_wh, t_bat)
+        eta = efficiency(p_term, t_bat)
         s = {"t_cab": t_cab, "t_cab_prev": s["t_cab"], "t_bat": t_bat, "t_bat_prev": s["t_bat"], "i_cab": h["i_cab"],
              "i_bat": h["i_bat"], "q_cab_to_bat": q_cab_to_bat, "loss": abs(p_term) * (1 - eta)}
         record(t_cab, t_bat, aux, h["q_cab"], eta)
@@ -322,23 +306,22 @@ def plant(spec, cycle) -> Plant:
         first if amb.battery_initial_c is None else amb.battery_initial_c)
 
 
-def efficiency_function(spec, value):
-    """The pack's one-way efficiency of (C-rate [1/h], temperature [°C]): the battery_thermal table,
-    else ``battery.efficiency`` (``value(key)``: the spec's value or its symbol)."""
-    bt = spec.battery_thermal
-    if bt is not None and bt.has_table:
-        return lambda c, t: bilinear_clamped(bt.efficiency_c_rate_per_h, bt.efficiency_temperature_c, bt.efficiency, c, t)
-    eta = value("battery.efficiency")
-    return lambda c, t: eta
+def efficiency_function(vehicle, ops, e_bat_kwh):
+    """The pack's one-way efficiency of (terminal power [W], temperature [°C]): its [battery_map]
+    (FASTSim's CRateTemperature) at the modelled temperature, else ``battery.efficiency``."""
+    table = vehicle.problem.spec.battery_map
+    if table is not None:
+        return lambda p_w, t_c: pack_efficiency(table, ops, p_w, e_bat_kwh, t_c)
+    eta = vehicle.value("battery.efficiency")
+    return lambda p_w, t_c: eta
 
 
-def chain(vehicle, p_base_w, e_bat_kwh) -> dict:
+def chain(vehicle, ops, p_base_w, e_bat_kwh) -> dict:
     """The thermal models on a vehicle's cycle from the battery-terminal power without HVAC (a
     CasADi column, or a numpy array of designs x steps): TRACE_KEYS alike (the HVAC's auxiliary
     power, the temperatures and the pack's efficiency at each step)."""
     spec, cycle = vehicle.problem.spec, vehicle.problem.cycle
-    out = run(plant(spec, cycle), cycle.time_s, cycle.speed_ms, p_base_w, 1000 * e_bat_kwh,
-              efficiency_function(spec, vehicle.value))
+    out = run(plant(spec, cycle), cycle.time_s, cycle.speed_ms, p_base_w, efficiency_function(vehicle, ops, e_bat_kwh))
     if isinstance(p_base_w, np.ndarray):
         shape = p_base_w.shape
         return {k: np.stack([np.broadcast_to(v, shape[:1]) for v in out[k]], axis=1) for k in TRACE_KEYS}

@@ -62,7 +62,7 @@ def condensed_reason(case: Case) -> str:
         return "the thermal models depend on the design step by step (the battery's heat comes from its own losses)"
     if s.motor_map is not None:
         return "a motor map makes the battery power non-piecewise-linear in the demand"
-    if s.battery.has_losses:
+    if s.battery_has_losses:
         return "battery losses make the battery power non-piecewise-linear in the demand"
     if s.transmission.efficiency != 1:
         return "a transmission efficiency below 1 makes the demand non-quadratic in the mass"
