@@ -321,6 +321,8 @@ def chain(vehicle, ops, p_base_w, e_bat_kwh) -> dict:
     CasADi column, or a numpy array of designs x steps): TRACE_KEYS alike (the HVAC's auxiliary
     power, the temperatures and the pack's efficiency at each step)."""
     spec, cycle = vehicle.problem.spec, vehicle.problem.cycle
+    if isinstance(p_base_w, np.ndarray):  # designs x steps: the loop runs on one column per step
+        e_bat_kwh = np.ravel(e_bat_kwh)
     out = run(plant(spec, cycle), cycle.time_s, cycle.speed_ms, p_base_w, efficiency_function(vehicle, ops, e_bat_kwh))
     if isinstance(p_base_w, np.ndarray):
         shape = p_base_w.shape
