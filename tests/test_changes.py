@@ -3,6 +3,7 @@ its short-name keywords, ``Sizer.solve``, ``sweep(vary=)``, ``load_problem(overr
 ``--set``."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -108,3 +109,146 @@ def test_compare_says_what_it_wrote_into_a_folder_named_after_the_problem(zoe, t
     assert sorted(written) == ["comparison_renault_zoe/comparison_renault_zoe.csv",
                                "comparison_renault_zoe/comparison_renault_zoe.md"]
     assert all((tmp_path / w).is_file() for w in written) and "with cycle.name=udds" in out
+
+
+# -- every key of the reference, changed in each of the five entry points ----------------------
+# The change of each key is generated from the schema (evopt keys' rows): a number moved inside
+# its allowed range, the other value of a boolean or a choice, another shipped cycle, a fixed
+# value for a variable. Placeholders take a concrete key: the co-design problem's gear ratio for
+# the quoted dotted keys, the first cycle of a mix for cycle.mix[i]. The expected outcome is the
+# same in all five: the same optimum (x, J and status) or the same refusal (key and message);
+# only a sweep refuses a value that is not a number (it varies numbers).
+SENSIBLE = {  # values where the file leaves a key out or at 0 (the schema gives no scale)
+    "powertrain.base_speed_rpm": 4000.0, "powertrain.max_speed_rpm": 12000.0, "requirements.top_speed_kmh": 150.0,
+    "requirements.accel_time_s": 10.0, "battery.open_circuit_voltage_v": 400.0, "battery.internal_resistance_ohm": 0.05}
+SAMPLE = ("variables.payload_kg", "requirements.range_min_km", "cycle.name")  # solved in the default run
+CHEAP = {"strategy": "direct_ipopt", "direct": {"max_evaluations": 300}}  # a short DIRECT seed, then IPOPT
+
+
+def _changed(problem, key: str, info):
+    from typing import Literal, get_args, get_origin
+
+    from evopt.inputs.reference import value_of
+    from evopt.inputs.schema import VARIABLE_NAMES
+    from evopt.inputs.validation import field_bounds
+
+    section, _, name = key.partition(".")
+    current = value_of(problem.spec, key)
+    if section == "variables" and name in VARIABLE_NAMES:
+        lo, hi = problem.span(name)
+        return lo + (hi - lo) / 5  # a number fixes the variable
+    if key in SENSIBLE and not current:
+        return SENSIBLE[key]
+    choices = [a for a in get_args(info.annotation) if get_origin(a) is Literal] + [info.annotation]
+    options = [o for c in choices if get_origin(c) is Literal for o in get_args(c)]
+    if options:
+        return next(o for o in options if o != current)
+    if isinstance(current, bool):
+        return not current
+    if name == "name" and section == "cycle" or name == "range_on":
+        return "udds"
+    if isinstance(current, str) or name in ("name", "file"):
+        return "renamed" if key == "name" else str(Path(evopt.__file__).parent / "data" / "cycles" / "udds.csv")
+    b = field_bounds(info.metadata)
+    start = current if isinstance(current, (int, float)) and current else (b.lo or 0.0) + 1.0
+    value = start * 1.1
+    return start * 0.9 if b.hi is not None and value > b.hi else value
+
+
+def _cases() -> list:
+    from evopt.inputs.reference import key_rows
+    from evopt.inputs.schema import ProblemSpec
+    from evopt.inputs.validation import field_info
+
+    zoe, codesign = evopt.load_problem("renault_zoe"), "renault_zoe_codesign"
+    cases = []
+    for row in key_rows():
+        key = row["key"]
+        if key == 'variables."section.key"':
+            cases.append((codesign, 'variables."transmission.gear_ratio"', [6.0, 12.0]))
+        elif key == 'variable_costs."section.key"':
+            cases.append((codesign, 'variable_costs."transmission.gear_ratio"', 100.0))
+        elif key.startswith("cycle.mix["):
+            cases.append(("renault_zoe_multicycle", key.replace("[i]", "[0]"), 0.4 if key.endswith("weight") else "udds"))
+        elif key == "cycle.mix":
+            cases.append(("renault_zoe", key, [{"name": "udds", "weight": 1.0}]))
+        elif key == "cycle.range_on":
+            cases.append(("renault_zoe_multicycle", key, "udds"))
+        elif key == "motor_map":
+            cases.append(("renault_zoe", key, {}))  # a section: refused as a key everywhere
+        else:
+            cases.append(("renault_zoe", key, _changed(zoe, key, field_info(ProblemSpec, key.split(".")))))
+    return cases
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return value
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_toml(v) if not isinstance(v, str) else json.dumps(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    return repr(value)
+
+
+def _outcome(call):
+    try:
+        return call()
+    except evopt.InputError as err:
+        return ("refused", err.key, err.problem)
+
+
+def _of_result(r):
+    return ("solved", r.status, dict(r.x), r.objective_eur)
+
+
+def _five(name: str, key: str, value, solver, capsys) -> dict:
+    problem = evopt.load_problem(name)
+    out = {
+        "solve(changes=)": _outcome(lambda: _of_result(evopt.solve(problem, solver, changes={key: value}))),
+        "Sizer.solve": _outcome(lambda: _of_result(evopt.Sizer(problem, solver).solve(changes={key: value}))),
+        "load_problem": _outcome(lambda: _of_result(evopt.solve(evopt.load_problem(name, {key: value}), solver))),
+    }
+
+    def swept():
+        row = evopt.sweep(problem, {key: [value]}, solver=solver, progress=False).iloc[0].to_dict()
+        return ("solved", row["status"], {k[2:]: v for k, v in row.items() if k.startswith("x.")}, row["objective_eur"])
+
+    out["sweep(vary=)"] = _outcome(swept)
+    code = main(["solve", name, "--solver", str(solver), "--set", f"{key}={_toml(value)}", "--json"])
+    text, err = capsys.readouterr()
+    if code == 2:
+        out["--set"] = ("refused line", err.strip())
+    else:
+        r = json.loads(text)
+        out["--set"] = ("solved", r["status"], r["x"], r["objective_eur"])
+    return out
+
+
+def _same(a, b) -> bool:
+    if a[0] != b[0] or a[0] == "refused":
+        return a == b
+    return a[1] == b[1] and a[2].keys() == b[2].keys() and all(
+        a[2][k] == pytest.approx(b[2][k], rel=1e-9, abs=1e-9) for k in a[2]) and a[3] == pytest.approx(b[3], rel=1e-9)
+
+
+@pytest.mark.parametrize("name,key,value", [
+    pytest.param(*c, marks=() if c[1] in SAMPLE else pytest.mark.slow, id=c[1]) for c in _cases()])
+def test_every_key_changed_in_every_entry_point_gives_the_same_outcome(name, key, value, tmp_path, capsys):
+    pytest.importorskip("pandas")
+    solver = tmp_path / "cheap.toml"
+    solver.write_text('strategy = "direct_ipopt"\n[direct]\nmax_evaluations = 300\n')
+    out = _five(name, key, value, solver, capsys)
+    reference = out["load_problem"]
+    numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
+    for entry in ("solve(changes=)", "Sizer.solve") + (("sweep(vary=)",) if numeric else ()):
+        assert _same(out[entry], reference), (entry, out[entry], reference)
+    if not numeric:  # a sweep varies numbers: the key itself refused, or its values
+        assert out["sweep(vary=)"][0] == "refused"
+    if reference[0] == "refused":
+        assert out["--set"] == ("refused line", f"evopt: error: --set: {reference[1]}: {reference[2]}")
+    else:
+        assert _same(out["--set"], reference), (out["--set"], reference)
+        assert reference[1] != "numerical_error"

@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...errors import InputError
-from ...inputs.overrides import apply_overrides, dotted_key, lists
-from ...inputs.schema import VARIABLE_NAMES, ProblemSpec
+from ...inputs.overrides import apply_overrides, dotted_key, lists, split_key
+from ...inputs.schema import VARIABLE_NAMES, ProblemSpec, numeric_keys
 from ...inputs.validation import validate
 from ...model.requirements import PARAM_NAMES
 from ...problem import Problem
@@ -65,12 +65,13 @@ class Axis:
 def axis(problem: Problem, key: str, values, source: str) -> Axis:
     key = dotted_key(key, source)  # a short name: its dotted key (the CSV column)
     apply_overrides({}, {key: 0.0}, source)  # unknown section or key: InputError with the nearest name
-    parts = key.split(".")
+    parts = split_key(key)  # variable_costs."transmission.gear_ratio": two parts
     if len(parts) != 2:
         raise InputError(source, key, "expected section.key, " + SPEC_EXAMPLE)
     section, name = parts
-    current = getattr(getattr(problem.spec, section), name)
-    if isinstance(current, bool) or not isinstance(current, (int, float, tuple)):
+    numeric = key in numeric_keys() or section == "variable_costs" or (section == "variables" and name in VARIABLE_NAMES)
+    if not numeric:  # by the schema (a number the file leaves out is numeric too)
+        current = getattr(getattr(problem.spec, section), name, None)
         raise InputError(source, key, f"is not a numeric key (it holds {current!r}); vary a number, {SPEC_EXAMPLE}")
     try:
         vals = tuple(float(v) for v in np.asarray(values, dtype=float).ravel())
