@@ -94,12 +94,6 @@ def test_the_cycle_option_is_in_the_run_record(zoe, capsys):
     assert header == ["Renault Zoe, paper baseline on udds", "with vehicle.drag_coefficient=0.25, cycle.name=udds"]
 
 
-def test_the_sweep_bar_is_shown_only_on_a_terminal(zoe, capsys):
-    # tqdm's convention (disable=None): stderr here is captured, not a terminal, so no bar
-    evopt.run_sweep(zoe, {"range_min_km": [300.0]}, ["constrained"], "ipopt", progress=True)
-    assert "evopt sweep" not in capsys.readouterr().err
-
-
 @pytest.mark.slow
 def test_compare_says_what_it_wrote_into_a_folder_named_after_the_problem(zoe, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)

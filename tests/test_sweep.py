@@ -321,13 +321,13 @@ def test_missing_dask_is_a_clear_input_error(monkeypatch):
         run_sweep(load_problem(ZOE), {"costs.motor_eur_per_kw": [500.0]}, ["penalty"], scheduler="local")
 
 
-def test_progress_bar_when_asked_and_on_the_cli_only_on_a_terminal(monkeypatch, capsys):
+def test_progress_bar_when_asked_and_only_on_a_terminal(monkeypatch, capsys):
+    # tqdm's convention (disable=None): a bar on a terminal or in a notebook, never in a log file
     class Terminal(io.StringIO):
         def isatty(self):
             return True
 
-    for progress, shown in ((False, False), (True, True)):  # the API: tqdm's auto bar (a notebook's in Jupyter)
-        stream = io.StringIO()
+    for progress, stream, shown in ((False, Terminal(), False), (True, io.StringIO(), False), (True, Terminal(), True)):
         monkeypatch.setattr(sys, "stderr", stream)
         run_sweep(load_problem(ZOE), {"costs.motor_eur_per_kw": [500.0, 600.0]}, ["penalty"], progress=progress)
         assert ("2/2" in stream.getvalue()) is shown
