@@ -92,10 +92,15 @@ def _flat(data, prefix=""):
 
 
 def _covered(key: str, patterns) -> str | None:
-    for pat in patterns:
-        if key == pat or (pat.endswith(".*") and (key == pat[:-2] or key.startswith(pat[:-1]))):
-            return pat
-    return None
+    """The pattern (a key, or a subtree ``a.b.*``) that covers ``key``, else None."""
+    if key in patterns:
+        return key
+    head = key
+    while "." in head:
+        head = head.rsplit(".", 1)[0]
+        if head + ".*" in patterns:
+            return head + ".*"
+    return key + ".*" if key + ".*" in patterns else None
 
 
 def _get(y: dict, dotted: str, source: str, full: str | None = None):

@@ -73,13 +73,17 @@ def _yaml(text: str, source: str):
     except ImportError:  # a core dependency; this only helps a broken install
         raise InputError(source, None, "reading FASTSim files needs PyYAML (pip install pyyaml)") from None
 
-    class Loader(yaml.SafeLoader):
+    fast = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml where PyYAML has it: 1 MB in well under a second
+
+    class Loader(fast):
         pass
 
     Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
     try:
-        _scan(yaml, text, source)
+        _scan(yaml, fast, text, source)
         return yaml.load(text, Loader=Loader)  # noqa: S506 (a SafeLoader)
+    except InputError:
+        raise
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f"{source}:{mark.line + 1}" if mark is not None else source
@@ -89,10 +93,10 @@ def _yaml(text: str, source: str):
         raise InputError(source, None, f"YAML value not readable: {type(err).__name__}") from None
 
 
-def _scan(yaml, text: str, source: str) -> None:
+def _scan(yaml, loader, text: str, source: str) -> None:
     """Refuse aliases, anchors and deep nesting from the event stream (nothing is built)."""
     level = 0
-    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+    for event in yaml.parse(text, Loader=loader):
         line = f"{source}:{event.start_mark.line + 1}"
         if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
             raise InputError(line, None, "YAML anchors and aliases are not read (FASTSim never writes them)")
