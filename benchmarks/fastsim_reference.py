@@ -239,7 +239,19 @@ def main() -> None:
             rows.append({"vehicle": short, "vehicle_file": fname, "cycle": cname, **s})
             print(f"{short:7s} {cname:13s} {s['wh_per_km_terminal']:7.2f} Wh/km terminal, "
                   f"{s['wh_per_km_terminal_pos']:7.2f} positive-only")
-    with open(OUT / "reference.csv", "w", newline="") as fh:
+    write_rows(OUT / "reference.csv", rows)
+    exported = []
+    for path in sorted((OUT / "exported").glob("*.yaml")):  # evopt's exported optima (evopt export-fastsim)
+        for cname in CYCLE_NAMES:
+            t, v = read_cycle(cname)
+            s = summarize(run(path.read_text(), cname, t, v), t, v)
+            exported.append({"problem": path.stem, "cycle": cname, **s})
+            print(f"{path.stem:17s} {cname:13s} {s['wh_per_km_terminal']:7.2f} Wh/km terminal, end SoC {s['soc_end']:.6f}")
+    write_rows(OUT / "exported" / "reference.csv", exported)
+
+
+def write_rows(path: Path, rows: list[dict]) -> None:
+    with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=["fastsim_version", *rows[0]], lineterminator="\n")
         w.writeheader()
         for r in rows:

@@ -150,6 +150,62 @@ def cmd_import_fastsim(args) -> int:
     return EXIT_OK
 
 
+def cmd_export_fastsim(args) -> int:
+    from pathlib import Path
+
+    from .atomic import check_output, output_lock, write_text
+    from .inputs.fastsim_export import export_text, fastsim_vehicle
+    from .model.simulator import DESIGN_KEYS, production_design
+    from .problem import load_problem
+
+    given = Path(args.problem)
+    if given.suffix.lower() == ".json":  # a result of evopt solve --json: its problem (and --set) at its x
+        record = _result_record(given)
+        problem = load_problem(record["problem"]["source"], record["problem"].get("overrides") or None)
+        extra = list(args.overrides) + ([f"cycle.name={args.cycle}"] if args.cycle else [])
+        problem = problem.with_overrides(extra) if extra else problem
+        design = record["x"]
+    else:
+        problem = _load(args)
+        design = None if args.as_built else {}
+    out = check_output(args.out, inputs=problem.input_files() + [given], what="-o")
+    fastsim_vehicle(problem.spec, {**production_design(problem), "peak_power_kw": 1.0})  # refusals before any work
+    if design == {}:
+        from .optimize.sizer import solve
+
+        design = dict(solve(problem).x)
+    design = production_design(problem) if design is None else design
+    dotted = {k: v for k, v in design.items() if k not in DESIGN_KEYS}
+    if dotted:
+        problem = problem.with_overrides(dotted, source="design")
+    x = {**production_design(problem), **{k: design[k] for k in DESIGN_KEYS if k in design}}
+    if x["peak_power_kw"] is None:
+        raise InputError(problem.source, "vehicle.motor_power_kw", "is not given: the vehicle as built needs its peak motor power")
+    with output_lock(out, what="-o"):
+        write_text(out, export_text(problem.spec, x, "evopt export-fastsim " + shlex.join(args.argv)))
+    print(f"evopt: wrote {out}: {problem.spec.name} at " + ", ".join(f"{k} = {v:.6g}" for k, v in x.items()), file=sys.stderr)
+    return EXIT_OK
+
+
+def _result_record(path) -> dict:
+    """A result JSON (``evopt solve --json``): its problem source, overrides and x."""
+    import json
+
+    from .inputs.toml import MAX_FILE_BYTES
+
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise InputError(str(path), None, f"a result file is at most {MAX_FILE_BYTES:,} bytes")
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
+        raise InputError(str(path), None, f"not a readable result JSON ({type(err).__name__})") from None
+    ok = (isinstance(record, dict) and isinstance(record.get("problem"), dict) and isinstance(record["problem"].get("source"), str)
+          and isinstance(record.get("x"), dict) and isinstance(record["problem"].get("overrides", {}), dict))
+    if not ok:
+        raise InputError(str(path), "x", "not a result of evopt solve --json (needs problem.source and x)")
+    return record
+
+
 def cmd_solve(args) -> int:
     from .optimize.sizer import solve
 
@@ -296,6 +352,12 @@ def _add_solving(sub) -> None:
     p.add_argument("--template", metavar="PROBLEM.toml",
                    help="prices, requirements, penalties, bounds and cycle from this problem (a shipped name or a path;"
                    " default: the paper's renault_zoe)")
+
+    p = _add(sub, "export-fastsim", "a design (default: the optimum) as a FASTSim 3.1.0 vehicle file", cmd_export_fastsim,
+             problem=False)
+    _problem_args(p)
+    p.add_argument("-o", "--out", metavar="VEHICLE.yaml", required=True, help="write the FASTSim vehicle file here")
+    p.add_argument("--as-built", action="store_true", help="the vehicle as built (vehicle.battery_capacity_kwh, motor_power_kw), not the optimum")
 
     p = _add(sub, "solve", "find the least-cost design", cmd_solve)
     _solver_arg(p)

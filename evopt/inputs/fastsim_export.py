@@ -1,0 +1,118 @@
+"""``evopt export-fastsim``: one design of a problem as a FASTSim 3.1.0 vehicle file.
+
+The inverse of :mod:`evopt.inputs.fastsim`: the problem's keys are written where the importer
+reads them, at the design's battery capacity, peak motor power and payload. FASTSim has no payload
+and no battery-mass model, so ``mass_kilograms`` is evopt's vehicle mass at the design (eq. 1:
+empty car + the pack at the problem's kg per kWh + payload). An option without a FASTSim 3.1.0
+equivalent (the paper's motor loss model, the inverter, partial or no regeneration, a pack
+resistance, other constants) is refused in one line naming it: the file would not drive as evopt does.
+"""
+
+from __future__ import annotations
+
+from ..errors import InputError
+from .fastsim import AIR_DENSITY_KG_M3, GRAVITY_M_S2, _comment
+from .fastsim_interp import STEP_DIRECTIONS
+
+NUM_WHEELS = 4
+HELD_HEAT_CAPACITANCE_J_PER_K = 1e300  # a pack map needs FASTSim's thermal model: held at battery.temperature_c
+# chassis fields FASTSim requires that evopt does not model (its traction limit): the Zoe preset's
+TRACTION = {"cg_height_meters": 0.53, "wheel_fric_coef": 0.8, "drive_type": "FWD", "drive_axle_weight_frac": 0.61,
+            "wheel_base_meters": 2.588}
+_STRATEGY = {"linear": "Linear", "nearest": "Nearest", **{v: {"Step": k} for k, v in STEP_DIRECTIONS.items()}}
+
+
+def _refusals(spec) -> list[tuple[str, str]]:
+    """(key, why) of every option FASTSim 3.1.0 cannot express."""
+    p, r, t, b, v = spec.powertrain, spec.regen, spec.transmission, spec.battery, spec.vehicle
+    out = [(f"powertrain.{k}", "the paper's motor loss model (eq. 8); FASTSim's motor is its efficiency map"
+            " (set it to 0 and give a [motor_map])")
+           for k in ("friction_loss_w", "copper_loss_w_per_nm2", "iron_loss_w_s2_per_rad2") if getattr(p, k) != 0]
+    checks = [
+        (p.inverter_efficiency != 1, "powertrain.inverter_efficiency", "FASTSim has no inverter apart from its motor map (set 1)"),
+        (not r.enabled, "regen.enabled", "FASTSim always regenerates braking power (set true)"),
+        (r.enabled and r.efficiency != 1, "regen.efficiency", "FASTSim regenerates every braking power it can (set 1)"),
+        (t.motor_inertia_kg_m2 != 0, "transmission.motor_inertia_kg_m2", "FASTSim has no rotor inertia (set 0)"),
+        (b.internal_resistance_ohm != 0, "battery.internal_resistance_ohm", "FASTSim 3.1.0's pack has no internal resistance"),
+        (spec.model.acceleration != "backward", "model.acceleration", "FASTSim steps backward (set \"backward\")"),
+        (v.air_density_kg_m3 != AIR_DENSITY_KG_M3, "vehicle.air_density_kg_m3", f"FASTSim's drag uses {AIR_DENSITY_KG_M3!r}"),
+        (v.gravity_m_s2 != GRAVITY_M_S2, "vehicle.gravity_m_s2", f"FASTSim's g is {GRAVITY_M_S2}"),
+        (spec.motor_map is not None and spec.motor_map.regen != "zero_fraction", "motor_map.regen",
+         "FASTSim 3.1.0 brakes at the map's fraction-0 efficiency (set \"zero_fraction\")"),
+        (b.soc_initial - b.usable_fraction < 0, "battery.usable_fraction", "FASTSim's min_soc = soc_initial - usable_fraction must be >= 0"),
+    ]
+    return out + [(key, why) for bad, key, why in checks if bad]
+
+
+def _motor(spec, p_max_kw: float) -> dict:
+    table = spec.motor_map
+    xs, ys, kind = (table.fraction, table.efficiency, table.interpolation) if table else ((0.0, 1.0), (1.0, 1.0), "linear")
+    return {"eff_interp_achieved": {"data": {"grid": [list(xs)], "values": list(ys)}, "strategy": _STRATEGY[kind],
+                                    "extrapolate": "Error"},
+            "pwr_out_max_watts": 1000.0 * p_max_kw}
+
+
+def _pack(spec, e_bat_kwh: float) -> dict:
+    b, table = spec.battery, spec.battery_map
+    res = {"thrml": "None", "pwr_out_max_watts": 1000.0 * spec.regen.max_charge_power_kw,
+           "energy_capacity_joules": 3.6e6 * e_bat_kwh, "eff_interp": {"Constant": b.efficiency},
+           "min_soc": b.soc_initial - b.usable_fraction, "max_soc": b.soc_initial}
+    if table is not None:
+        kelvin = b.temperature_c + 273.15
+        res["eff_interp"] = {"CRateTemperature": {"data": {"grid": [list(table.c_rate), list(table.temperature_c)],
+                                                           "values": [list(row) for row in table.efficiency]},
+                                                  "strategy": "Linear", "extrapolate": "Clamp"}}
+        res["thrml"] = {"RESLumpedThermal": {"heat_capacitance_joules_per_kelvin": HELD_HEAT_CAPACITANCE_J_PER_K,
+                                             "conductance_to_amb_watts_per_kelvin": 0.0, "conductance_to_cab_watts_per_kelvin": 0.0,
+                                             "state": {"i": 0, "temperature_kelvin": kelvin, "temp_prev_kelvin": kelvin,
+                                                       **{f"{q}_{k}_{unit}": 0.0 for k in ("thrml_from_cabin", "thrml_from_amb",
+                                                                                           "thrml_hvac_to_res", "thrml_loss")
+                                                          for q, unit in (("pwr", "watts"), ("energy", "joules"))}}}}
+    return res
+
+
+def _cabin(spec) -> dict | str:
+    """FASTSim's pack thermal model needs a cabin: an inert one (no HVAC, no conduction to the pack;
+    the Bolt preset's shell), at the pack's temperature."""
+    if spec.battery_map is None:
+        return "None"
+    kelvin = spec.battery.temperature_c + 273.15
+    zero = {f"{q}_{k}_{unit}": 0.0 for k in ("thrml_from_hvac", "thrml_from_amb", "thrml_to_res")
+            for q, unit in (("pwr", "watts"), ("energy", "joules"))}
+    return {"LumpedCabin": {"cab_shell_htc_to_amb_watts_per_square_meter_kelvin": 15.029023813975158,
+                            "cab_htc_to_amb_stop_watts_per_square_meter_kelvin": 234.7984978369895,
+                            "heat_capacitance_joules_per_kelvin": 74366.53201351284, "length_meters": 5.70338144631797,
+                            "width_meters": 1.765, "state": {"i": 0, "temperature_kelvin": kelvin, "temp_prev_kelvin": kelvin,
+                                                             **zero, "reynolds_for_plate": 0.0}}}
+
+
+def fastsim_vehicle(spec, design: dict[str, float]) -> dict:
+    """The FASTSim 3.1.0 vehicle (as plain data) of ``spec`` (a validated ProblemSpec) at
+    ``design`` (battery_capacity_kwh, peak_power_kw, payload_kg), or an InputError naming the
+    first option FASTSim cannot express."""
+    refused = _refusals(spec)
+    if refused:
+        key, why = refused[0]
+        raise InputError("export-fastsim", key, f"has no FASTSim 3.1.0 equivalent: {why}")
+    v = spec.vehicle
+    e, p, load = (float(design[k]) for k in ("battery_capacity_kwh", "peak_power_kw", "payload_kg"))
+    mass_kg = v.curb_mass_kg + v.battery_mass_kg / v.battery_capacity_kwh * (e - v.battery_capacity_kwh) + load  # eq. 1
+    return {
+        "name": spec.name,
+        "pt_type": {"BEV": {"res": _pack(spec, e), "em": _motor(spec, p), "transmission": {"eff_interp": spec.transmission.efficiency}}},
+        "chassis": {"drag_coef": v.drag_coefficient, "frontal_area_square_meters": v.frontal_area_m2,
+                    "wheel_rr_coef": v.rolling_resistance, "wheel_inertia_kilogram_square_meters": v.wheel_inertia_kg_m2 / NUM_WHEELS,
+                    "num_wheels": NUM_WHEELS, "wheel_radius_meters": v.wheel_radius_m, **TRACTION},
+        "cabin": _cabin(spec), "hvac": "None", "mass_kilograms": mass_kg, "pwr_aux_base_watts": spec.powertrain.aux_power_w,
+    }
+
+
+def export_text(spec, design: dict[str, float], command: str) -> str:
+    """The vehicle file as YAML (floats round-trip), with a comment naming its source."""
+    import yaml
+
+    head = "".join(f"# {_comment(line)}\n" for line in (
+        f"{spec.name}: exported by evopt for FASTSim 3.1.0 (Vehicle.from_file).",
+        "design: " + ", ".join(f"{k} = {float(x)!r}" for k, x in design.items()),
+        f"regenerate: {command}"))
+    return head + yaml.safe_dump(fastsim_vehicle(spec, design), sort_keys=False, allow_unicode=True)
