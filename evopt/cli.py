@@ -134,8 +134,9 @@ def cmd_import_fastsim(args) -> int:
     from .inputs.shipped import problem_file
 
     command = "evopt import-fastsim " + shlex.join(args.argv)
+    thermal = not args.no_thermal
     if not args.out:
-        imported = import_fastsim(args.vehicle, args.template, command)
+        imported = import_fastsim(args.vehicle, args.template, command, thermal=thermal)
         print(imported.text, end="")
     else:  # checked before any work, locked, written atomically once it loads back
         from .atomic import check_output, output_lock, write_text
@@ -143,7 +144,7 @@ def cmd_import_fastsim(args) -> int:
         template = Case.from_file(problem_file(args.template or TEMPLATE))
         out = check_output(args.out, inputs=[args.vehicle, *template.input_files()], what="-o")
         with output_lock(out, what="-o"):
-            imported = import_fastsim(args.vehicle, args.template, command, out.absolute().parent)
+            imported = import_fastsim(args.vehicle, args.template, command, out.absolute().parent, thermal)
             write_text(out, imported.text)
     for note in imported.notes:
         print(f"evopt: not mapped: {note}", file=sys.stderr)
@@ -352,6 +353,8 @@ def _add_solving(sub) -> None:
     p.add_argument("--template", metavar="PROBLEM.toml",
                    help="prices, requirements, penalties, bounds and cycle from this problem (a shipped name or a path;"
                    " default: the paper's renault_zoe)")
+    p.add_argument("--no-thermal", action="store_true",
+                   help="leave the cabin, HVAC and battery thermal models out (they are inert at FASTSim's 22 °C)")
 
     p = _add(sub, "export-fastsim", "a design (default: the optimum) as a FASTSim 3.1.0 vehicle file", cmd_export_fastsim,
              problem=False)

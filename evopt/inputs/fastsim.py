@@ -24,6 +24,8 @@ from ..errors import InputError
 from .case import Case
 from .fastsim_file import read_vehicle
 from .fastsim_interp import constant, interp_1d, interp_2d, number
+from .fastsim_thermal import LEFT_OUT, STATE_KEYS, thermal_sections
+from .fastsim_thermal import MAPPED as THERMAL_MAPPED
 from .shipped import problem_file
 from .toml import read_toml
 
@@ -39,13 +41,13 @@ MAPPED = {
     "chassis.wheel_rr_coef", "chassis.wheel_radius_meters", "chassis.wheel_inertia_kilogram_square_meters",
     "chassis.num_wheels", "PT.res.energy_capacity_joules", "PT.res.eff_interp.*", "PT.res.min_soc", "PT.res.max_soc",
     "PT.res.pwr_out_max_watts", "PT.res.mass_kilograms", "PT.em.pwr_out_max_watts", "PT.em.eff_interp_achieved.*",
-    "PT.transmission.eff_interp.*",
+    "PT.transmission.eff_interp.*", *THERMAL_MAPPED,
 }
 # Keys known not to map, each with its one-line reason.
 NOT_MAPPED = {
-    "hvac.*": "HVAC model not modelled (FASTSim's HVAC aux is 0 W at its default 22 °C ambient; not equivalent at other temperatures)",
-    "cabin.*": "cabin thermal model not modelled (inert at 22 °C)",
-    "PT.res.thrml.*": "battery thermal model not modelled (a constant efficiency does not see it; a [battery_map] is read at battery.temperature_c)",
+    "hvac.*": "HVAC model not mapped (only LumpedCabin and LumpedCabinAndRES are)",
+    "cabin.*": "cabin thermal model not mapped (only LumpedCabin is)",
+    "PT.res.thrml.*": "battery thermal model not mapped (only RESLumpedThermal is)",
     "PT.res.specific_energy_joules_per_kilogram": "component mass scaling unused by FASTSim 3.1.0 here; battery kg/kWh from the template",
     "PT.em.eff_interp_at_max_input.*": "rebuilt by FASTSim from eff_interp_achieved at init; used only at the power limits",
     "PT.em.specific_pwr_watts_per_kilogram": "component mass scaling: no motor mass model in evopt",
@@ -156,7 +158,7 @@ def _battery_efficiency(res: dict, key: str, source: str) -> tuple[list, list]:
     return [("efficiency", constant(node, key, source), f"{key}.Constant")], []
 
 
-def _mapped_values(y: dict, template, source: str) -> dict[str, list[tuple[str, object, str]]]:
+def _mapped_values(y: dict, template, source: str, thermal: bool = True) -> dict[str, list[tuple[str, object, str]]]:
     """Section -> [(key, value, comment)] for the sections built from the FASTSim file."""
     kind, pt = _powertrain(y, source)
     P = f"pt_type.{kind}"
@@ -216,22 +218,27 @@ def _mapped_values(y: dict, template, source: str) -> dict[str, list[tuple[str, 
         "motor_map": _motor_map(em, f"{P}.em.eff_interp_achieved", source),
         "battery_map": map_rows,
         "model": [("acceleration", "backward", "FASTSim's step (t[i-1], t[i]], interval-mean speed")],
+        **(thermal_sections(y, res, kind, source) if thermal else {}),
     }
     return {k: rows for k, rows in sections.items() if rows}
 
 
-def _unmapped(y: dict, kind: str) -> list[str]:
+def _unmapped(y: dict, kind: str, thermal: bool = True) -> list[str]:
+    mapped = MAPPED if thermal else MAPPED - set(THERMAL_MAPPED)
+    not_mapped = NOT_MAPPED if thermal else {**NOT_MAPPED, **LEFT_OUT}
     notes, seen, unknown = [], set(), []
     for key, value in _flat(y):
         norm = key.replace(f"pt_type.{kind}.", "PT.", 1)
-        if _covered(norm, MAPPED) or (value in (None, "None") and _covered(norm, NOT_MAPPED)):
+        if set(norm.split(".")) & STATE_KEYS and _covered(norm, mapped):
+            continue  # a thermal model's state or history setting
+        if _covered(norm, mapped) or (value in (None, "None") and _covered(norm, not_mapped)):
             continue  # mapped, or a known component that is absent
-        pat = _covered(norm, NOT_MAPPED)
+        pat = _covered(norm, not_mapped)
         if pat is None:
             unknown.append(key)
         elif pat not in seen:
             seen.add(pat)
-            notes.append(f"{pat.replace('PT.', f'pt_type.{kind}.')}: {NOT_MAPPED[pat]}")
+            notes.append(f"{pat.replace('PT.', f'pt_type.{kind}.')}: {not_mapped[pat]}")
     notes += [f"{_comment(k)[:200]}: unknown key, not mapped" for k in unknown[:MAX_UNKNOWN_LISTED]]
     if len(unknown) > MAX_UNKNOWN_LISTED:
         notes.append(f"... and {len(unknown) - MAX_UNKNOWN_LISTED:,} more unknown keys, not mapped")
@@ -292,18 +299,19 @@ def _rebased(cycle: dict, template_dir: Path, out_dir: Path) -> dict:
 
 
 def import_fastsim(path: str | Path, template: str | Path | None = None, command: str | None = None,
-                   out_dir: str | Path | None = None) -> Imported:
+                   out_dir: str | Path | None = None, thermal: bool = True) -> Imported:
     """Read a FASTSim vehicle file (YAML, JSON or TOML) and return the evopt problem file's text
-    and notes; the text loads back as a problem read from ``out_dir`` (default: the working folder)."""
+    and notes; the text loads back as a problem read from ``out_dir`` (default: the working folder).
+    ``thermal=False`` leaves the cabin, HVAC and battery thermal models out."""
     source = str(path)
     y = read_vehicle(path)
     template_path = problem_file(template or TEMPLATE)
     tpl_case = Case.from_file(template_path)
     tpl = read_toml(template_path)
     out_dir = Path(out_dir or Path.cwd()).absolute()
-    sections = _mapped_values(y, tpl_case, source)
+    sections = _mapped_values(y, tpl_case, source, thermal)
     kind, _ = _powertrain(y, source)
-    notes = _unmapped(y, kind)
+    notes = _unmapped(y, kind, thermal)
     name = y.get("name") or Path(path).stem
     if not isinstance(name, str):
         raise InputError(source, "name", f"must be a string, got a {type(name).__name__}")
