@@ -87,10 +87,22 @@ def cmd_problems(args) -> int:
     rows = []
     for name in shipped_problems():
         path = PROBLEM_DIR / f"{name}.toml"
-        first = next((ln.lstrip("# ").strip() for ln in path.read_text().splitlines() if ln.startswith("#")), "")
-        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first})
-    _print_rows(rows, args.json)
+        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first_sentence(path.read_text())})
+    _print_rows(rows, args.json, wrap="description")
     return EXIT_OK
+
+
+def first_sentence(text: str) -> str:
+    """The first sentence of a file's opening comment lines (which may span several lines)."""
+    words = []
+    for line in text.splitlines():
+        if not line.startswith("#"):
+            break
+        words += line.lstrip("#").split()
+        ends = [i for i, w in enumerate(words) if w.endswith(".")]
+        if ends:
+            return " ".join(words[:ends[0] + 1])
+    return " ".join(words)
 
 
 def cmd_keys(args) -> int:
@@ -111,17 +123,38 @@ def cmd_keys(args) -> int:
 
         print(markdown(), end="")
     else:
-        _print_rows(rows, args.json)
+        _print_rows(rows, args.json, wrap="meaning")
     return EXIT_OK
 
 
-def _print_rows(rows: list[dict], as_json: bool) -> None:
+def _print_rows(rows: list[dict], as_json: bool, wrap: str | None = None) -> None:
+    """Rows as JSON or as a table; the column ``wrap`` wrapped to fit the terminal's width."""
     if as_json:
         print(dumps(rows))
-    else:
-        from tabulate import tabulate
+        return
+    import shutil
 
-        print(tabulate(rows, headers="keys", disable_numparse=True))
+    from tabulate import tabulate
+
+    widths = None
+    if wrap and rows:  # the first column whole, the others at most 20 wide, the rest for ``wrap``
+        columns, total = list(rows[0]), shutil.get_terminal_size().columns
+        widths = [None if i == 0 else 20 for i in range(len(columns))]
+        used = sum(min(w or 10**6, max(len(c), *(len(str(r[c])) for r in rows))) + 2 for c, w in zip(columns, widths) if c != wrap)
+        if total - used < 24:  # too narrow for a table: one block per row
+            print("\n".join(_block(row, total) for row in rows))
+            return
+        widths[columns.index(wrap)] = total - used
+    print(tabulate(rows, headers="keys", disable_numparse=True, maxcolwidths=widths))
+
+
+def _block(row: dict, width: int) -> str:
+    """A row as its first value, then ``column: value`` pairs wrapped to ``width`` and indented."""
+    import textwrap
+
+    first, *rest = row.items()
+    pairs = "; ".join(f"{k}: {v}" for k, v in rest if v not in (None, ""))
+    return "\n".join([str(first[1])] + textwrap.wrap(pairs, max(20, width - 4), initial_indent="    ", subsequent_indent="    "))
 
 
 def cmd_simulate(args) -> int:

@@ -1,18 +1,46 @@
-"""Result rows (dicts): as CSV text, and the local-sensitivity ranking that studies and reports share."""
+"""Result rows (dicts): as CSV text, and the local-sensitivity ranking that studies and reports share.
+
+The files of ``evopt reproduce`` hold every float at :data:`SIGNIFICANT` significant digits, far
+more than any finding needs and fewer than the last digits that change between machines (BLAS,
+CPU, compiler), so that a rerun elsewhere writes the same bytes. A relative quantity (a key whose
+last part starts with ``rel_``: the difference of two computations meant to agree, a relative
+shift) below :data:`NOISE` is rounding noise by nature and is written as :data:`BELOW_NOISE`.
+"""
 
 from __future__ import annotations
 
 import csv
 import io
+import math
+
+SIGNIFICANT = 10  # digits of every float in results/
+NOISE = 1e-12  # relative quantities below it are rounding noise
+BELOW_NOISE = "below 1e-12"
 
 
-def to_csv(rows: list[dict]) -> str:
-    """Rows -> CSV text (the union of their keys, in first-seen order; None as an empty field)."""
+def is_relative(key: str) -> bool:
+    """Whether column ``key`` is a relative quantity (``rel_diff``, ``rel_shift.payload_kg``, ...)."""
+    return any(part.startswith("rel_") for part in key.split("."))
+
+
+def fixed(key: str, value):
+    """``value`` of column ``key`` as the results files write it (floats at SIGNIFICANT digits)."""
+    if not isinstance(value, float) or not math.isfinite(value):
+        return value
+    if is_relative(key) and abs(value) < NOISE:
+        return BELOW_NOISE
+    return format(value + 0.0, f".{SIGNIFICANT}g")  # + 0.0: no "-0"
+
+
+def to_csv(rows: list[dict], fixed_digits: bool = False) -> str:
+    """Rows -> CSV text (the union of their keys, in first-seen order; None as an empty field);
+    with ``fixed_digits``, floats as :func:`fixed` writes them, else exactly (``repr``)."""
     keys = list(dict.fromkeys(k for row in rows for k in row))
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
     writer.writeheader()
-    writer.writerows({k: ("" if row.get(k) is None else row.get(k)) for k in keys} for row in rows)
+    cast = fixed if fixed_digits else (lambda key, value: value)
+    writer.writerows({k: ("" if row.get(k) is None else cast(k, row.get(k))) for k in keys} for row in rows)
     return buf.getvalue()
 
 

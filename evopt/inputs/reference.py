@@ -6,18 +6,39 @@ reference cannot drift from what the validator accepts.
 
 from __future__ import annotations
 
-from typing import Any, get_args
+from typing import Annotated, Any, Literal, get_args, get_origin
 
 from pydantic import BaseModel
+from pydantic.fields import FieldInfo
 
 from .schema import MixEntry, ProblemSpec
 from .validation import field_bounds, inner_model, is_section
 
 
+def _constraints(annotation: Any) -> list:
+    """The constraints inside an annotation: of ``Positive | None``, of ``tuple[Unit, ...]``."""
+    found = []
+    if get_origin(annotation) is Annotated:
+        for m in annotation.__metadata__:
+            found += m.metadata if isinstance(m, FieldInfo) else [m]
+    for arg in get_args(annotation):
+        found += _constraints(arg) if not isinstance(arg, (str, type(None))) else []
+    return found
+
+
 def _range(info) -> str:
-    b = field_bounds(getattr(info, "metadata", ()))
+    """The allowed values (of each element, for an array)."""
+    b = field_bounds([*getattr(info, "metadata", ()), *_constraints(info.annotation)])
     parts = [] if b.lo is None else [f"{'>' if b.lo_open else '>='} {b.lo:g}"]
     return ", ".join(parts + ([] if b.hi is None else [f"{'<' if b.hi_open else '<='} {b.hi:g}"]))
+
+
+def section_of(annotation: Any) -> type[BaseModel] | None:
+    """The section model of a field: the model itself, or ``Model | None`` (an optional section)."""
+    if is_section(annotation):
+        return annotation
+    args = [a for a in get_args(annotation) if a is not type(None)]
+    return args[0] if len(args) == 1 and type(None) in get_args(annotation) and is_section(args[0]) else None
 
 
 def _type(annotation: Any) -> str:
@@ -28,6 +49,10 @@ def _type(annotation: Any) -> str:
         return "number or [lower, upper]"
     if annotation is bool:
         return "boolean"
+    if get_origin(annotation) is Literal:
+        return "one of " + ", ".join(f'"{a}"' for a in get_args(annotation))
+    if get_origin(annotation) is tuple:
+        return "array of numbers"
     if "str" in text.replace("strict", ""):
         return "string"
     if "float" in text or any(a is float for a in get_args(annotation)):
@@ -35,16 +60,23 @@ def _type(annotation: Any) -> str:
     return text
 
 
+def _default(info) -> str:
+    if info.is_required():
+        return "required"
+    if info.default is None:
+        return "none"
+    return f'"{info.default}"' if isinstance(info.default, str) else repr(info.default).lower()
+
+
 def _rows(model: type[BaseModel], prefix: str) -> list[dict]:
     rows = []
     for name, info in model.model_fields.items():
         key = f"{prefix}{name}"
-        if is_section(info.annotation):
-            rows += _rows(info.annotation, f"{key}.")
+        if section_of(info.annotation):
+            rows += _rows(section_of(info.annotation), f"{key}.")
             continue
-        default = "required" if info.is_required() else ("none" if info.default is None else repr(info.default).lower())
         rows.append({"key": key, "type": _type(info.annotation), "unit": (info.json_schema_extra or {}).get("unit", "-"),
-                     "default": default, "range": _range(info), "meaning": info.description or ""})
+                     "default": _default(info), "range": _range(info), "meaning": info.description or ""})
         if inner_model(info.annotation) is MixEntry:
             rows += [{**r, "key": f"{key}[i].{r['key'].split('.', 1)[1]}"} for r in _rows(MixEntry, "entry.")]
     dotted = getattr(model, "DOTTED_KEY", None)  # a section that also takes quoted dotted keys
@@ -85,11 +117,13 @@ def markdown() -> str:
         if not mine:
             continue
         info = ProblemSpec.model_fields[section]
+        model = section_of(info.annotation)
         title = "Top level" if section == "name" else f"[{section}]"
-        doc = (info.annotation.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ") if is_section(info.annotation) else ""
-        optional = " Optional section." if is_section(info.annotation) and not info.is_required() else ""
+        doc = (model.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ") if model else ""
+        optional = " Optional section." if model and not info.is_required() else ""
         out += [f"## {title}", ""] + ([doc + optional, ""] if doc or optional else [])
         out += ["| key | type | unit | default | allowed | meaning |", "| --- | --- | --- | --- | --- | --- |"]
-        out += [f"| `{r['key']}` | {r['type']} | {r['unit']} | {r['default']} | {r['range']} | {r['meaning']} |" for r in mine]
+        out += ["| " + " | ".join([f"`{r['key']}`"] + [str(r[k]).replace("|", "\\|") for k in ("type", "unit", "default", "range", "meaning")])
+                + " |" for r in mine]
         out.append("")
     return "\n".join(out)

@@ -150,6 +150,8 @@ class MotorMap(_Section):
 
 
 class ModelOptions(_Section):
+    """How the drive cycle is discretised: the paper's central differences, or FASTSim's backward step."""
+
     acceleration: Literal["central", "backward"] = doc(
         "-", "central: a = numpy.gradient at the samples (the paper); backward: step i covers (t[i-1], t[i]] with"
         " a = (v[i] - v[i-1]) / dt and speed (v[i-1] + v[i]) / 2 (FASTSim)", "central")

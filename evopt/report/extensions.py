@@ -15,6 +15,7 @@ from pathlib import Path
 from ..atomic import write_text
 from . import figures_ext
 from .figures import FigureFormat
+from .format import small
 from .reading import read_csv
 from .tables import markdown_table
 
@@ -283,7 +284,7 @@ def _checks(checks: list[dict], fast: bool, check_rel: float) -> list[str]:
     add("")
     worst_cold = max((abs(c["rel_to_cold"]) for c in checks if c.get("rel_to_cold") is not None), default=float("nan"))
     worst_grid = max((c["rel_to_grid"] for c in checks if c.get("rel_to_grid") is not None), default=float("nan"))
-    add(f"Largest difference to a cold solve {worst_cold:.1e}" + ("" if fast else
-        f"; largest excess over the grid {worst_grid:.1e} (negative: the grid found a worse point)") + ".")
+    add(f"Largest difference to a cold solve {small(worst_cold)}" + ("" if fast else
+        f"; largest excess over the grid {small(worst_grid)} (negative: the grid found a worse point)") + ".")
     add("")
     return L

@@ -2,7 +2,8 @@
 
 Drawn on :class:`matplotlib.figure.Figure` with the Agg canvas, never through pyplot, so that
 drawing (or importing evopt) never changes the backend of a notebook or another program. The
-PNGs carry no date or version metadata, so the same data give the same bytes.
+PNG, SVG and PDF files carry no date or version metadata and SVG ids come from a fixed salt, so
+the same data give the same bytes.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
+from matplotlib import rc_context
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -72,7 +74,7 @@ def save(fig: Figure, target: "str | Path | Target") -> Path:
     ext = path.suffix.lstrip(".").lower()
     if ext not in FORMATS:
         raise InputError(str(path), None, f"a figure is written as {', '.join('.' + f for f in FORMATS)}; got '{path.suffix}'")
-    with atomic_path(path) as tmp:  # creates the folder
+    with atomic_path(path) as tmp, rc_context({"svg.hashsalt": "evopt"}):  # a fixed salt: the same SVG ids every run
         fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=ext, metadata=_METADATA[ext])
     return path
 

@@ -20,7 +20,7 @@ from . import extensions
 from .claims import claims
 from .comparison import comparison_markdown, comparison_sections
 from .figures import FigureFormat
-from .format import cell, num, pct
+from .format import cell, num, pct, small
 from .paper_data import VEHICLES, load_vehicles, missing_files, run_settings
 from .paper_figures import study_figures, vehicle_figures
 from .paper_numbers import reproduction_markdown, reproduction_rows
@@ -123,7 +123,7 @@ def _cost(vs: dict, ctx: dict) -> list[str]:
     con_shift = max(abs(r[f"rel_shift.{n}"]) for v in vs.values() for r in v["cost"]["rows"] if r["formulation"] == "constrained"
                     for n in VARIABLE_NAMES)
     if con_shift < 1e-6:
-        md += [f"The constrained optimum does not move at all (largest relative shift {con_shift:.1e}): its active set "
+        md += [f"The constrained optimum does not move at all (largest relative shift {small(con_shift)}): its active set "
                f"({', '.join(sorted({v['cost']['base']['constrained']['active_set'] for v in vs.values()}))}) fixes all three "
                "variables whatever the prices; only the penalty optimum, which trades range shortfall against cost, responds.", ""]
     md += checks_md(vs, "cost", ctx["check_rel_tol"])

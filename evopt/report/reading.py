@@ -1,7 +1,8 @@
 """Reading the result CSVs back: typed values, one-line errors for a missing file.
 
-Floats are written with ``repr`` and so read back exactly; ``True``/``False`` become bools, an
-empty field None, an integer text an int, anything else stays text.
+Floats are read back as written (at a fixed number of significant digits, evopt.rows), the
+noise marker ``below 1e-12`` as 0.0; ``True``/``False`` become bools, an empty field None, an
+integer text an int, anything else stays text.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from ..errors import InputError
+from ..rows import BELOW_NOISE
 
 _INT = re.compile(r"[+-]?\d+")
 
@@ -19,6 +21,8 @@ _INT = re.compile(r"[+-]?\d+")
 def value(text: str):
     if text == "":
         return None
+    if text == BELOW_NOISE:
+        return 0.0
     if text in ("True", "False"):
         return text == "True"
     if _INT.fullmatch(text):

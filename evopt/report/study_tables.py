@@ -7,7 +7,9 @@ import math
 
 import numpy as np
 
-from .format import num, pct
+from .format import num, pct, small
+
+FLAT = 1e-6  # EUR per unit: a derivative of the cost below it is a flat direction (rounding noise)
 
 
 def payload_table(v: dict) -> list[str]:
@@ -111,8 +113,9 @@ def shadow_table(vs: dict[str, dict]) -> list[str]:
         for r in v["shadow"]:
             unit = f"EUR per {r['unit']}" if r["unit"] != "-" else "EUR per unit SoC"
             md.append("| " + " | ".join([v["short"], r["requirement"], r["parameter"], num(r["active"]),
-                                         f"{r['multiplier_eur_per_unit']:.6g} ({unit})", f"{r['fd_eur_per_unit']:.6g}", f"{r['step']:g}",
-                                         f"{r['abs_diff']:.2e}", pct(r["rel_diff"], 4), num(r["agree"])]) + " |")
+                                         f"{small(r['multiplier_eur_per_unit'], FLAT, '.6g')} ({unit})",
+                                         small(r["fd_eur_per_unit"], FLAT, ".6g"), f"{r['step']:g}", small(r["abs_diff"], FLAT, ".2e"),
+                                         pct(r["rel_diff"], 4), num(r["agree"])]) + " |")
     return md
 
 
@@ -124,7 +127,7 @@ def checks_md(vs: dict, study: str, tolerance: float) -> list[str]:
     both_fail = [c for c in rows if c["agree"] is None]
     worst = max((abs(c["rel_diff"]) for c in rows if c["agree"] is not None), default=float("nan"))
     text = (f"Warm starts against cold DIRECT -> IPOPT: {len(agree)} of {len(rows)} checked points agree within "
-            f"{tolerance:g} (relative; largest difference {worst:.1e})")
+            f"{tolerance:g} (relative; largest difference {small(worst)})")
     if both_fail:
         text += f"; at {len(both_fail)} point(s) neither meets the requirements (no feasible design within the bounds)"
     disagree = [c for c in rows if c["agree"] is False]

@@ -9,12 +9,15 @@ from pathlib import Path
 from tabulate import tabulate
 
 from ..atomic import write_text
-from ..rows import to_csv
+from ..rows import is_relative, to_csv
+from .format import small
 
 
 def markdown_table(rows: list[dict], columns: dict[str, str], floatfmt: str = ",.2f") -> str:
-    """``columns`` maps row keys to headers, in order."""
-    body = [[_fmt(row.get(k), floatfmt) for k in columns] for row in rows]
+    """``columns`` maps row keys to headers, in order; relative quantities (``rel_*``) as
+    :func:`~evopt.report.format.small` shows them."""
+    body = [[small(row.get(k)) if is_relative(k) and row.get(k) is not None else _fmt(row.get(k), floatfmt) for k in columns]
+            for row in rows]
     return tabulate(body, headers=list(columns.values()), tablefmt="github", disable_numparse=True)
 
 
@@ -27,7 +30,8 @@ def _fmt(value, floatfmt: str) -> str:
 
 
 def write_rows(rows: list[dict], csv_path: str | Path) -> Path:
-    return write_text(csv_path, to_csv(rows))
+    """Rows as a results CSV: floats at a fixed number of significant digits (evopt.rows)."""
+    return write_text(csv_path, to_csv(rows, fixed_digits=True))
 
 
 def dumps(obj) -> str:
