@@ -8,12 +8,12 @@ stdout); 3 the solver did not succeed (the result is still printed); 130 interru
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import shlex
 import sys
 
 from .errors import InputError
+from .report.terminal import dumps
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
 FORMULATION_CHOICES = ("penalty", "constrained", "slack")  # evopt.optimize.formulations.FORMULATIONS
@@ -23,20 +23,6 @@ DEFAULT_FORMULATION = "constrained"  # its optimum meets every requirement (or s
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # argparse's own errors: one line, exit 2
         raise InputError("command line", None, message)
-
-
-def dumps(obj) -> str:
-    """Strict JSON: a non-finite number becomes null."""
-    def clean(v):
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        return v
-
-    return json.dumps(clean(obj), indent=2, default=float, allow_nan=False)
 
 
 def _problem_args(p: argparse.ArgumentParser) -> None:
@@ -92,7 +78,7 @@ def cmd_cycles(args) -> int:
 
 
 def cmd_problems(args) -> int:
-    from .inputs.shipped import PROBLEM_DIR, shipped_problems
+    from .inputs.shipped import PROBLEM_DIR, first_sentence, shipped_problems
     from .inputs.toml import read_toml
 
     rows = []
@@ -101,19 +87,6 @@ def cmd_problems(args) -> int:
         rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first_sentence(path.read_text())})
     _print_rows(rows, args.json, wrap="description")
     return EXIT_OK
-
-
-def first_sentence(text: str) -> str:
-    """The first sentence of a file's opening comment lines (which may span several lines)."""
-    words = []
-    for line in text.splitlines():
-        if not line.startswith("#"):
-            break
-        words += line.lstrip("#").split()
-        ends = [i for i, w in enumerate(words) if w.endswith(".")]
-        if ends:
-            return " ".join(words[:ends[0] + 1])
-    return " ".join(words)
 
 
 def cmd_keys(args) -> int:
@@ -139,33 +112,9 @@ def cmd_keys(args) -> int:
 
 
 def _print_rows(rows: list[dict], as_json: bool, wrap: str | None = None) -> None:
-    """Rows as JSON or as a table; the column ``wrap`` wrapped to fit the terminal's width."""
-    if as_json:
-        print(dumps(rows))
-        return
-    import shutil
+    from .report.terminal import table
 
-    from tabulate import tabulate
-
-    widths = None
-    if wrap and rows:  # the first column whole, the others at most 20 wide, the rest for ``wrap``
-        columns, total = list(rows[0]), shutil.get_terminal_size().columns
-        widths = [None if i == 0 else 20 for i in range(len(columns))]
-        used = sum(min(w or 10**6, max(len(c), *(len(str(r[c])) for r in rows))) + 2 for c, w in zip(columns, widths) if c != wrap)
-        if total - used < 24:  # too narrow for a table: one block per row
-            print("\n".join(_block(row, total) for row in rows))
-            return
-        widths[columns.index(wrap)] = total - used
-    print(tabulate(rows, headers="keys", disable_numparse=True, maxcolwidths=widths))
-
-
-def _block(row: dict, width: int) -> str:
-    """A row as its first value, then ``column: value`` pairs wrapped to ``width`` and indented."""
-    import textwrap
-
-    first, *rest = row.items()
-    pairs = "; ".join(f"{k}: {v}" for k, v in rest if v not in (None, ""))
-    return "\n".join([str(first[1])] + textwrap.wrap(pairs, max(20, width - 4), initial_indent="    ", subsequent_indent="    "))
+    print(dumps(rows) if as_json else table(rows, wrap))
 
 
 def cmd_simulate(args) -> int:
@@ -190,7 +139,7 @@ def cmd_simulate(args) -> int:
         from tabulate import tabulate
 
         print("\n".join([f"{problem.spec.name} on {problem.cycle.name}", *overrides_line(overrides_of(args))]))
-        rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
+        rows = sim.labelled()
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
     return EXIT_OK
 

@@ -28,6 +28,19 @@ def shipped_solvers() -> list[str]:
     return sorted(p.stem for p in SOLVER_DIR.glob("*.toml"))
 
 
+def first_sentence(text: str) -> str:
+    """The first sentence of a file's opening comment lines (which may span several lines)."""
+    words: list[str] = []
+    for line in text.splitlines():
+        if not line.startswith("#"):
+            break
+        words += line.lstrip("#").split()
+        ends = [i for i, w in enumerate(words) if w.endswith(".")]
+        if ends:
+            return " ".join(words[:ends[0] + 1])
+    return " ".join(words)
+
+
 def _is_name(text: str) -> bool:
     return bool(text) and "/" not in text and "\\" not in text and not text.endswith(".toml")
 

@@ -45,12 +45,21 @@ class Simulation:
     def __repr__(self) -> str:
         m = self.metrics
         design = ", ".join(f"{k} = {v:.4g}" for k, v in self.design.items())
-        return (f"Simulation({design})\n  {m['spec_wh_per_km']:.2f} Wh/km, range {m['range_km']:.1f} km, peak demand"
+        return (f"Simulation({design})\n  {m['spec_wh_per_km']:.2f} Wh/km, range {m['range_km']:.1f} km, cycle's peak output"
                 f" {m['peak_power_kw']:.2f} kW, end SoC {m['soc_end']:.3f}, {self.traces['time_s'].size} steps")
 
+    def labelled(self) -> list[tuple[str, float]]:
+        """(label, value) rows: the design's keys as ``design ...``, then the metrics, the cycle's
+        peak output labelled so that it is not read as the design's peak_power_kw (P_max)."""
+        rows = [(f"design {k}", v) for k, v in self.design.items()]
+        return rows + [(METRIC_LABELS.get(k, k), v) for k, v in self.metrics.items()]
+
     def _repr_html_(self) -> str:
-        rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in {**self.design, **self.metrics}.items())
+        rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in self.labelled())
         return f"<table><tr><th>quantity</th><th>value</th></tr>{rows}</table>"
+
+
+METRIC_LABELS = {"peak_power_kw": "peak_power_kw: the cycle's peak output, not P_max"}  # how a metric is shown
 
 
 LONG_CYCLE_STEPS = 100_000  # from this many steps on, designs are evaluated numerically, not compiled
