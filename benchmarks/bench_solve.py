@@ -134,6 +134,9 @@ def ipopt_option_rows(name, problem, repeats):
         x0 = np.array([seed[n] for n in problem.decision_names])
         nlps = {label: NLP(problem, formulation, {"tol": 1e-9, **opts}, condensed=tables) for label, opts in candidates.items()}
         outs = {label: nlp.solve(x0, prm, (1.0,)) for label, nlp in nlps.items()}  # (also a warm-up)
+        for label in [k for k, o in outs.items() if o.solver_status == "Invalid_Option"]:  # not in this IPOPT build
+            rows.append((name, f"IPOPT {formulation}: {label}", None, "not available in this IPOPT (Invalid_Option): not timed"))
+            del nlps[label], outs[label]
         t = interleaved({label: (lambda nlp=nlp: nlp.solve(x0, prm, (1.0,))) for label, nlp in nlps.items()}, repeats)
         j = {label: float(sizer.exact(o.x_dec[None, :], formulation, prm)[0]) for label, o in outs.items()}
         for label, out in outs.items():
@@ -171,7 +174,7 @@ def main():
         rows += ipopt_option_rows(name, problem, args.repeats)
     print(f"{'problem':14s} {'what':48s} {'median [s]':>11s}  note")
     for name, what, t, note in rows:
-        print(f"{name:14s} {what:48s} {t:11.4f}  {note}")
+        print(f"{name:14s} {what:48s} {'-' if t is None else format(t, '11.4f'):>11s}  {note}")
 
 
 if __name__ == "__main__":
