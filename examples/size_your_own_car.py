@@ -4,6 +4,7 @@
 # A worked example of evopt's Python API, in percent format: run it as a script
 # (`python examples/size_your_own_car.py`) or open it as a notebook
 # (`pip install -e ".[notebook]"`, then `jupytext --to notebook examples/size_your_own_car.py`).
+# It needs pandas: the `pandas` extra (`pip install "evopt-sizing[pandas]"`), or `notebook`.
 #
 # We start from the shipped Renault Zoe problem, change the vehicle into a lighter, sleeker
 # compact car, solve it in both formulations, sweep the required range and read what one more
@@ -13,14 +14,20 @@
 import shutil
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg") if __name__ == "__main__" else None  # a script draws to a file; a notebook inline
-import matplotlib.pyplot as plt
-import pandas as pd
+from matplotlib.figure import Figure  # no pyplot: the same code in a script and in a kernel
 
 import evopt
 from evopt.inputs.shipped import PROBLEM_DIR
+
+try:
+    import pandas as pd
+except ModuleNotFoundError:
+    raise SystemExit("this example needs pandas: pip install 'evopt-sizing[pandas]'"
+                     " (or 'evopt-sizing[notebook]' for Jupyter as well)") from None
+try:  # in a notebook, results are shown as HTML tables and figures inline; in a script, printed
+    from IPython.display import Image, display
+except ModuleNotFoundError:
+    Image, display = str, print
 
 # %% [markdown]
 # ## 1. Copy a shipped problem and make it your car
@@ -47,8 +54,8 @@ problem
 # %%
 constrained = evopt.solve(problem, formulation="constrained")
 penalty = evopt.solve(problem, formulation="penalty")
-print(constrained)
-print(penalty)
+display(constrained)
+display(penalty)
 
 # %% [markdown]
 # The constrained optimum meets the 300 km range exactly; the penalty optimum trades some range
@@ -60,6 +67,15 @@ range_price = constrained.constraints["range"].multiplier
 print(f"one more km of range costs {range_price:.2f} EUR")
 both = pd.concat([constrained.to_frame(), penalty.to_frame()], ignore_index=True)
 both[["formulation", "x.battery_capacity_kwh", "x.peak_power_kw", "cost_eur", "metrics.range_km"]]
+
+# %% [markdown]
+# Drive the constrained optimum over the cycle. In the metrics, `peak_power_kw` is the cycle's
+# peak output power (what the WLTC asks of the motor), well below the design's peak motor power
+# P_max (`design peak_power_kw`).
+
+# %%
+drive = evopt.simulate(problem, constrained)
+display(drive)
 
 # %% [markdown]
 # ## 3. Sweep the required range
@@ -77,7 +93,8 @@ frame[["requirements.range_min_km", "x.battery_capacity_kwh", "x.peak_power_kw",
 # ## 4. Plot cost and design against the required range
 
 # %%
-fig, (ax_cost, ax_design) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+fig = Figure(figsize=(10, 4), layout="constrained")
+ax_cost, ax_design = fig.subplots(1, 2)
 r = frame["requirements.range_min_km"]
 ax_cost.plot(r, frame["cost_eur"] / 1000, marker="o")
 ax_cost.set_xlabel("required range [km]")
@@ -88,12 +105,15 @@ ax_design.set_xlabel("required range [km]")
 ax_design.set_ylabel("optimal design [kWh, kW]")
 ax_design.legend()
 fig.savefig("size_your_own_car.png", dpi=120)
+display(Image("size_your_own_car.png"))
 
 # %% [markdown]
-# The slope of the cost curve is the range's shadow price: the finite difference between two
-# sweep points against the multiplier at their midpoint.
+# The slope of the cost curve is the range's shadow price: the cost's finite difference
+# between the 300 and 350 km points lies between the multipliers at those two points (the
+# cost grows faster the longer the range).
 
 # %%
 slope = (frame["cost_eur"].iloc[2] - frame["cost_eur"].iloc[1]) / 50.0
-print(f"cost slope 300 -> 350 km: {slope:.2f} EUR/km; multipliers {frame['constraints.range.multiplier'].iloc[1]:.2f}"
-      f" and {frame['constraints.range.multiplier'].iloc[2]:.2f} EUR/km")
+low, high = frame["constraints.range.multiplier"].iloc[1], frame["constraints.range.multiplier"].iloc[2]
+print(f"cost slope 300 -> 350 km: {slope:.2f} EUR/km, between the multipliers {low:.2f} and {high:.2f} EUR/km:"
+        f" {low <= slope <= high}")
