@@ -1,28 +1,12 @@
-"""What the command line prints: strict JSON, and rows as a table that fits the terminal."""
+"""Rows as a terminal table that fits the terminal's width."""
 
 from __future__ import annotations
 
-import json
-import math
 import shutil
 import textwrap
 
 OTHER_WIDTH = 20  # the widest a column other than the first and the wrapped one gets
 LEAST_WRAPPED = 24  # narrower than this for the wrapped column: one block per row instead
-
-
-def dumps(obj) -> str:
-    """Strict JSON: a non-finite number becomes null."""
-    def clean(v):
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        return v
-
-    return json.dumps(clean(obj), indent=2, default=float, allow_nan=False)
 
 
 def table(rows: list[dict], wrap: str | None = None, width: int | None = None) -> str:
