@@ -57,15 +57,14 @@ def cmd_cycles(args) -> int:
 
 
 def cmd_problems(args) -> int:
-    from .inputs.shipped import PROBLEM_DIR, shipped_problems
+    from .inputs.shipped import PROBLEM_DIR, first_sentence, shipped_problems
     from .inputs.toml import read_toml
 
     rows = []
     for name in shipped_problems():
         path = PROBLEM_DIR / f"{name}.toml"
-        first = next((ln.lstrip("# ").strip() for ln in path.read_text().splitlines() if ln.startswith("#")), "")
-        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first})
-    print_rows(rows, args.json)
+        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first_sentence(path.read_text())})
+    print_rows(rows, args.json, wrap="description")
     return EXIT_OK
 
 
@@ -87,7 +86,7 @@ def cmd_keys(args) -> int:
 
         print(markdown(), end="")
     else:
-        print_rows(rows, args.json)
+        print_rows(rows, args.json, wrap="meaning")
     return EXIT_OK
 
 
@@ -113,7 +112,7 @@ def cmd_simulate(args) -> int:
         from tabulate import tabulate
 
         print("\n".join([f"{problem.spec.name} on {problem.cycle.name}", *overrides_line(overrides_of(args))]))
-        rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
+        rows = sim.labelled()
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
     return EXIT_OK
 
@@ -303,7 +302,17 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
 
 
-_FORMAT = argparse.ArgumentDefaultsHelpFormatter
+class _Format(argparse.ArgumentDefaultsHelpFormatter):
+    """Help lines with their default, once: none where the help already says it or there is none."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "(default" in text or action.default in (None, False, [], argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
+
+
+_FORMAT = _Format
 
 
 def _add(sub, name: str, help_text: str, run, problem: bool = True) -> argparse.ArgumentParser:

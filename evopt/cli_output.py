@@ -42,13 +42,11 @@ def overrides_line(overrides: list[str]) -> list[str]:
     return [f"with {', '.join(f'{k}={v}' for k, v in changed.items())}"] if changed else []
 
 
-def print_rows(rows: list[dict], as_json: bool) -> None:
-    if as_json:
-        print(dumps(rows))
-    else:
-        from tabulate import tabulate
+def print_rows(rows: list[dict], as_json: bool, wrap: str | None = None) -> None:
+    """Rows as JSON, or as a table with the column ``wrap`` wrapped to the terminal's width."""
+    from .report.terminal import table
 
-        print(tabulate(rows, headers="keys", disable_numparse=True))
+    print(dumps(rows) if as_json else table(rows, wrap))
 
 
 def format_result(problem, r, overrides: list[str] = ()) -> str:
