@@ -57,15 +57,14 @@ def cmd_cycles(args) -> int:
 
 
 def cmd_problems(args) -> int:
-    from .inputs.shipped import PROBLEM_DIR, shipped_problems
+    from .inputs.shipped import PROBLEM_DIR, first_sentence, shipped_problems
     from .inputs.toml import read_toml
 
     rows = []
     for name in shipped_problems():
         path = PROBLEM_DIR / f"{name}.toml"
-        first = next((ln.lstrip("# ").strip() for ln in path.read_text().splitlines() if ln.startswith("#")), "")
-        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first})
-    print_rows(rows, args.json)
+        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first_sentence(path.read_text())})
+    print_rows(rows, args.json, wrap="description")
     return EXIT_OK
 
 
@@ -87,7 +86,7 @@ def cmd_keys(args) -> int:
 
         print(markdown(), end="")
     else:
-        print_rows(rows, args.json)
+        print_rows(rows, args.json, wrap="meaning")
     return EXIT_OK
 
 
@@ -113,7 +112,7 @@ def cmd_simulate(args) -> int:
         from tabulate import tabulate
 
         print("\n".join([f"{problem.spec.name} on {problem.cycle.name}", *overrides_line(overrides_of(args))]))
-        rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
+        rows = sim.labelled()
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
     return EXIT_OK
 
@@ -149,6 +148,62 @@ def cmd_import_fastsim(args) -> int:
     for note in imported.notes:
         print(f"evopt: not mapped: {note}", file=sys.stderr)
     return EXIT_OK
+
+
+def cmd_export_fastsim(args) -> int:
+    from pathlib import Path
+
+    from .atomic import check_output, output_lock, write_text
+    from .inputs.fastsim_export import export_text, fastsim_vehicle
+    from .model.simulator import DESIGN_KEYS, production_design
+    from .problem import load_problem
+
+    given = Path(args.problem)
+    if given.suffix.lower() == ".json":  # a result of evopt solve --json: its problem (and --set) at its x
+        record = _result_record(given)
+        problem = load_problem(record["problem"]["source"], record["problem"].get("overrides") or None)
+        extra = list(args.overrides) + ([f"cycle.name={args.cycle}"] if args.cycle else [])
+        problem = problem.with_overrides(extra) if extra else problem
+        design = record["x"]
+    else:
+        problem = _load(args)
+        design = None if args.as_built else {}
+    out = check_output(args.out, inputs=problem.input_files() + [given], what="-o")
+    fastsim_vehicle(problem.spec, {**production_design(problem), "peak_power_kw": 1.0})  # refusals before any work
+    if design == {}:
+        from .optimize.sizer import solve
+
+        design = dict(solve(problem).x)
+    design = production_design(problem) if design is None else design
+    dotted = {k: v for k, v in design.items() if k not in DESIGN_KEYS}
+    if dotted:
+        problem = problem.with_overrides(dotted, source="design")
+    x = {**production_design(problem), **{k: design[k] for k in DESIGN_KEYS if k in design}}
+    if x["peak_power_kw"] is None:
+        raise InputError(problem.source, "vehicle.motor_power_kw", "is not given: the vehicle as built needs its peak motor power")
+    with output_lock(out, what="-o"):
+        write_text(out, export_text(problem.spec, x, "evopt export-fastsim " + shlex.join(args.argv)))
+    print(f"evopt: wrote {out}: {problem.spec.name} at " + ", ".join(f"{k} = {v:.6g}" for k, v in x.items()), file=sys.stderr)
+    return EXIT_OK
+
+
+def _result_record(path) -> dict:
+    """A result JSON (``evopt solve --json``): its problem source, overrides and x."""
+    import json
+
+    from .inputs.toml import MAX_FILE_BYTES
+
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise InputError(str(path), None, f"a result file is at most {MAX_FILE_BYTES:,} bytes")
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
+        raise InputError(str(path), None, f"not a readable result JSON ({type(err).__name__})") from None
+    ok = (isinstance(record, dict) and isinstance(record.get("problem"), dict) and isinstance(record["problem"].get("source"), str)
+          and isinstance(record.get("x"), dict) and isinstance(record["problem"].get("overrides", {}), dict))
+    if not ok:
+        raise InputError(str(path), "x", "not a result of evopt solve --json (needs problem.source and x)")
+    return record
 
 
 def cmd_solve(args) -> int:
@@ -247,7 +302,17 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
 
 
-_FORMAT = argparse.ArgumentDefaultsHelpFormatter
+class _Format(argparse.ArgumentDefaultsHelpFormatter):
+    """Help lines with their default, once: none where the help already says it or there is none."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "(default" in text or action.default in (None, False, [], argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
+
+
+_FORMAT = _Format
 
 
 def _add(sub, name: str, help_text: str, run, problem: bool = True) -> argparse.ArgumentParser:
@@ -299,6 +364,12 @@ def _add_solving(sub) -> None:
                    " default: the paper's renault_zoe)")
     p.add_argument("--no-thermal", action="store_true",
                    help="leave the cabin, HVAC and battery thermal models out (they are inert at FASTSim's 22 °C)")
+
+    p = _add(sub, "export-fastsim", "a design (default: the optimum) as a FASTSim 3.1.0 vehicle file", cmd_export_fastsim,
+             problem=False)
+    _problem_args(p)
+    p.add_argument("-o", "--out", metavar="VEHICLE.yaml", required=True, help="write the FASTSim vehicle file here")
+    p.add_argument("--as-built", action="store_true", help="the vehicle as built (vehicle.battery_capacity_kwh, motor_power_kw), not the optimum")
 
     p = _add(sub, "solve", "find the least-cost design", cmd_solve)
     _solver_arg(p)
