@@ -6,6 +6,8 @@ and no battery-mass model, so ``mass_kilograms`` is evopt's vehicle mass at the 
 empty car + the pack at the problem's kg per kWh + payload). An option without a FASTSim 3.1.0
 equivalent (the paper's motor loss model, the inverter, partial or no regeneration, a pack
 resistance, other constants) is refused in one line naming it: the file would not drive as evopt does.
+A problem's thermal models ([cabin], [hvac], [battery_thermal]) are written as FASTSim's; its
+ambient and starting temperatures are FASTSim's cycle and initial state, not the vehicle file's.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 from ..errors import InputError
 from .fastsim import AIR_DENSITY_KG_M3, GRAVITY_M_S2, _comment
 from .fastsim_interp import STEP_DIRECTIONS
+from .fastsim_thermal import fastsim_thermal
 
 NUM_WHEELS = 4
 HELD_HEAT_CAPACITANCE_J_PER_K = 1e300  # a pack map needs FASTSim's thermal model: held at battery.temperature_c
@@ -96,14 +99,20 @@ def fastsim_vehicle(spec, design: dict[str, float]) -> dict:
         raise InputError("export-fastsim", key, f"has no FASTSim 3.1.0 equivalent: {why}")
     v = spec.vehicle
     e, p, load = (float(design[k]) for k in ("battery_capacity_kwh", "peak_power_kw", "payload_kg"))
+    res, cabin, hvac = _pack(spec, e), _cabin(spec), "None"
+    if spec.thermal:
+        heat = fastsim_thermal(spec)
+        cabin, hvac = heat["cabin"], heat["hvac"]
+        if heat["thrml"] != "None":
+            res["thrml"] = heat["thrml"]
     mass_kg = v.curb_mass_kg + v.battery_mass_kg / v.battery_capacity_kwh * (e - v.battery_capacity_kwh) + load  # eq. 1
     return {
         "name": spec.name,
-        "pt_type": {"BEV": {"res": _pack(spec, e), "em": _motor(spec, p), "transmission": {"eff_interp": spec.transmission.efficiency}}},
+        "pt_type": {"BEV": {"res": res, "em": _motor(spec, p), "transmission": {"eff_interp": spec.transmission.efficiency}}},
         "chassis": {"drag_coef": v.drag_coefficient, "frontal_area_square_meters": v.frontal_area_m2,
                     "wheel_rr_coef": v.rolling_resistance, "wheel_inertia_kilogram_square_meters": v.wheel_inertia_kg_m2 / NUM_WHEELS,
                     "num_wheels": NUM_WHEELS, "wheel_radius_meters": v.wheel_radius_m, **TRACTION},
-        "cabin": _cabin(spec), "hvac": "None", "mass_kilograms": mass_kg, "pwr_aux_base_watts": spec.powertrain.aux_power_w,
+        "cabin": cabin, "hvac": hvac, "mass_kilograms": mass_kg, "pwr_aux_base_watts": spec.powertrain.aux_power_w,
     }
 
 

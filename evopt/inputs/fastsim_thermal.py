@@ -26,6 +26,43 @@ def _get(d: dict, key: str, source: str, full: str):
 
 
 _HEAT_SOURCES = {"ResistanceHeater": "resistance_heater", "HeatPump": "heat_pump", "None": "none"}
+CABIN = {"heat_capacity_j_per_k": "heat_capacitance_joules_per_kelvin",
+         "shell_htc_w_per_m2_k": "cab_shell_htc_to_amb_watts_per_square_meter_kelvin",
+         "stop_htc_w_per_m2_k": "cab_htc_to_amb_stop_watts_per_square_meter_kelvin",
+         "length_m": "length_meters", "width_m": "width_meters"}
+BATTERY = {"heat_capacity_j_per_k": "heat_capacitance_joules_per_kelvin",
+           "conductance_to_ambient_w_per_k": "conductance_to_amb_watts_per_kelvin",
+           "conductance_to_cabin_w_per_k": "conductance_to_cab_watts_per_kelvin"}
+# evopt key -> FASTSim field of each HVAC system; set points are in kelvin there
+HVAC = {
+    "LumpedCabinAndRES": {
+        "set_point_c": "te_set_cab_kelvin", "deadband_k": "te_deadband_cab_kelvin", "p_w_per_k": "p_cabin_watts_per_kelvin",
+        "i_w_per_k_s": "i_cabin", "i_max_w": "pwr_i_max_cabin_watts", "d_j_per_k": "d_cabin",
+        "thermal_max_w": "pwr_thrml_max_watts", "frac_of_ideal_cop": "frac_of_ideal_cop",
+        "aux_max_w": "pwr_aux_for_hvac_cab_max_watts", "battery_set_point_c": "te_set_res_kelvin",
+        "battery_deadband_k": "te_deadband_res_kelvin", "battery_p_w_per_k": "p_res_watts_per_kelvin",
+        "battery_i_w_per_k_s": "i_res", "battery_i_max_w": "pwr_i_max_res_watts", "battery_d_j_per_k": "d_res",
+        "battery_aux_max_w": "pwr_aux_for_hvac_res_max_watts"},
+    "LumpedCabin": {
+        "set_point_c": "te_set_kelvin", "deadband_k": "te_deadband_kelvin", "p_w_per_k": "p_watts_per_kelvin",
+        "i_w_per_k_s": "i", "i_max_w": "pwr_i_max_watts", "d_j_per_k": "d", "thermal_max_w": "pwr_thrml_max_watts",
+        "frac_of_ideal_cop": "frac_of_ideal_cop", "aux_max_w": "pwr_aux_for_hvac_max_watts"},
+}
+SOURCES = {
+    "LumpedCabinAndRES": {"heat_source": ("cabin_heat_source", _HEAT_SOURCES),
+                          "battery_heat_source": ("res_heat_source", _HEAT_SOURCES),
+                          "battery_cooling": ("res_cooling_source", {"HVAC": "hvac", "None": "none"})},
+    "LumpedCabin": {"heat_source": ("heat_source", _HEAT_SOURCES)},
+}
+KELVIN = 273.15
+
+
+def _rows(d: dict, keys: dict, where: str, source: str) -> list[tuple[str, object, str]]:
+    out = []
+    for evopt, key in keys.items():
+        value, note = _get(d, key, source, f"{where}.{key}"), f"{where}.{key}"
+        out.append((evopt, value - KELVIN, note + " - 273.15") if key.startswith("te_set") else (evopt, value, note))
+    return out
 
 
 def thermal_sections(y: dict, res: dict, kind: str, source: str) -> dict[str, list[tuple[str, object, str]]]:
@@ -33,50 +70,33 @@ def thermal_sections(y: dict, res: dict, kind: str, source: str) -> dict[str, li
     cab = (y.get("cabin") or {}).get("LumpedCabin") if isinstance(y.get("cabin"), dict) else None
     if not cab:
         return {}
-    P, out = f"pt_type.{kind}", {}
-    n = lambda d, k, full: _get(d, k, source, full)  # noqa: E731
-    out["cabin"] = [(evopt, n(cab, key, f"cabin.LumpedCabin.{key}"), f"cabin.LumpedCabin.{key}") for evopt, key in (
-        ("heat_capacity_j_per_k", "heat_capacitance_joules_per_kelvin"),
-        ("shell_htc_w_per_m2_k", "cab_shell_htc_to_amb_watts_per_square_meter_kelvin"),
-        ("stop_htc_w_per_m2_k", "cab_htc_to_amb_stop_watts_per_square_meter_kelvin"),
-        ("length_m", "length_meters"), ("width_m", "width_meters"))]
+    out = {"cabin": _rows(cab, CABIN, "cabin.LumpedCabin", source)}
     hvac = y.get("hvac") if isinstance(y.get("hvac"), dict) else {}
-    if "LumpedCabinAndRES" in hvac:
-        h, where = hvac["LumpedCabinAndRES"], "hvac.LumpedCabinAndRES"
-        keys = {"set_point_c": "te_set_cab_kelvin", "deadband_k": "te_deadband_cab_kelvin", "p_w_per_k": "p_cabin_watts_per_kelvin",
-                "i_w_per_k_s": "i_cabin", "i_max_w": "pwr_i_max_cabin_watts", "d_j_per_k": "d_cabin",
-                "thermal_max_w": "pwr_thrml_max_watts", "frac_of_ideal_cop": "frac_of_ideal_cop",
-                "aux_max_w": "pwr_aux_for_hvac_cab_max_watts", "battery_set_point_c": "te_set_res_kelvin",
-                "battery_deadband_k": "te_deadband_res_kelvin", "battery_p_w_per_k": "p_res_watts_per_kelvin",
-                "battery_i_w_per_k_s": "i_res", "battery_i_max_w": "pwr_i_max_res_watts", "battery_d_j_per_k": "d_res",
-                "battery_aux_max_w": "pwr_aux_for_hvac_res_max_watts"}
-        sources = {"heat_source": ("cabin_heat_source", _HEAT_SOURCES),
-                   "battery_heat_source": ("res_heat_source", _HEAT_SOURCES),
-                   "battery_cooling": ("res_cooling_source", {"HVAC": "hvac", "None": "none"})}
-    elif "LumpedCabin" in hvac:
-        h, where = hvac["LumpedCabin"], "hvac.LumpedCabin"
-        keys = {"set_point_c": "te_set_kelvin", "deadband_k": "te_deadband_kelvin", "p_w_per_k": "p_watts_per_kelvin",
-                "i_w_per_k_s": "i", "i_max_w": "pwr_i_max_watts", "d_j_per_k": "d", "thermal_max_w": "pwr_thrml_max_watts",
-                "frac_of_ideal_cop": "frac_of_ideal_cop", "aux_max_w": "pwr_aux_for_hvac_max_watts"}
-        sources = {"heat_source": ("heat_source", _HEAT_SOURCES)}
-    else:
-        h = None
-    if h is not None:
-        rows = []
-        for evopt, key in keys.items():
-            value = n(h, key, f"{where}.{key}")
-            rows.append((evopt, value - 273.15 if key.startswith("te_set") else value,
-                         f"{where}.{key}" + (" - 273.15" if key.startswith("te_set") else "")))
-        for evopt, (key, names) in sources.items():
+    model = next((m for m in HVAC if m in hvac), None)
+    if model is not None:
+        h, where = hvac[model], f"hvac.{model}"
+        rows = _rows(h, HVAC[model], where, source)
+        for evopt, (key, names) in SOURCES[model].items():
             if h.get(key) not in names:
                 raise InputError(source, f"{where}.{key}", f"must be one of {', '.join(names)}, got {h.get(key)!r}")
             rows.append((evopt, names[h[key]], f"{where}.{key}"))
         out["hvac"] = rows
     thrml = (res.get("thrml") or {}).get("RESLumpedThermal") if isinstance(res.get("thrml"), dict) else None
     if thrml:
-        w = f"{P}.res.thrml.RESLumpedThermal"
-        out["battery_thermal"] = [(evopt, n(thrml, key, f"{w}.{key}"), f"{w}.{key}") for evopt, key in (
-            ("heat_capacity_j_per_k", "heat_capacitance_joules_per_kelvin"),
-            ("conductance_to_ambient_w_per_k", "conductance_to_amb_watts_per_kelvin"),
-            ("conductance_to_cabin_w_per_k", "conductance_to_cab_watts_per_kelvin"))]
+        out["battery_thermal"] = _rows(thrml, BATTERY, f"pt_type.{kind}.res.thrml.RESLumpedThermal", source)
+    return out
+
+
+def fastsim_thermal(spec) -> dict:
+    """The inverse: FASTSim's ``cabin``, ``hvac`` and the pack's ``thrml`` of a problem with thermal
+    models (the ambient and starting temperatures belong to FASTSim's cycle and state, not here)."""
+    out = {"cabin": {"LumpedCabin": {f: getattr(spec.cabin, k) for k, f in CABIN.items()}}, "hvac": "None", "thrml": "None"}
+    if spec.hvac is not None:
+        model = "LumpedCabin" if spec.hvac.battery_set_point_c is None else "LumpedCabinAndRES"
+        h = {f: getattr(spec.hvac, k) + (KELVIN if f.startswith("te_set") else 0.0) for k, f in HVAC[model].items()}
+        for k, (f, names) in SOURCES[model].items():
+            h[f] = next(name for name, ours in names.items() if ours == getattr(spec.hvac, k))
+        out["hvac"] = {model: h}
+    if spec.battery_thermal is not None:
+        out["thrml"] = {"RESLumpedThermal": {f: getattr(spec.battery_thermal, k) for k, f in BATTERY.items()}}
     return out
