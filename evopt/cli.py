@@ -107,7 +107,8 @@ def cmd_simulate(args) -> int:
 
         cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
     if args.json:
-        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics}))
+        thermal = {"thermal": sim.thermal} if sim.thermal else {}
+        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics, **thermal}))
     else:
         from tabulate import tabulate
 

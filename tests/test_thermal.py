@@ -152,3 +152,21 @@ def test_battery_loop_key_without_the_battery_loop(tmp_path, capsys):
     assert main(["simulate", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert "hvac.battery_p_w_per_k" in err and "hvac.battery_set_point_c" in err
+
+
+def test_simulate_shows_the_thermal_summary(tmp_path, capsys):
+    # the CLI's JSON carries the HVAC energy and end temperatures: the traces' own sums; the Leaf's
+    # pack efficiency is constant and its HVAC idle at 22 C, so the HVAC energy is the whole gap
+    # between FASTSim's -7 C and 22 C terminal energies (stored runs)
+    import json
+
+    path = tmp_path / "leaf.toml"
+    path.write_text(problem_text("leaf"))
+    assert main(["simulate", str(path), "--set", "ambient.temperature_c=-7", "--set", 'cycle.name="udds"', "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    sim = simulate(load_problem(path, {"ambient.temperature_c": -7.0, "cycle.name": "udds"}))
+    dt = np.diff(sim.traces["time_s"], prepend=0.0)
+    assert out["thermal"]["hvac_wh"] == pytest.approx(np.sum(sim.traces["p_hvac_w"] * dt) / 3600, rel=1e-12)
+    assert out["thermal"]["cabin_end_c"] == pytest.approx(RUNS[("leaf", "udds", -7.0)]["t_cabin_c"][-1], abs=1e-6)
+    gap_wh = (RUNS[("leaf", "udds", -7.0)]["wh_per_km_terminal"] - RUNS[("leaf", "udds", 22.0)]["wh_per_km_terminal"]) * out["distance_km"]
+    assert out["thermal"]["hvac_wh"] == pytest.approx(gap_wh, rel=1e-6)

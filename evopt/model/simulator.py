@@ -48,11 +48,25 @@ class Simulation:
         return (f"Simulation({design})\n  {m['spec_wh_per_km']:.2f} Wh/km, range {m['range_km']:.1f} km, cycle's peak output"
                 f" {m['peak_power_kw']:.2f} kW, end SoC {m['soc_end']:.3f}, {self.traces['time_s'].size} steps")
 
+    @property
+    def thermal(self) -> dict[str, float]:
+        """With thermal models: the HVAC's energy [Wh] and the cabin's and battery's temperatures
+        at the end [°C] (from the traces; a mix: its cycles' HVAC energy summed); else empty."""
+        tr = self.traces
+        if "p_hvac_w" not in tr:
+            return {}
+        dt = np.diff(tr["time_s"], prepend=tr["time_s"][0])
+        if "cycle_index" in tr:  # each cycle's first sample starts it: an empty step
+            dt[np.flatnonzero(np.diff(tr["cycle_index"])) + 1] = 0.0
+        return {"hvac_wh": float(np.sum(tr["p_hvac_w"] * dt)) / 3600, "cabin_end_c": float(tr["t_cabin_c"][-1]),
+                "battery_end_c": float(tr["t_battery_c"][-1])}
+
     def labelled(self) -> list[tuple[str, float]]:
         """(label, value) rows: the design's keys as ``design ...``, then the metrics, the cycle's
-        peak output labelled so that it is not read as the design's peak_power_kw (P_max)."""
+        peak output labelled so that it is not read as the design's peak_power_kw (P_max), then
+        the thermal summary (:attr:`thermal`)."""
         rows = [(f"design {k}", v) for k, v in self.design.items()]
-        return rows + [(METRIC_LABELS.get(k, k), v) for k, v in self.metrics.items()]
+        return rows + [(METRIC_LABELS.get(k, k), v) for k, v in self.metrics.items()] + list(self.thermal.items())
 
     def _repr_html_(self) -> str:
         rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in self.labelled())
