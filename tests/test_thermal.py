@@ -170,3 +170,11 @@ def test_simulate_shows_the_thermal_summary(tmp_path, capsys):
     assert out["thermal"]["cabin_end_c"] == pytest.approx(RUNS[("leaf", "udds", -7.0)]["t_cabin_c"][-1], abs=1e-6)
     gap_wh = (RUNS[("leaf", "udds", -7.0)]["wh_per_km_terminal"] - RUNS[("leaf", "udds", 22.0)]["wh_per_km_terminal"]) * out["distance_km"]
     assert out["thermal"]["hvac_wh"] == pytest.approx(gap_wh, rel=1e-6)
+
+
+def test_ambient_at_its_defaults_leaves_the_paper_model_bit_for_bit():
+    # [ambient] spelled out at its defaults, without a [cabin]: the paper's problem, bit for bit
+    # (the value before the thermal models existed, as tests/test_fastsim.py pins it)
+    spelled = simulate(load_problem(ZOE, {"ambient.temperature_c": 22.0, "ambient.solar_load_w": 0.0}), 52, 110, 114)
+    assert spelled.metrics["spec_wh_per_km"] == 197.11690240635193
+    assert "p_hvac_w" not in spelled.traces and spelled.thermal == {}
