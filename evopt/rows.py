@@ -4,7 +4,10 @@ The files of ``evopt reproduce`` hold every float at :data:`SIGNIFICANT` signifi
 more than any finding needs and fewer than the last digits that change between machines (BLAS,
 CPU, compiler), so that a rerun elsewhere writes the same bytes. A relative quantity (a key whose
 last part starts with ``rel_``: the difference of two computations meant to agree, a relative
-shift) below :data:`NOISE` is rounding noise by nature and is written as :data:`BELOW_NOISE`.
+shift) below :data:`NOISE` is rounding noise by nature and is written as :data:`BELOW_NOISE`. A
+requirement's margin (``constraints.NAME.margin``: its value minus its limit, about 1e-8 km
+where the requirement is active) is written to SIGNIFICANT digits of the limit beside it, so the
+noise of an active requirement's margin is written as 0.
 """
 
 from __future__ import annotations
@@ -23,12 +26,17 @@ def is_relative(key: str) -> bool:
     return any(part.startswith("rel_") for part in key.split("."))
 
 
-def fixed(key: str, value):
-    """``value`` of column ``key`` as the results files write it (floats at SIGNIFICANT digits)."""
+def fixed(key: str, value, row: dict | None = None):
+    """``value`` of column ``key`` (in ``row``) as the results files write it (floats at
+    SIGNIFICANT digits; the noise rules above)."""
     if not isinstance(value, float) or not math.isfinite(value):
         return value
     if is_relative(key) and abs(value) < NOISE:
         return BELOW_NOISE
+    limit = (row or {}).get(key.removesuffix(".margin") + ".limit") if key.endswith(".margin") else None
+    if isinstance(limit, float) and math.isfinite(limit) and abs(limit) > abs(value):
+        quantum = 10.0 ** (math.floor(math.log10(abs(limit))) - SIGNIFICANT + 1)
+        value = round(value / quantum) * quantum
     return format(value + 0.0, f".{SIGNIFICANT}g")  # + 0.0: no "-0"
 
 
@@ -39,8 +47,8 @@ def to_csv(rows: list[dict], fixed_digits: bool = False) -> str:
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
     writer.writeheader()
-    cast = fixed if fixed_digits else (lambda key, value: value)
-    writer.writerows({k: ("" if row.get(k) is None else cast(k, row.get(k))) for k in keys} for row in rows)
+    cast = fixed if fixed_digits else (lambda key, value, row: value)
+    writer.writerows({k: ("" if row.get(k) is None else cast(k, row.get(k), row)) for k in keys} for row in rows)
     return buf.getvalue()
 
 

@@ -27,6 +27,8 @@ def _perturbed(rows: list[dict], sign: int) -> list[dict]:
     def move(key, v):
         if not isinstance(v, float) or isinstance(v, bool):
             return v
+        if key.endswith(".margin") and abs(v) < 1e-7:  # an active requirement: value - limit, both moved
+            return v + sign * 3e-14
         return v * (1 + sign * RELATIVE) + (sign * NOISE if is_relative(key) and abs(v) < 1e-12 else 0.0)
     return [{k: move(k, v) for k, v in row.items()} for row in rows]
 
@@ -46,11 +48,14 @@ def test_perturbed_numbers_write_the_same_csv_files(tmp_path):
         moved = {name: _perturbed(rows, sign) for name, rows in tables.items()}
         assert _write(moved, tmp_path / f"moved{sign}") == exact
     # and the files still hold every number to SIGNIFICANT digits (5e-10 relative: half a unit of the 10th)
+    # (a value written as 0 or "below 1e-12" is noise by the rules: not compared)
     for name, rows in tables.items():
         for row, back in zip(rows, read_csv(tmp_path / "exact" / name), strict=True):
             for key, v in row.items():
                 if isinstance(v, float) and math.isfinite(v) and back[key] != 0.0:
-                    assert back[key] == pytest.approx(v, rel=5e-10, abs=0), (name, key)
+                    limit = row.get(key.removesuffix(".margin") + ".limit") if key.endswith(".margin") else None
+                    scale = max(abs(v), abs(limit)) if isinstance(limit, float) else abs(v)  # a margin: digits of its limit
+                    assert abs(back[key] - v) <= 5e-10 * scale, (name, key)
 
 
 def test_fixed_digits_and_the_noise_marker():
@@ -59,6 +64,10 @@ def test_fixed_digits_and_the_noise_marker():
     assert fixed("objective_eur", 1e-16) == "1e-16"  # an absolute quantity keeps its value
     assert fixed("rel_diff", 3.6e-16) == fixed("rel_to_cold", -5.8e-16) == BELOW_NOISE
     assert fixed("rel_shift.payload_kg", 3.688e-12) == "3.688e-12"  # above the floor: a number
+    # an active requirement's margin (value - limit) at 10 digits of its limit: 1.15e-8 km of 300 km is 0
+    row = {"constraints.range.limit": 300.0, "constraints.range.margin": 1.1478846317913849e-08}
+    assert fixed("constraints.range.margin", 1.1478846317913849e-08, row) == "0"
+    assert fixed("constraints.range.margin", 12.345678901234, row) == "12.3456789"
     assert fixed("status", "optimal") == "optimal" and fixed("n", 3) == 3 and fixed("elasticity", -0.0) == "0"
     assert small(5.8e-16) == small(0.0) == "below 1e-12" and small(8.9e-06) == "8.9e-06"
     table = markdown_table([{"p": "a", "rel_to_cold": 1.9e-16}, {"p": "b", "rel_to_cold": 3.4e-6}], {"p": "p", "rel_to_cold": "vs cold"})
