@@ -10,6 +10,7 @@ suite itself and the benchmark scripts (timed elsewhere) are not run. The slow o
 
 from __future__ import annotations
 
+import json
 import re
 import shlex
 import tomllib
@@ -136,3 +137,32 @@ def test_a_python_block_runs(doc, code, tmp_path, monkeypatch):
     frame = names["frame"]  # the README's sweep: one row per range (250, 300, 350 km)
     assert list(frame["requirements.range_min_km"]) == [250, 300, 350]
     assert frame["cost_eur"].is_monotonic_increasing and names["result"].success
+
+
+def _help_lines():
+    parser = build_parser()
+    for name, sub in parser._subparsers._group_actions[0].choices.items():
+        for action in sub._actions:
+            if action.help:
+                yield name, action, sub.formatter_class(name)._get_help_string(action)
+
+
+def test_help_says_a_default_once_and_never_none():
+    for name, action, text in _help_lines():
+        assert text.count("(default:") <= 1 and "(default: None)" not in text, (name, action.option_strings, text)
+
+
+def test_problems_show_whole_sentences(capsys):
+    assert main(["problems", "--json"]) == 0
+    for row in json.loads(capsys.readouterr().out):
+        header = " ".join(" ".join(ln.lstrip("#").split()) for ln in (ROOT / "problems" / f"{row['problem']}.toml")
+                          .read_text().splitlines() if ln.startswith("#"))
+        assert row["description"].endswith(".") and header.startswith(row["description"]), row
+
+
+@pytest.mark.parametrize("width", [80, 120])
+def test_keys_fit_the_terminal(width, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", str(width))
+    assert main(["keys", "renault_zoe"]) == 0
+    out = capsys.readouterr().out
+    assert "vehicle.curb_mass_kg" in out and max(map(len, out.splitlines())) <= width
