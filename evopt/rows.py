@@ -37,7 +37,8 @@ def fixed(key: str, value, row: dict | None = None):
     if isinstance(limit, float) and math.isfinite(limit) and abs(limit) > abs(value):
         quantum = 10.0 ** (math.floor(math.log10(abs(limit))) - SIGNIFICANT + 1)
         value = round(value / quantum) * quantum
-    return format(value + 0.0, f".{SIGNIFICANT}g")  # + 0.0: no "-0"
+    text = format(value + 0.0, f".{SIGNIFICANT}g")  # + 0.0: no "-0"
+    return text if any(c in text for c in ".en") else text + ".0"  # 100.0 stays a float: "100.0", not "100"
 
 
 def to_csv(rows: list[dict], fixed_digits: bool = False) -> str:

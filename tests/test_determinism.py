@@ -62,13 +62,14 @@ def test_fixed_digits_and_the_noise_marker():
     assert SIGNIFICANT == 10
     assert fixed("objective_eur", 80256.30784512345) == "80256.30785"  # 10 significant digits
     assert fixed("objective_eur", 1e-16) == "1e-16"  # an absolute quantity keeps its value
+    assert fixed("payload_kg", 100.0) == "100.0" and fixed("distance_km", 1e16) == "1e+16"  # read back as floats
     assert fixed("rel_diff", 3.6e-16) == fixed("rel_to_cold", -5.8e-16) == BELOW_NOISE
     assert fixed("rel_shift.payload_kg", 3.688e-12) == "3.688e-12"  # above the floor: a number
     # an active requirement's margin (value - limit) at 10 digits of its limit: 1.15e-8 km of 300 km is 0
     row = {"constraints.range.limit": 300.0, "constraints.range.margin": 1.1478846317913849e-08}
-    assert fixed("constraints.range.margin", 1.1478846317913849e-08, row) == "0"
+    assert fixed("constraints.range.margin", 1.1478846317913849e-08, row) == "0.0"
     assert fixed("constraints.range.margin", 12.345678901234, row) == "12.3456789"
-    assert fixed("status", "optimal") == "optimal" and fixed("n", 3) == 3 and fixed("elasticity", -0.0) == "0"
+    assert fixed("status", "optimal") == "optimal" and fixed("n", 3) == 3 and fixed("elasticity", -0.0) == "0.0"
     assert small(5.8e-16) == small(0.0) == "below 1e-12" and small(8.9e-06) == "8.9e-06"
     table = markdown_table([{"p": "a", "rel_to_cold": 1.9e-16}, {"p": "b", "rel_to_cold": 3.4e-6}], {"p": "p", "rel_to_cold": "vs cold"})
     assert "below 1e-12" in table and "3.4e-06" in table
