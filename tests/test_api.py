@@ -140,7 +140,7 @@ def test_readable_objects(zoe, result):
 
 def test_to_frame_without_pandas_says_how_to_install(result, monkeypatch):
     monkeypatch.setitem(sys.modules, "pandas", None)
-    with pytest.raises(ImportError, match=r"pip install 'evopt\[pandas\]'"):
+    with pytest.raises(ImportError, match=r"pip install 'evopt-sizing\[pandas\]'"):
         result.to_frame()
 
 

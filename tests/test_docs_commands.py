@@ -1,8 +1,8 @@
 """Every command that README.md and docs/ show is run here, and its output checked.
 
 The commands are found by parsing the Markdown: the first cell of each table row that starts
-with `evopt ...` (a synopsis: placeholders become a shipped problem, a FASTSim file and a small
-grid; [optional] parts are dropped, and each optional flag must be one the command has), the
+with `evopt ...` (a synopsis: placeholders become a shipped problem (one imported from FASTSim
+for export-fastsim), a FASTSim file and a small grid; [optional] parts are dropped, and each optional flag must be one the command has), the
 `evopt ...` lines of bash blocks, and the python blocks. Installing (`pip install ...`), the test
 suite itself and the benchmark scripts (timed elsewhere) are not run. The slow ones (a full
 `evopt reproduce`, `compare`, the README's 50-point sweep) are marked slow.
@@ -17,6 +17,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
+import yaml
 
 from evopt.cli import build_parser, main
 from evopt.inputs.cycles import shipped_cycles
@@ -26,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 VEHICLE = ROOT / "tests" / "data" / "fastsim" / "2022_Renault_Zoe_ZE50_R135.yaml"
 SLOW = {"compare", "reproduce"}
-PLACEHOLDERS = {"PROBLEM": "renault_zoe", "VEHICLE.yaml": str(VEHICLE), "VEHICLE": str(VEHICLE),
+PLACEHOLDERS = {"PROBLEM": "renault_zoe", "PROBLEM|RESULT.json": "renault_zoe_ze50", "VEHICLE.yaml": str(VEHICLE), "VEHICLE": str(VEHICLE),
                 "KEY=START:STOP:COUNT": "requirements.range_min_km=280:300:2", "...": ""}
 
 
@@ -52,7 +53,9 @@ def _blocks(language: str) -> list[tuple[str, str]]:
 def _concrete(synopsis: str) -> list[str]:
     """The synopsis as a runnable command: [optional] parts dropped, placeholders filled in."""
     words = shlex.split(re.sub(r"\[[^\]]*\]", "", synopsis))[1:]
-    return [PLACEHOLDERS.get(w, w) for w in words if PLACEHOLDERS.get(w, w)]
+    out = [w if before in ("-o", "--out") else PLACEHOLDERS.get(w, w)  # an output: that name, in the test's folder
+           for before, w in zip(["", *words], words)]
+    return [w for w in out if w]
 
 
 def _optional_flags(synopsis: str) -> list[str]:
@@ -77,6 +80,8 @@ def _check(words: list[str], out: str, folder: Path) -> None:
         assert "design battery_capacity_kwh" in out and "range_km" in out
     elif command == "solve":
         assert "objective J (exact)" in out and "optimal (success)" in out
+    elif command == "export-fastsim":
+        assert yaml.safe_load((folder / words[words.index("-o") + 1]).read_text())
     elif command == "import-fastsim":
         assert tomllib.loads(out)["name"] == "2022 Renault Zoe ZE50 R135"
     elif command == "sweep":
