@@ -1,5 +1,6 @@
-"""Solving the sweep's points: one task per point, run serially, in a process pool or on a Dask
-cluster; each worker keeps its Sizers, so each worker process builds each NLP once."""
+"""Solving the sweep's chunks: serially, in a process pool (kept for a whole run with
+:func:`shared_pool`) or on a Dask cluster; each worker keeps its Sizers, so each worker process
+builds each NLP once per problem variant."""
 
 from __future__ import annotations
 
@@ -10,27 +11,18 @@ import signal
 import threading
 import time
 from collections import OrderedDict
-from dataclasses import dataclass
+from contextlib import contextmanager
 
-from ...errors import InputError
 from ...inputs.solvers import SolverConfig
 from ...optimize.resolve import resolve, warm_config
 from ...optimize.result import SizingResult
 from ...optimize.sizer import Sizer
 from ...problem import Problem
+from .chunks import Chunk, ChunkResult
+from .grid import advanced, warm_start
 
 SIZERS_PER_WORKER = 4  # problem variants (rebuild keys) whose Sizers a worker keeps
-
-
-@dataclass(frozen=True)
-class Task:
-    token: str  # this sweep: workers key their Sizers by it
-    point: int
-    formulation: str
-    values: tuple[tuple[str, float], ...]  # the varied keys' values (the row's columns)
-    rebuild: tuple[tuple[str, float], ...]  # overrides that need their own problem
-    params: tuple[tuple[str, float], ...]  # NLP parameter changes
-    x0: tuple[float, ...] | None  # warm start (from the chain's previous optima) or None: solve cold
+CHUNKS_PER_WORKER = 2  # chunks in flight per worker: a queued one hides the round trip
 
 
 def make_row(r: SizingResult, point: int, values: dict, start: str, solver: str) -> dict:
@@ -62,35 +54,49 @@ class Worker:
             self.sizers.popitem(last=False)
         return pair
 
-    def solve(self, task: Task) -> dict:
-        """The point's optimum by the one warm-then-cold rule (:func:`evopt.optimize.resolve.resolve`)."""
-        cold, warm = self.sizers_for(task.rebuild)
-        r, start = resolve(cold, warm, task.formulation, task.x0, dict(task.params))
-        return make_row(r, task.point, dict(task.values), start, self.config.label)
+    def solve(self, chunk: Chunk) -> ChunkResult:
+        """Every point of the chunk in order, each by the one warm-then-cold rule
+        (:func:`evopt.optimize.resolve.resolve`) from its chain's history."""
+        rows, histories, solve_s = [], [], 0.0
+        names = self.problem.decision_names
+        for seg in chunk.segments:
+            history = seg.history
+            for it in seg.items:
+                value = dict(it.values)[chunk.last]
+                if it.known is not None:
+                    success, x = it.known
+                else:
+                    cold, warm = self.sizers_for(it.rebuild)
+                    t0 = time.perf_counter()
+                    r, start = resolve(cold, warm, seg.formulation, warm_start(history, value), dict(it.params))
+                    solve_s += time.perf_counter() - t0
+                    rows.append(make_row(r, it.point, dict(it.values), start, self.config.label))
+                    success, x = rows[-1]["success"], tuple(float(rows[-1][f"x.{n}"]) for n in names)
+                history = advanced(history, value, success, x)
+            histories.append(history)
+        return ChunkResult(chunk.index, rows, tuple(histories), solve_s)
 
 
 class _ProcessState:
     """The one piece of per-process state of the sweep machinery, and why it exists.
 
-    A worker process (of the process pool, or a Dask worker) is handed one point at a time, but
-    building a problem's NLPs costs more than solving a point, so the process keeps its
+    A worker process (of the process pool, or a Dask worker) is handed one chunk at a time, but
+    building a problem's NLPs costs more than solving a chunk, so the process keeps its
     :class:`Worker` (the Sizers of the sweep it works on, keyed by the sweep's token) between
-    points. It holds that Worker per thread (Dask may run tasks in threads), a lock (one solve at
-    a time per process: IPOPT's linear solvers are not all thread-safe) and, in a process-pool
-    worker, the (problem, config) its initializer received.
+    chunks. It holds that Worker per thread (Dask may run tasks in threads) and a lock (one
+    solve at a time per process: IPOPT's linear solvers are not all thread-safe).
     """
 
     def __init__(self):
         self.lock = threading.Lock()
         self.threads = threading.local()
-        self.pool_args: tuple[Problem, SolverConfig] | None = None
 
-    def solve(self, task: Task, problem: Problem, config: SolverConfig) -> dict:
+    def solve(self, chunk: Chunk, problem: Problem, config: SolverConfig) -> ChunkResult:
         with self.lock:
             worker = getattr(self.threads, "worker", None)
-            if worker is None or worker.token != task.token:
-                worker = self.threads.worker = Worker(task.token, problem, config)
-            return worker.solve(task)
+            if worker is None or worker.token != chunk.token:
+                worker = self.threads.worker = Worker(chunk.token, problem, config)
+            return worker.solve(chunk)
 
     def forget(self) -> None:
         self.threads.worker = None  # free the Sizers
@@ -99,19 +105,14 @@ class _ProcessState:
 _STATE = _ProcessState()
 
 
-def solve_task(task: Task, problem: Problem, config: SolverConfig) -> dict:
-    """Solve one task in this process (the Dask task function)."""
-    return _STATE.solve(task, problem, config)
+def solve_chunk(chunk: Chunk, problem: Problem, config: SolverConfig) -> ChunkResult:
+    """Solve one chunk in this process (the task function of every executor)."""
+    return _STATE.solve(chunk, problem, config)
 
 
-def _pool_init(problem: Problem, config: SolverConfig, main_pid: int) -> None:
+def _pool_init(main_pid: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
-    _STATE.pool_args = (problem, config)
     threading.Thread(target=_exit_with, args=(main_pid,), daemon=True).start()
-
-
-def _pool_solve(task: Task) -> dict:
-    return _STATE.solve(task, *_STATE.pool_args)
 
 
 def _exit_with(pid: int, every_s: float = 0.5) -> None:
@@ -136,41 +137,92 @@ def _alive(pid: int) -> bool:
         return True
 
 
+@contextmanager
+def quiet_sigint():
+    """Hold Ctrl-C back while worker processes start (they inherit the blocked signal, so none
+    of them can die of it half-started, with a traceback); it is delivered when the block ends."""
+    main = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
+    if main:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        if main:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 # -- executors ------------------------------------------------------------------------------------
-class _Serial:
+class Serial:
     capacity = 1
 
     def __init__(self, problem, config):
         self.problem, self.config = problem, config
 
-    def submit(self, task: Task):
+    def submit(self, chunk: Chunk):
         fut = cf.Future()
-        fut.set_result(solve_task(task, self.problem, self.config))
+        fut.set_result(solve_chunk(chunk, self.problem, self.config))
         return fut
 
     @staticmethod
     def wait(pending):
         return cf.wait(pending, return_when=cf.FIRST_COMPLETED).done
 
+    @staticmethod
+    def result(fut) -> ChunkResult:
+        return fut.result()
+
     def close(self, cancel: bool = False):
         _STATE.forget()
 
 
-class _Processes:
-    def __init__(self, problem, config, workers: int):
-        self.capacity = 2 * workers  # tasks in flight: a queued one per worker hides the round trip
-        self.pool = cf.ProcessPoolExecutor(workers, mp_context=_mp_context(), initializer=_pool_init,
-                                           initargs=(problem, config, os.getpid()))
+class _Shared:
+    """The process pool of :func:`shared_pool`, if one is open."""
 
-    def submit(self, task: Task):
-        return self.pool.submit(_pool_solve, task)
+    pool: cf.ProcessPoolExecutor | None = None
+    workers = 0
+
+
+def _new_pool(workers: int) -> cf.ProcessPoolExecutor:
+    return cf.ProcessPoolExecutor(workers, mp_context=_mp_context(), initializer=_pool_init, initargs=(os.getpid(),))
+
+
+@contextmanager
+def shared_pool(workers: int):
+    """One process pool of ``workers`` processes for every sweep and study run inside the block
+    (the sweeps that ask for as many workers use it instead of starting their own)."""
+    if _Shared.pool is not None or workers < 2:
+        yield _Shared.pool
+        return
+    _Shared.pool, _Shared.workers = _new_pool(workers), workers
+    try:
+        yield _Shared.pool
+    finally:
+        pool, _Shared.pool, _Shared.workers = _Shared.pool, None, 0
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+class Processes:
+    def __init__(self, problem, config, workers: int):
+        self.capacity = CHUNKS_PER_WORKER * workers
+        self.problem, self.config = problem, config
+        self.own = not (_Shared.pool is not None and _Shared.workers == workers)
+        self.pool = _new_pool(workers) if self.own else _Shared.pool
+
+    def submit(self, chunk: Chunk):
+        with quiet_sigint():  # a submit may start a worker process
+            return self.pool.submit(solve_chunk, chunk, self.problem, self.config)
 
     @staticmethod
     def wait(pending):
         return cf.wait(pending, return_when=cf.FIRST_COMPLETED).done
 
+    @staticmethod
+    def result(fut) -> ChunkResult:
+        return fut.result()
+
     def close(self, cancel: bool = False):
-        self.pool.shutdown(wait=True, cancel_futures=cancel)  # a running solve ends within a second
+        if self.own:  # (a shared pool's queued chunks are cancelled by the caller)
+            self.pool.shutdown(wait=True, cancel_futures=cancel)  # a running chunk ends within 2 s
 
 
 def _mp_context():
@@ -181,51 +233,4 @@ def _mp_context():
         ctx.set_forkserver_preload(["evopt.studies.sweep.executors"])
         return ctx
     return multiprocessing.get_context("spawn")
-
-
-class _Dask:
-    def __init__(self, problem, config, scheduler, workers: int):
-        try:
-            import distributed
-        except ImportError as err:
-            raise InputError("--scheduler", None, f"needs Dask distributed, which is not installed ({err}); "
-                             "install it with: pip install 'evopt[dask]'") from None
-        self.distributed, self.cluster, self.own_client = distributed, None, True
-        if isinstance(scheduler, distributed.Client):
-            self.client, self.own_client = scheduler, False
-        elif scheduler == "local":
-            import logging
-
-            self.cluster = distributed.LocalCluster(n_workers=workers if workers > 1 else 2, threads_per_worker=1,
-                                                    processes=True, dashboard_address=None, silence_logs=logging.ERROR)
-            self.client = distributed.Client(self.cluster)
-        else:
-            try:
-                self.client = distributed.Client(str(scheduler), timeout="10s")
-            except (OSError, TimeoutError, ValueError) as err:
-                raise InputError("--scheduler", str(scheduler), f"cannot connect to the Dask scheduler ({err})") from None
-        self.capacity = 2 * max(1, sum(self.client.nthreads().values()))  # a queued task per thread
-        self.problem = self.client.scatter(problem, broadcast=True, hash=False)
-        self.config = config
-
-    def submit(self, task: Task):
-        return self.client.submit(solve_task, task, self.problem, self.config, pure=False,
-                                  key=f"evopt-sweep-{task.token}-{task.formulation}-{task.point}")
-
-    def wait(self, pending):
-        return self.distributed.wait(list(pending), return_when="FIRST_COMPLETED").done
-
-    def close(self, cancel: bool = False):
-        if self.own_client:
-            self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
-
-
-def executor(problem: Problem, config: SolverConfig, workers: int, scheduler):
-    if scheduler is not None:
-        return _Dask(problem, config, scheduler, workers)
-    if workers > 1:
-        return _Processes(problem, config, workers)
-    return _Serial(problem, config)
 

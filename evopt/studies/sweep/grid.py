@@ -6,7 +6,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -95,24 +95,31 @@ def grid_points(vary: Mapping[str, Sequence[float]]) -> list[dict[str, float]]:
     return [dict(zip(keys, map(float, combo))) for combo in itertools.product(*(vary[k] for k in keys))]
 
 # -- warm-start chains ------------------------------------------------------------------------
+def warm_start(history: tuple, value: float) -> tuple[float, ...] | None:
+    """The warm start of a chain's next point (at ``value`` of the last key) from ``history``,
+    the (last key's value, optimum) of the chain's last <= 2 points: the previous optimum,
+    moved along the secant through the two before it (None: solve cold)."""
+    if not history:
+        return None
+    v1, x1 = history[-1]
+    if len(history) < 2 or history[0][0] == v1:
+        return tuple(x1)
+    v0, x0 = history[0]
+    t = (value - v1) / (v1 - v0)
+    return tuple(float(b + t * (b - a)) for a, b in zip(x0, x1))
+
+
+def advanced(history: tuple, value: float, success: bool, x: tuple[float, ...]) -> tuple:
+    """The history after a point: a failed point starts the chain's next point cold."""
+    return (*history[-1:], (value, tuple(x))) if success else ()
+
+
 @dataclass
 class Chain:
     points: list[int]
     formulation: str
-    pos: int = 0
-    history: list = field(default_factory=list)  # (last key's value, optimum) of the last <= 2 points
-
-    def start(self, value: float) -> tuple[float, ...] | None:
-        """The warm start of the next point (at ``value`` of the last key): the previous
-        optimum, moved along the secant through the two before it (None: solve cold)."""
-        if not self.history:
-            return None
-        v1, x1 = self.history[-1]
-        if len(self.history) < 2 or self.history[0][0] == v1:
-            return tuple(x1)
-        v0, x0 = self.history[0]
-        t = (value - v1) / (v1 - v0)
-        return tuple(float(b + t * (b - a)) for a, b in zip(x0, x1))
+    pos: int = 0  # the next point not yet handed out
+    history: tuple = ()  # (last key's value, optimum) of the last <= 2 points handed back
 
 
 def base_problem(problem: Problem, axes: list[Axis], points: list[dict]) -> Problem:

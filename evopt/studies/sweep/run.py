@@ -7,26 +7,28 @@ import signal
 import sys
 import threading
 import uuid
-from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
-from ...atomic import check_output, output_lock
+from ...atomic import output_lock
 from ...errors import InputError
 from ...inputs.solvers import SolverConfig, load_solver
 from ...optimize.formulations import FORMULATIONS
 from ...problem import Problem
-from .executors import Task, executor
+from .chunks import Item, Planner, checked_chunk
+from .cluster import DaskExecutor, SchedulerLost
+from .executors import CHUNKS_PER_WORKER, Processes, Serial
 from .fingerprint import check, fingerprint, save
-from .grid import DEFAULT_CHAIN, SPEC_EXAMPLE, Chain, axis, base_problem, chains, grid_points
-from .store import Output, check_resumed
+from .grid import DEFAULT_CHAIN, SPEC_EXAMPLE, axis, base_problem, chains, grid_points
+from .parquet import ParquetOutput, is_parquet, require_pyarrow
+from .store import Output, check_resumed, checked_store
 
 
 class _Plan:
-    """A sweep's points, chains and finished rows: which task comes next on a chain."""
+    """A sweep's points, chains and finished points (with their rows, if kept)."""
 
     def __init__(self, problem: Problem, vary: Mapping[str, Sequence[float]], formulations: list[str],
-                 config: SolverConfig, chain: int):
+                 config: SolverConfig, chain: int, keep: bool = True):
         axes = [axis(problem, key, values, "--vary") for key, values in vary.items()]
         self.points = grid_points({a.key: a.values for a in axes})
         self.base = base_problem(problem, axes, self.points)
@@ -35,35 +37,35 @@ class _Plan:
         self.token = uuid.uuid4().hex
         self.keys = [a.key for a in axes]
         self.params_of = {a.key: a.param for a in axes if a.param is not None}
-        self.formulations = formulations
-        self.wanted = {(i, f) for i in range(len(self.points)) for f in formulations}
+        self.formulations, self.keep = formulations, keep
+        self.wanted = len(self.points) * len(formulations)
         self.chains = chains(axes, len(self.points), formulations, chain)
         self.last = self.keys[-1]  # chains run along the last key
-        self.done: dict[tuple[int, str], dict] = {}
+        self.done: dict[tuple[int, str], dict | None] = {}  # the rows (None where they are not kept)
+        self.resumed: dict[tuple[int, str], tuple] = {}  # (success, optimum) of the points read back
 
-    def next_task(self, c: Chain) -> Task | None:
-        while c.pos < len(c.points):
-            i = c.points[c.pos]
-            if (i, c.formulation) not in self.done:
-                values = self.points[i]
-                return Task(self.token, i, c.formulation, tuple(values.items()),
-                            tuple((k, v) for k, v in values.items() if k not in self.params_of),
-                            tuple((self.params_of[k], v) for k, v in values.items() if k in self.params_of),
-                            c.start(values[self.last]))
-            self.advance(c, self.done[(i, c.formulation)])
-        return None
+    def record(self, row: dict, resumed: bool = False) -> None:
+        key = (row["point"], row["formulation"])
+        if key in self.done:
+            return
+        self.done[key] = row if self.keep else None
+        if resumed:
+            self.resumed[key] = (row["success"], tuple(float(row[f"x.{n}"]) for n in self.base.decision_names))
 
-    def advance(self, c: Chain, row: dict) -> None:
-        c.pos += 1
-        if row["success"]:
-            x = tuple(float(row[f"x.{n}"]) for n in self.base.decision_names)
-            c.history = [*c.history[-1:], (row[self.last], x)]
-        else:
-            c.history = []
+    def pending(self, i: int, formulation: str) -> bool:
+        return (i, formulation) not in self.done
+
+    def item(self, i: int, formulation: str) -> Item:
+        values = self.points[i]
+        return Item(i, tuple(values.items()), tuple((k, v) for k, v in values.items() if k not in self.params_of),
+                    tuple((self.params_of[k], v) for k, v in values.items() if k in self.params_of),
+                    self.resumed.get((i, formulation)))
 
     def sorted_rows(self) -> list[dict]:
+        if not self.keep:
+            return []
         order = {f: FORMULATIONS.index(f) for f in FORMULATIONS}
-        return sorted((self.done[k] for k in self.wanted), key=lambda r: (r["point"], order[r["formulation"]]))
+        return sorted(self.done.values(), key=lambda r: (r["point"], order[r["formulation"]]))
 
 
 def _checked_formulations(vary, formulations, workers, chain, resume, out) -> list[str]:
@@ -78,79 +80,109 @@ def _checked_formulations(vary, formulations, workers, chain, resume, out) -> li
     if isinstance(chain, bool) or not isinstance(chain, int) or chain < 1:
         raise InputError("--chain", None, f"must be a positive integer, got {chain!r}")
     if resume and out is None:
-        raise InputError("--resume", None, "needs an output file (--out FILE.csv) to resume")
+        raise InputError("--resume", None, "needs an output file (--out FILE.csv or DIR.parquet) to resume")
     return formulations
 
 
-def _drive(plan: _Plan, pool, output: Output, bar, guard: "_CtrlC", callback) -> None:
-    """Submit chains' next points as capacity allows, depth first, until every point is done."""
-    ready = deque(c for c in plan.chains if plan.next_task(c) is not None)
-    running: dict = {}
-    while ready or running:
-        while ready and len(running) < pool.capacity:
-            c = ready.popleft()
-            running[pool.submit(plan.next_task(c))] = c
-        for fut in pool.wait(running):
-            c = running.pop(fut)
-            row = fut.result()
-            guard.check()  # a solve that Ctrl-C cut short is not a result
-            plan.done[(row["point"], row["formulation"])] = row
-            output.append(row)
-            bar.update(1)
-            if callback is not None:
-                callback(row)
-            plan.advance(c, row)
-            if plan.next_task(c) is not None:
-                ready.appendleft(c)  # depth first: a chain goes on while its Sizer is warm
+def _drive(plan: _Plan, planner: Planner, pool, output, bar, guard: "_CtrlC", callback) -> None:
+    """Keep up to ``pool.capacity`` chunks in flight until every point is done; write each
+    chunk's rows as it comes back."""
+    running: set = set()
+    try:
+        while planner.busy:
+            while len(running) < pool.capacity and (chunk := planner.next_chunk()) is not None:
+                running.add(pool.submit(chunk))
+            for fut in pool.wait(running):
+                running.discard(fut)
+                result = pool.result(fut)
+                guard.check()  # a solve that Ctrl-C cut short is not a result
+                output.append_rows(result.rows)
+                for row in result.rows:
+                    plan.record(row)
+                    if callback is not None:
+                        callback(row)
+                bar.update(len(result.rows))
+                planner.finished(result)
+    except BaseException:
+        for fut in running:
+            fut.cancel()
+        raise
 
 
 def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulations: Sequence[str] = ("penalty",),
               solver: str | Path | SolverConfig | None = None, workers: int = 1, scheduler=None,
               out: str | Path | None = None, resume: bool = False, progress: bool = False,
-              chain: int = DEFAULT_CHAIN, callback: Callable[[dict], None] | None = None) -> list[dict]:
+              chain: int = DEFAULT_CHAIN, callback: Callable[[dict], None] | None = None, chunk: int | str | None = None,
+              keep_rows: bool = True) -> list[dict]:
     """Solve ``problem`` at every point of the grid over ``vary`` (``{'section.key': values}``) in
     each formulation; return the rows sorted by (point, formulation) and, with ``out``, write
-    them to a CSV as they finish (see the package docstring for warm starts, ``resume`` and the
-    parallel runs). ``progress``: a tqdm bar (a terminal's or a notebook's); ``callback(row)``
-    is called with each row as it arrives (in completion order)."""
+    them as they finish: a CSV, or a parquet store for an ``out`` ending in ``.parquet`` (see the
+    package docstring for warm starts, chunks, ``resume`` and the parallel runs). ``progress``: a
+    tqdm bar (a terminal's or a notebook's); ``callback(row)`` is called with each row as it
+    arrives (in completion order); ``chunk``: points per task (None: about a second of solves);
+    ``keep_rows=False`` (with a parquet ``out`` only) keeps no rows in memory and returns none."""
     formulations = _checked_formulations(vary, formulations, workers, chain, resume, out)
+    size = checked_chunk(chunk)
     config = load_solver(solver)
-    plan = _Plan(problem, vary, formulations, config, chain)
+    parquet = out is not None and is_parquet(out)
+    if parquet:
+        require_pyarrow()
+    plan = _Plan(problem, vary, formulations, config, chain, keep=keep_rows or not parquet)
     if out is None:
-        return _run(plan, Output(None, False), config, workers, scheduler, progress, callback)
-    out = check_output(out, inputs=problem.input_files())
+        return _run(plan, Output(None, False), config, workers, scheduler, progress, callback, size)
+    out = checked_store(out, parquet, resume, problem.input_files())
     fp = fingerprint(problem, config, formulations, {k: list(vary[k]) for k in plan.keys}, chain)
     with output_lock(out):
-        if resume and (out.exists() or Output.partial_of(out).exists()):
+        store = ParquetOutput if parquet else Output
+        if resume and (out.exists() or store.partial_of(out).exists()):
             check(out, fp)
-        output = Output(out, resume)
+        output = store(out, resume, columns=None if plan.keep else _resume_columns(plan))
         save(out, fp)  # the record of the run that the partial file (then the output) belongs to
-        rows = _run(plan, output, config, workers, scheduler, progress, callback)
+        rows = _run(plan, output, config, workers, scheduler, progress, callback, size)
         output.finish(rows)
     return rows
 
 
-def _run(plan: _Plan, output: Output, config, workers, scheduler, progress, callback) -> list[dict]:
-    for row in output.rows:
+def executor(problem: Problem, config: SolverConfig, workers: int, scheduler):
+    """Where the chunks run: on Dask, in a process pool, or here."""
+    if scheduler is not None:
+        return DaskExecutor(problem, config, scheduler, workers)
+    return Processes(problem, config, workers) if workers > 1 else Serial(problem, config)
+
+
+def _resume_columns(plan: _Plan) -> list[str]:
+    """The columns a resumed run reads back when it keeps no rows."""
+    return ["point", "formulation", "success", "solver", *plan.keys, *(f"x.{n}" for n in plan.base.decision_names)]
+
+
+def _run(plan: _Plan, output, config, workers, scheduler, progress, callback, size) -> list[dict]:
+    for row in output.resumed_rows():
         check_resumed(row, plan.keys, plan.points, plan.formulations, config.label, output.path)
-        plan.done.setdefault((row["point"], row["formulation"]), row)
-    remaining = sum(1 for key in plan.wanted if key not in plan.done)
-    pool = executor(plan.base, config, workers, scheduler) if remaining else None
-    bar = _progress(progress, len(plan.wanted), len(plan.wanted) - remaining)
-    interrupted = True
+        plan.record(row, resumed=True)
+    remaining = plan.wanted - len(plan.done)
+    planner = Planner(plan.token, plan.last, plan.chains, plan.item, plan.pending, size,
+                      workers if scheduler is None else max(workers, 2))
+    bar = _progress(progress, plan.wanted, plan.wanted - remaining)
+    interrupted, lost, pool = True, False, None
     guard = _CtrlC().install()
     try:
-        if pool is not None:
-            _drive(plan, pool, output, bar, guard, callback)
+        if remaining:
+            pool = executor(plan.base, config, workers, scheduler)
+            planner.workers = max(1, pool.capacity // CHUNKS_PER_WORKER)
+            _drive(plan, planner, pool, output, bar, guard, callback)
         interrupted = False
+    except SchedulerLost as err:
+        lost = True
+        kept = f"; {len(plan.done)} of {plan.wanted} points are in {output.partial} (--resume goes on from there)"
+        raise SchedulerLost(f"{err}{kept if output.path is not None else ''}") from None
     finally:
         guard.uninstall()
         bar.close()
         output.close()
         if pool is not None:
             pool.close(cancel=interrupted)
-        if interrupted and output.path is not None:
-            print(f"evopt sweep: interrupted; {len(plan.done)} of {len(plan.wanted)} points are in {output.partial}"
+        if interrupted and not lost and output.path is not None:
+            print(f"evopt sweep: interrupted; {len(plan.done)} of {plan.wanted} points are in {output.partial}"
                   " (--resume goes on from there)", file=sys.stderr)
     return plan.sorted_rows()
 
@@ -204,7 +236,7 @@ def _progress(progress: bool, total: int, initial: int):
 def sweep(problem: Problem | str | Path, vary: Mapping[str, Sequence[float]], formulation: str | Sequence[str] = "constrained",
           solver: str | Path | SolverConfig | None = "direct_ipopt", workers: int = 1, scheduler=None,
           out: str | Path | None = None, resume: bool = False, progress: bool = True, chain: int = DEFAULT_CHAIN,
-          callback: Callable[[dict], None] | None = None):
+          callback: Callable[[dict], None] | None = None, chunk: int | str | None = None):
     """:func:`run_sweep` as a ``pandas.DataFrame`` (needs pandas): one row per point and
     formulation, the same rows and columns as ``evopt sweep --out``. ``problem``: a Problem, a
     problem file or a shipped name; ``formulation``: one or several."""
@@ -215,5 +247,5 @@ def sweep(problem: Problem | str | Path, vary: Mapping[str, Sequence[float]], fo
     if not isinstance(problem, Problem):
         problem = load_problem(problem)
     formulations = [formulation] if isinstance(formulation, str) else list(formulation)
-    rows = run_sweep(problem, vary, formulations, solver, workers, scheduler, out, resume, progress, chain, callback)
+    rows = run_sweep(problem, vary, formulations, solver, workers, scheduler, out, resume, progress, chain, callback, chunk)
     return pd.DataFrame(rows)

@@ -9,7 +9,7 @@ import math
 import os
 from pathlib import Path
 
-from ...atomic import write_text
+from ...atomic import check_output, write_text
 from ...errors import InputError
 from ...rows import to_csv
 
@@ -23,14 +23,24 @@ def _line(row: dict, columns: list[str]) -> str:
     return buf.getvalue()
 
 
-def _typed(column: str, text: str):
+def column_type(column: str) -> str:
+    """The type of a sweep column: ``'int'``, ``'str'``, ``'bool'`` or ``'float'``."""
     if column in _STR_COLUMNS:
+        return "str"
+    if column in _INT_COLUMNS:
+        return "int"
+    return "bool" if column == "success" or column.endswith(".active") else "float"
+
+
+def _typed(column: str, text: str):
+    kind = column_type(column)
+    if kind == "str":
         return text
     if text == "":
         return None
-    if column in _INT_COLUMNS:
+    if kind == "int":
         return int(text)
-    if column == "success" or column.endswith(".active"):
+    if kind == "bool":
         if text not in ("True", "False"):
             raise ValueError(f"{column} is {text!r}")
         return text == "True"
@@ -69,7 +79,7 @@ class Output:
     file beside the output (``.NAME.partial``); the output itself is replaced, atomically, only
     by the complete sorted file at the end, so an earlier result survives an interrupted run."""
 
-    def __init__(self, path: Path | None, resume: bool):
+    def __init__(self, path: Path | None, resume: bool, columns: list[str] | None = None):
         self.path, self.columns, self.file = path, [], None
         self.rows: list[dict] = []
         self.partial = self.partial_of(path) if path is not None else None
@@ -83,20 +93,24 @@ class Output:
     def partial_of(path: Path) -> Path:
         return path.with_name(f".{path.name}.partial")
 
-    def append(self, row: dict) -> None:
-        if self.path is None:
+    def resumed_rows(self) -> list[dict]:
+        return self.rows
+
+    def append_rows(self, rows: list[dict]) -> None:
+        """A chunk's rows, appended in one write (flushed and fsynced)."""
+        if self.path is None or not rows:
             return
+        head = ""
         if not self.columns:
-            self.columns = list(row)
+            self.columns = list(rows[0])
             head = _line(dict(zip(self.columns, self.columns)), self.columns)
-        else:
-            head = ""
+        for row in rows:
             if list(row) != self.columns:
                 raise InputError(str(self.path), None, "its columns differ from this sweep's rows "
                                  "(written by another version or sweep); run without --resume to start over")
         if self.file is None:
             self.file = open(self.partial, "a", encoding="utf-8", newline="")
-        self.file.write(head + _line(row, self.columns))
+        self.file.write(head + "".join(_line(row, self.columns) for row in rows))
         self.file.flush()
         os.fsync(self.file.fileno())
 
@@ -111,6 +125,19 @@ class Output:
             return
         write_text(self.path, to_csv_text(self.columns or (list(rows[0]) if rows else []), rows))
         self.partial.unlink(missing_ok=True)
+
+
+def checked_store(out, parquet: bool, resume: bool, inputs) -> Path:
+    """``out`` if a sweep of that format may write it: a CSV file, or a parquet store (a folder)."""
+    path = Path(out)
+    if parquet and not path.is_symlink() and path.exists() and not path.is_dir():
+        raise InputError("--out", str(path), "is a file, not a parquet store (a folder of .parquet parts): "
+                         + ("a CSV run is resumed with an --out that is not *.parquet" if resume else
+                            "remove it or choose another name"))
+    if not parquet and not path.is_symlink() and path.is_dir() and any(path.glob("*.parquet")):
+        raise InputError("--out", str(path), "is a parquet store (a folder), not a CSV file: "
+                         + ("resume it with --out NAME.parquet" if resume else "choose another name"))
+    return check_output(path, inputs=inputs, folder=parquet)
 
 
 def to_csv_text(columns: list[str], rows: list[dict]) -> str:

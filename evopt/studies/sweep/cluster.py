@@ -1,0 +1,96 @@
+"""The sweep's chunks on a Dask cluster: a scheduler address (``tcp://`` or, with a security
+configuration, ``tls://``), a ``distributed.LocalCluster`` for ``"local"``, or a given
+``distributed.Client``. The problem and the solver configuration are scattered to every worker
+once; finished chunks are taken as they complete (``distributed.as_completed``)."""
+
+from __future__ import annotations
+
+import logging
+
+from ...errors import InputError
+from .chunks import Chunk
+from .executors import CHUNKS_PER_WORKER, quiet_sigint, solve_chunk
+
+RETRIES = 2  # re-runs of a chunk whose task failed (a worker that dies is replaced by Dask itself)
+
+
+class SchedulerLost(RuntimeError):
+    """The Dask scheduler went away during a sweep (the rows finished so far are kept)."""
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError as err:
+        raise InputError("--scheduler", None, f"needs Dask distributed, which is not installed ({err}); "
+                         "install it with: pip install 'evopt[dask]'") from None
+    return distributed
+
+
+def _connect(distributed, address: str):
+    kwargs = {}
+    if address.startswith("tls://"):
+        from distributed.security import Security
+
+        security = Security()  # from the Dask configuration: distributed.comm.tls.*
+        if security.get_connection_args("client").get("ssl_context") is None:
+            raise InputError("--scheduler", address, "a tls:// scheduler needs a TLS security configuration: set "
+                             "distributed.comm.tls.ca-file, .client.cert and .client.key in the Dask configuration "
+                             "(or DASK_DISTRIBUTED__COMM__TLS__CA_FILE ...), or pass a distributed.Client made with "
+                             "security= to evopt.sweep(scheduler=...)")
+        kwargs["security"] = security
+    try:
+        return distributed.Client(address, timeout="10s", **kwargs)
+    except (OSError, TimeoutError, ValueError, TypeError) as err:
+        raise InputError("--scheduler", address, f"cannot connect to the Dask scheduler ({err})") from None
+
+
+class DaskExecutor:
+    def __init__(self, problem, config, scheduler, workers: int):
+        distributed = self.distributed = _distributed()
+        self.cluster, self.own_client = None, True
+        with quiet_sigint():  # no half-started worker process dies of a Ctrl-C with a traceback
+            if isinstance(scheduler, distributed.Client):
+                self.client, self.own_client = scheduler, False
+            elif scheduler == "local":
+                self.cluster = distributed.LocalCluster(n_workers=workers if workers > 1 else 2, threads_per_worker=1,
+                                                        processes=True, dashboard_address=None,
+                                                        silence_logs=logging.ERROR)
+                self.client = distributed.Client(self.cluster)
+            else:
+                self.client = _connect(distributed, str(scheduler))
+            threads = sum(self.client.nthreads().values())
+            self.capacity = CHUNKS_PER_WORKER * max(1, threads)
+            self.problem = self.client.scatter(problem, broadcast=True, hash=False)
+            self.config = self.client.scatter(config, broadcast=True, hash=False)
+        self.completed = distributed.as_completed()
+
+    def submit(self, chunk: Chunk):
+        fut = self.client.submit(solve_chunk, chunk, self.problem, self.config, pure=False, retries=RETRIES,
+                                 key=f"evopt-sweep-{chunk.token}-{chunk.index}")
+        self.completed.add(fut)
+        return fut
+
+    def wait(self, pending):
+        try:
+            first = next(self.completed)
+        except StopIteration:
+            return []
+        return [first, *self.completed.next_batch(block=False)]
+
+    def result(self, fut):
+        """The chunk's result; SchedulerLost if the scheduler went away."""
+        try:
+            return fut.result()
+        except self.distributed.client.FutureCancelledError as err:
+            raise SchedulerLost(f"the Dask scheduler went away ({err})") from None
+        except (OSError, self.distributed.comm.CommClosedError) as err:
+            raise SchedulerLost(f"the Dask scheduler went away ({err})") from None
+
+    def close(self, cancel: bool = False):
+        if cancel:
+            self.completed.clear()
+        if self.own_client:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
