@@ -1,8 +1,9 @@
 """The ``evopt`` command line.
 
 Exit codes: 0 success; 2 bad input (one line on stderr; with ``--json`` also an error object on
-stdout); 3 the solver did not succeed (the result is still printed); 130 interrupted (Ctrl-C);
-143 terminated (SIGTERM).
+stdout); 3 the solver did not succeed (the result is still printed); 4 a sweep's Dask scheduler
+went away (the rows so far are kept for ``--resume``); 130 interrupted (Ctrl-C); 143 terminated
+(SIGTERM).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import sys
 from .errors import InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
+EXIT_LOST = 4  # a sweep's Dask scheduler went away: the rows so far are kept for --resume
 FORMULATION_CHOICES = ("penalty", "constrained", "slack")  # evopt.optimize.formulations.FORMULATIONS
 DEFAULT_FORMULATION = "constrained"  # its optimum meets every requirement (or says it cannot)
 
@@ -264,7 +266,7 @@ def cmd_reproduce(args) -> int:
 def cmd_sweep(args) -> int:
     """Re-solve over a grid of problem keys: one CSV row per point and formulation."""
     from .inputs.overrides import parse_override
-    from .studies.sweep import parse_vary, run_sweep
+    from .studies.sweep import SchedulerLost, is_parquet, parse_vary, run_sweep, store_summary
 
     vary = {}
     for spec in args.vary:
@@ -277,8 +279,18 @@ def cmd_sweep(args) -> int:
         if key in vary:
             raise InputError("--set", key, "is also varied with --vary: give it once")
     problem = _load(args)
-    rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers,
-                     args.scheduler, args.out, args.resume, progress=sys.stderr.isatty(), chain=args.chain)
+    stored = args.out is not None and is_parquet(args.out) and not args.json  # the rows stay in the store
+    try:
+        rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers,
+                         args.scheduler, args.out, args.resume, progress=sys.stderr.isatty(), chain=args.chain,
+                         chunk=_chunk_arg(args.chunk), keep_rows=not stored)
+    except SchedulerLost as err:
+        print(f"evopt sweep: {err}", file=sys.stderr)
+        return EXIT_LOST
+    if stored:
+        total, failed = store_summary(args.out)
+        print(f"{total} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
+        return EXIT_OK if not failed else EXIT_SOLVER
     if args.json:
         print(dumps({**problem_header(problem, args.overrides), "rows": [nested_row(r, list(vary)) for r in rows]}))
     elif args.out is None:
@@ -289,6 +301,15 @@ def cmd_sweep(args) -> int:
         failed = sum(not r["success"] for r in rows)
         print(f"{len(rows)} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
     return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
+
+
+def _chunk_arg(text: str):
+    if text == "auto":
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        raise InputError("--chunk", None, f"must be a whole number of points or auto, got {text!r}") from None
 
 
 def nested_row(row: dict, varied: list[str]) -> dict:
@@ -370,7 +391,9 @@ def _add_studies(sub) -> None:
                    help="a problem key and numpy.linspace(START, STOP, COUNT) values (repeatable: the full grid)")
     p.add_argument("--formulation", action="append", choices=FORMULATION_CHOICES,
                    help=f"repeatable (default: {DEFAULT_FORMULATION})")
-    p.add_argument("--out", metavar="FILE.csv", help="the CSV, appended point by point (default: CSV on stdout)")
+    p.add_argument("--out", metavar="FILE.csv|DIR.parquet",
+                   help="the CSV, appended chunk by chunk, or a parquet store (pip install evopt[parquet]) "
+                        "(default: CSV on stdout)")
     p.add_argument("--workers", type=int, default=1,
                    help="worker processes on this machine (with --scheduler local: the cluster's workers)")
     p.add_argument("--scheduler", metavar="ADDRESS|local",
@@ -378,6 +401,8 @@ def _add_studies(sub) -> None:
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and solve the rest")
     p.add_argument("--chain", type=int, default=10, metavar="N",
                    help="warm-start chains of at most N points, each started cold (1: every point cold)")
+    p.add_argument("--chunk", default="auto", metavar="N|auto",
+                   help="points per task (auto: about a second of solves, from the measured solve time)")
 
     p = _add(sub, "reproduce", "the paper's study for both shipped vehicles, number by number, and its extensions",
              cmd_reproduce, problem=False)

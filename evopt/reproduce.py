@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 
 from .report import paper as report
@@ -24,6 +22,7 @@ from .studies.codesign import codesign_tables
 from .studies.extensions import extension_tables
 from .studies.paper import FAST, FULL, VEHICLES, VehicleStudy, vehicle_study
 from .studies.progress import Progress
+from .studies.sweep import shared_pool
 
 DATA = "data"  # figure-only arrays
 COMPACT = {"contours": "{:.5g}", "traces": "{:.6g}", "profiles": "{:.7g}"}  # their printed digits
@@ -35,9 +34,10 @@ def _study(stem: str, fast: bool, progress: Progress, started: float) -> Vehicle
 
 
 def run_vehicles(fast: bool, jobs: int, progress: Progress) -> list[VehicleStudy]:
+    """Both vehicles' studies: in the run's shared process pool where two cores allow."""
     if jobs <= 1:
         return [_study(stem, fast, progress, progress.started) for stem in VEHICLES]
-    with ProcessPoolExecutor(max_workers=min(jobs, len(VEHICLES)), mp_context=get_context("spawn")) as pool:
+    with shared_pool(min(jobs, len(VEHICLES))) as pool:
         futures = [pool.submit(_study, stem, fast, progress, progress.started) for stem in VEHICLES]
         return [f.result() for f in futures]
 
@@ -102,12 +102,13 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
     progress.say(f"{'fast' if fast else 'full'} run for {', '.join(VEHICLES)} into {out}/ "
                  f"({jobs} process{'es' if jobs > 1 else ''})")
     t0 = time.perf_counter()
-    vs = run_vehicles(fast, jobs, progress)
-    t1 = time.perf_counter()
-    ext = extension_tables(fast, progress)
-    progress.say("co-design: sensitivities of every key, acceleration, gear ratio")
-    ext.update(codesign_tables())
-    t2 = time.perf_counter()
+    with shared_pool(min(jobs, len(VEHICLES))):  # one pool for every parallel study and sweep of the run
+        vs = run_vehicles(fast, jobs, progress)
+        t1 = time.perf_counter()
+        ext = extension_tables(fast, progress)
+        progress.say("co-design: sensitivities of every key, acceleration, gear ratio")
+        ext.update(codesign_tables())
+        t2 = time.perf_counter()
     written = write_tables(out, {**vehicle_tables(vs), **ext, "run.csv": [{"key": "fast", "value": fast}]})
     progress.say("figures and reports from the CSVs")
     written += _reports(out, fmt)

@@ -84,9 +84,12 @@ Modules: :mod:`.grid` (specs, axes, points, chains), :mod:`.store` (the output f
 
 from __future__ import annotations
 
-from .executors import make_row
+from .cluster import SchedulerLost
+from .executors import make_row, shared_pool
 from .grid import DEFAULT_CHAIN, grid_points, parse_vary
+from .parquet import is_parquet, read_store, store_summary
 from .run import run_sweep
 from .store import read_rows
 
-__all__ = ["DEFAULT_CHAIN", "grid_points", "make_row", "parse_vary", "read_rows", "run_sweep"]
+__all__ = ["DEFAULT_CHAIN", "SchedulerLost", "grid_points", "is_parquet", "make_row", "parse_vary", "read_rows",
+           "read_store", "run_sweep", "shared_pool", "store_summary"]

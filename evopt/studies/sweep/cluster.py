@@ -48,7 +48,7 @@ def _connect(distributed, address: str):
 class DaskExecutor:
     def __init__(self, problem, config, scheduler, workers: int):
         distributed = self.distributed = _distributed()
-        self.cluster, self.own_client = None, True
+        self.cluster, self.own_client, self.address = None, True, str(scheduler)
         with quiet_sigint():  # no half-started worker process dies of a Ctrl-C with a traceback
             if isinstance(scheduler, distributed.Client):
                 self.client, self.own_client = scheduler, False
@@ -59,6 +59,10 @@ class DaskExecutor:
                 self.client = distributed.Client(self.cluster)
             else:
                 self.client = _connect(distributed, str(scheduler))
+            self.address = getattr(self.client.scheduler, "address", self.address)
+            self.log = logging.getLogger("distributed")  # its own lines (a lost scheduler) are ours to say
+            self.level = self.log.level
+            self.log.setLevel(logging.CRITICAL)
             threads = sum(self.client.nthreads().values())
             self.capacity = CHUNKS_PER_WORKER * max(1, threads)
             self.problem = self.client.scatter(problem, broadcast=True, hash=False)
@@ -82,15 +86,18 @@ class DaskExecutor:
         """The chunk's result; SchedulerLost if the scheduler went away."""
         try:
             return fut.result()
-        except self.distributed.client.FutureCancelledError as err:
-            raise SchedulerLost(f"the Dask scheduler went away ({err})") from None
-        except (OSError, self.distributed.comm.CommClosedError) as err:
-            raise SchedulerLost(f"the Dask scheduler went away ({err})") from None
+        except (self.distributed.client.FutureCancelledError, self.distributed.comm.CommClosedError, OSError) as err:
+            if isinstance(err, OSError) and self.client.status == "running":
+                raise  # the task's own error
+            raise SchedulerLost(f"the Dask scheduler {self.address} went away") from None
 
     def close(self, cancel: bool = False):
-        if cancel:
-            self.completed.clear()
-        if self.own_client:
-            self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
+        try:
+            if cancel:
+                self.completed.clear()
+            if self.own_client:
+                self.client.close(timeout=10)
+            if self.cluster is not None:
+                self.cluster.close()
+        finally:
+            self.log.setLevel(self.level)

@@ -139,16 +139,24 @@ def _alive(pid: int) -> bool:
 
 @contextmanager
 def quiet_sigint():
-    """Hold Ctrl-C back while worker processes start (they inherit the blocked signal, so none
-    of them can die of it half-started, with a traceback); it is delivered when the block ends."""
-    main = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
-    if main:
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    """Hold Ctrl-C back while worker processes start: they inherit a blocked SIGINT (so none can
+    die of it half-started, with a traceback), and this process notes it and raises it (through
+    the handler that was there) only when the block ends."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
     finally:
-        if main:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        signal.signal(signal.SIGINT, previous)
+    if held:
+        if callable(previous):
+            previous(signal.SIGINT, None)
+        raise KeyboardInterrupt
 
 
 # -- executors ------------------------------------------------------------------------------------
@@ -183,7 +191,8 @@ class _Shared:
 
 
 def _new_pool(workers: int) -> cf.ProcessPoolExecutor:
-    return cf.ProcessPoolExecutor(workers, mp_context=_mp_context(), initializer=_pool_init, initargs=(os.getpid(),))
+    with quiet_sigint():  # (its queues start multiprocessing's resource tracker)
+        return cf.ProcessPoolExecutor(workers, mp_context=_mp_context(), initializer=_pool_init, initargs=(os.getpid(),))
 
 
 @contextmanager
@@ -221,8 +230,12 @@ class Processes:
         return fut.result()
 
     def close(self, cancel: bool = False):
-        if self.own:  # (a shared pool's queued chunks are cancelled by the caller)
-            self.pool.shutdown(wait=True, cancel_futures=cancel)  # a running chunk ends within 2 s
+        if cancel:  # interrupted: the workers go at once (one still starting would die noisily later)
+            for process in list((getattr(self.pool, "_processes", None) or {}).values()):
+                if process.is_alive():
+                    process.terminate()
+        if self.own or cancel:
+            self.pool.shutdown(wait=True, cancel_futures=cancel)
 
 
 def _mp_context():

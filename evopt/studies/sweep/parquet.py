@@ -19,7 +19,7 @@ import uuid
 from pathlib import Path
 
 from ...errors import InputError
-from .store import column_type
+from .store import column_type, read_rows
 
 EXTRA = "pip install 'evopt[parquet]'"
 
@@ -58,6 +58,15 @@ def read_store(path: Path, columns: list[str] | None = None) -> list[dict]:
                              "run without --resume to start over") from None
         rows += table.to_pylist()
     return rows
+
+
+def store_summary(path) -> tuple[int, int]:
+    """(rows, rows that did not succeed) of a finished sweep's output, CSV or parquet."""
+    if not is_parquet(path):
+        rows = read_rows(path)[1]
+        return len(rows), sum(not r["success"] for r in rows)
+    success = [r["success"] for r in read_store(Path(path), ["success"])]
+    return len(success), success.count(False)
 
 
 class ParquetOutput:
