@@ -283,7 +283,7 @@ def cmd_sweep(args) -> int:
     try:
         rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers,
                          args.scheduler, args.out, args.resume, progress=sys.stderr.isatty(), chain=args.chain,
-                         chunk=_chunk_arg(args.chunk), keep_rows=not stored)
+                         chunk=args.chunk, keep_rows=not stored)
     except SchedulerLost as err:
         print(f"evopt sweep: {err}", file=sys.stderr)
         return EXIT_LOST
@@ -301,15 +301,6 @@ def cmd_sweep(args) -> int:
         failed = sum(not r["success"] for r in rows)
         print(f"{len(rows)} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
     return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
-
-
-def _chunk_arg(text: str):
-    if text == "auto":
-        return None
-    try:
-        return int(text)
-    except ValueError:
-        raise InputError("--chunk", None, f"must be a whole number of points or auto, got {text!r}") from None
 
 
 def nested_row(row: dict, varied: list[str]) -> dict:

@@ -60,9 +60,12 @@ class ChunkResult:
 
 
 def checked_chunk(chunk) -> int | None:
-    """``chunk``: points per chunk, or None (or ``'auto'``) to size chunks from the solve time."""
+    """``chunk``: points per chunk (an int, or its text), or None (or ``'auto'``) to size chunks
+    from the solve time."""
     if chunk is None or chunk == "auto":
         return None
+    if isinstance(chunk, str) and chunk.strip().isdigit():
+        chunk = int(chunk)
     if isinstance(chunk, bool) or not isinstance(chunk, int) or not 1 <= chunk <= MAX_CHUNK:
         raise InputError("--chunk", None, f"must be a whole number of points from 1 to {MAX_CHUNK:,}, or auto; "
                                           f"got {chunk!r}")
