@@ -45,6 +45,15 @@ def _connect(distributed, address: str):
         raise InputError("--scheduler", address, f"cannot connect to the Dask scheduler ({err})") from None
 
 
+def _quiet_logs() -> dict[str, int]:
+    """Silence Dask's loggers (those configured apart too); return their levels."""
+    names = ["distributed", *(n for n in logging.root.manager.loggerDict if n.startswith("distributed."))]
+    levels = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+    return levels
+
+
 class DaskExecutor:
     def __init__(self, problem, config, scheduler, workers: int):
         distributed = self.distributed = _distributed()
@@ -60,9 +69,7 @@ class DaskExecutor:
             else:
                 self.client = _connect(distributed, str(scheduler))
             self.address = getattr(self.client.scheduler, "address", self.address)
-            self.log = logging.getLogger("distributed")  # its own lines (a lost scheduler) are ours to say
-            self.level = self.log.level
-            self.log.setLevel(logging.CRITICAL)
+            self.levels = _quiet_logs()  # Dask's own lines (a lost scheduler: a traceback) are ours to say
             threads = sum(self.client.nthreads().values())
             self.capacity = CHUNKS_PER_WORKER * max(1, threads)
             self.problem = self.client.scatter(problem, broadcast=True, hash=False)
@@ -100,4 +107,5 @@ class DaskExecutor:
             if self.cluster is not None:
                 self.cluster.close()
         finally:
-            self.log.setLevel(self.level)
+            for name, level in self.levels.items():
+                logging.getLogger(name).setLevel(level)
