@@ -24,7 +24,7 @@ Re-solving, not rebuilding
     changes the model: such points get their own problem (``Problem.with_overrides``) and Sizer,
     a few of which are kept per worker for reuse.
 
-Warm starts, and why the results do not depend on the workers
+Warm starts, and why the results do not depend on the workers or the chunks
     The points of each formulation are cut into *chains*: runs of at most ``chain`` (default
     10) consecutive points along the last varied key (a chain never crosses from the end of one
     line of the grid to the start of the next). The first point of a chain is solved cold, with
@@ -36,11 +36,11 @@ Warm starts, and why the results do not depend on the workers
     ``start`` column says which: ``cold``, ``warm`` or ``cold-after-warm``. Strategies without
     an IPOPT stage (``direct``, ``grid``) solve every point cold. Solves keep no other state, so
     every point's result is fixed by the chain structure alone: the serial run, ``workers=N``,
-    a Dask cluster and an interrupted-and-resumed run give the same rows, bit for bit (a resumed
-    chain warm-starts from the optima read back from the CSV, whose floats round-trip exactly).
-    This is why the work is cut into chains of a fixed length rather than into one contiguous
-    chunk per worker: those would make the results depend on N. ``chain=1`` solves every point
-    cold.
+    any chunking, a Dask cluster and an interrupted-and-resumed run give the same rows, bit for
+    bit (a resumed chain warm-starts from the optima read back from the CSV or the parquet
+    store, whose floats round-trip exactly). This is why the chains have a fixed length rather
+    than one per worker or per chunk: those would make the results depend on N or on the
+    timing. ``chain=1`` solves every point cold.
 
     Measured on the Zoe (warm against ``chain=1``, every point cold; sweeps of the fixed
     payload 0-600 kg, 100 points; the battery price, motor price, range limit, range penalty
@@ -52,34 +52,49 @@ Warm starts, and why the results do not depend on the workers
     starting can in principle follow one local optimum past the point where another becomes
     better; the cold start of every chain bounds how far.
 
-Parallel runs
-    ``workers=N`` runs the solves in N worker processes (``concurrent.futures``; forked from a
-    forkserver that has imported evopt, or spawned where there is none); a
-    ``scheduler`` (a Dask scheduler address, ``"local"`` for a ``distributed.LocalCluster`` of
-    2 worker processes, or a ``distributed.Client``) runs them on a Dask cluster. The unit of
-    work is one point; a chain's next point is submitted when its previous one is done (and is
-    taken up next, depth first), and each worker keeps its Sizers, so each worker process
-    builds each NLP once. A process
-    solves one point at a time (IPOPT's linear solvers are not all thread-safe), so run Dask
-    workers with one thread each (``dask worker ADDRESS --nthreads 1 --nworkers N``). Dask is
-    an optional extra (``pip install evopt[dask]``), imported only when a scheduler is given;
-    the workers must be able to import ``evopt``.
+Chunks, and parallel runs
+    The unit of work is a *chunk* (:mod:`.chunks`): neighbouring points of one or more chains,
+    solved in order by one worker. Chunks are sized from the solve time the workers measure, so
+    that each runs about a second (one chain per chunk until the first ones are timed; smaller
+    at the end, so that every worker keeps something to do); ``chunk=N`` fixes N points a
+    chunk. A chain longer than a chunk is split: its next chunk is handed out when the one
+    before it is back, with the chain's last optima, so each point is solved as in a serial
+    run. ``workers=N`` runs the chunks in N worker processes (``concurrent.futures``; forked
+    from a forkserver that has imported evopt, or spawned where there is none; inside
+    :func:`~.executors.shared_pool` every sweep and study of the block uses one pool); a
+    ``scheduler`` (a Dask scheduler address, ``tcp://`` or, with a TLS security configuration
+    in the Dask config, ``tls://``; ``"local"`` for a ``distributed.LocalCluster``; or a
+    ``distributed.Client``) runs them on a Dask cluster, the problem and the solver
+    configuration scattered to every worker once. At most two chunks per worker are in flight,
+    and finished ones are taken as they complete, so memory stays bounded. Each worker keeps
+    its Sizers (per problem variant), so each worker process builds each NLP once. A process
+    solves one chunk at a time (IPOPT's linear solvers are not all thread-safe), so run Dask
+    workers with one thread each (``dask worker ADDRESS --nthreads 1 --nworkers N``). A worker
+    that dies is replaced by Dask and its chunk run again; a scheduler that goes away ends the
+    sweep with :class:`~.cluster.SchedulerLost` (exit 4 on the command line), the rows so far
+    kept for ``resume``. Dask is an optional extra (``pip install evopt[dask]``), imported only
+    when a scheduler is given; the workers must be able to import ``evopt``.
 
 The output file
-    Without ``resume`` an existing ``out`` is replaced at the start (by an empty file, written
-    atomically), so an interrupted run leaves the points it finished, ready for ``resume``.
-    Each finished point is appended as one line (flush and fsync) as soon as it is done, in
-    completion order. ``resume=True`` reads the file, drops a partially written last line
-    (one without its newline: a process killed mid-write), checks that the rows belong to this
-    sweep (the same columns, grid values, formulations and solver; else an InputError), keeps
-    them and solves only the missing (point, formulation) pairs. At the end the rows are sorted
-    by point and formulation (in the order of ``evopt.optimize.formulations.FORMULATIONS``) and the file
-    is rewritten atomically, so it is identical whatever the order of completion. The rows hold
-    no wall times for the same reason. Two sweeps must not write the same file at once.
+    A CSV (:mod:`.store`), or for an ``out`` ending in ``.parquet`` a columnar store
+    (:mod:`.parquet`: a folder of one parquet file per chunk, readable by
+    ``pandas.read_parquet`` and ``dask.dataframe.read_parquet``; ``pip install
+    evopt[parquet]``), with the same life: finished rows go to a hidden partial file (or
+    folder) beside ``out`` as each chunk is done (flush and fsync), in completion order.
+    ``resume=True`` reads it, drops a partially written last line (one without its newline: a
+    process killed mid-write; a parquet part is renamed into place only when whole), checks
+    that the rows belong to this sweep (the same columns, grid values, formulations and solver;
+    else an InputError), keeps them and solves only the missing (point, formulation) pairs. At
+    the end a CSV's rows are sorted by point and formulation (in the order of
+    ``evopt.optimize.formulations.FORMULATIONS``) and the file is rewritten atomically, so it is
+    identical whatever the order of completion; a parquet store keeps its parts (sort on
+    reading) and replaces ``out`` whole. The rows hold no wall times for the same reason. Two
+    sweeps must not write the same file at once. With ``keep_rows=False`` (a parquet ``out``
+    only) no row is kept in memory: the store is the result.
 
-Modules: :mod:`.grid` (specs, axes, points, chains), :mod:`.store` (the output file),
-:mod:`.executors` (solving a point serially, in processes or on Dask), :mod:`.run`
-(:func:`run_sweep`).
+Modules: :mod:`.grid` (specs, axes, points, chains), :mod:`.chunks` (the unit of work),
+:mod:`.store` (the CSV), :mod:`.parquet` (the columnar store), :mod:`.executors` (solving
+chunks serially or in processes), :mod:`.cluster` (on Dask), :mod:`.run` (:func:`run_sweep`).
 """
 
 from __future__ import annotations
