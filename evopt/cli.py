@@ -2,22 +2,20 @@
 
 Exit codes: 0 success; 2 bad input (one line on stderr; with ``--json`` also an error object on
 stdout); 3 the solver did not succeed (the result is still printed); 4 a sweep's Dask scheduler
-went away (the rows so far are kept for ``--resume``); 130 interrupted (Ctrl-C); 143 terminated
-(SIGTERM).
+went away (one line; the rows so far kept); 130 interrupted (Ctrl-C); 143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import shlex
 import sys
 
+from .cli_output import dumps, format_result, nested_row, overrides_line, print_rows, problem_header
 from .errors import InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
-EXIT_LOST = 4  # a sweep's Dask scheduler went away: the rows so far are kept for --resume
 FORMULATION_CHOICES = ("penalty", "constrained", "slack")  # evopt.optimize.formulations.FORMULATIONS
 DEFAULT_FORMULATION = "constrained"  # its optimum meets every requirement (or says it cannot)
 
@@ -25,20 +23,6 @@ DEFAULT_FORMULATION = "constrained"  # its optimum meets every requirement (or s
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # argparse's own errors: one line, exit 2
         raise InputError("command line", None, message)
-
-
-def dumps(obj) -> str:
-    """Strict JSON: a non-finite number becomes null."""
-    def clean(v):
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        return v
-
-    return json.dumps(clean(obj), indent=2, default=float, allow_nan=False)
 
 
 def _problem_args(p: argparse.ArgumentParser) -> None:
@@ -49,24 +33,15 @@ def _problem_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
+def overrides_of(args) -> list[str]:
+    """The command's changes of the problem: every --set, then --cycle as cycle.name=NAME."""
+    return list(args.overrides) + ([f"cycle.name={args.cycle}"] if args.cycle else [])
+
+
 def _load(args):
-    from .problem import load_problem
+    from .problem import Problem
 
-    overrides = list(args.overrides)
-    if args.cycle:
-        overrides.append(f"cycle.name={args.cycle}")
-    return load_problem(args.problem, overrides)
-
-
-def problem_header(problem, overrides: list[str]) -> dict:
-    """What a JSON output says of its problem: name, source file, evopt version, every --set."""
-    from .inputs.overrides import parse_override
-
-    changed = {".".join(key): value for key, value in (parse_override(o) for o in overrides)}
-    from . import __version__
-
-    return {"evopt_version": __version__, "problem": {"name": problem.spec.name, "source": problem.source,
-                                                    "overrides": changed}}
+    return Problem.from_file(args.problem, overrides_of(args), given_by="--set")
 
 
 def cmd_cycles(args) -> int:
@@ -77,20 +52,19 @@ def cmd_cycles(args) -> int:
         c = load_shipped(name)
         rows.append({"cycle": name, "samples": c.n_samples, "duration_s": c.duration_s,
                      "distance_km": round(c.distance_km, 3), "max_speed_kmh": round(c.max_speed_kmh, 1)})
-    _print_rows(rows, args.json)
+    print_rows(rows, args.json)
     return EXIT_OK
 
 
 def cmd_problems(args) -> int:
-    from .inputs.shipped import PROBLEM_DIR, shipped_problems
+    from .inputs.shipped import PROBLEM_DIR, first_sentence, shipped_problems
     from .inputs.toml import read_toml
 
     rows = []
     for name in shipped_problems():
         path = PROBLEM_DIR / f"{name}.toml"
-        first = next((ln.lstrip("# ").strip() for ln in path.read_text().splitlines() if ln.startswith("#")), "")
-        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first})
-    _print_rows(rows, args.json)
+        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first_sentence(path.read_text())})
+    print_rows(rows, args.json, wrap="description")
     return EXIT_OK
 
 
@@ -104,7 +78,7 @@ def cmd_keys(args) -> int:
         row = {"key": r["key"], "unit": r["unit"]}
         if problem is not None:
             row["value"] = value_of(problem.spec, r["key"])
-        row["re-solve"] = "parameter" if nlp_parameter(r["key"]) else "rebuild"
+        row["re-solve"] = "parameter" if nlp_parameter(r["key"], problem) else "rebuild"
         row.update(default=r["default"], range=r["range"], meaning=r["meaning"])
         rows.append(row)
     if args.markdown:
@@ -112,17 +86,8 @@ def cmd_keys(args) -> int:
 
         print(markdown(), end="")
     else:
-        _print_rows(rows, args.json)
+        print_rows(rows, args.json, wrap="meaning")
     return EXIT_OK
-
-
-def _print_rows(rows: list[dict], as_json: bool) -> None:
-    if as_json:
-        print(dumps(rows))
-    else:
-        from tabulate import tabulate
-
-        print(tabulate(rows, headers="keys", disable_numparse=True))
 
 
 def cmd_simulate(args) -> int:
@@ -130,23 +95,24 @@ def cmd_simulate(args) -> int:
 
     problem = _load(args)
     plot = _plot_path(args.plot, problem) if args.plot else None
-    given = {"--e-bat-kwh": args.e_bat_kwh, "--p-max-kw": args.p_max_kw, "--m-load-kg": args.m_load_kg}
+    given = {"--battery-capacity-kwh": args.battery_capacity_kwh, "--peak-power-kw": args.peak_power_kw,
+             "--payload-kg": args.payload_kg}
     for flag, value in given.items():
-        least = None if flag == "--m-load-kg" else 0.0
+        least = None if flag == "--payload-kg" else 0.0
         if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
-    sim = simulate(problem, *given.values())  # values not given: the vehicle as built
+    sim = simulate(problem, **{k.removeprefix("--").replace("-", "_"): v for k, v in given.items()})  # None: as built
     if args.plot:
         from .report.figures import FigureFormat, cycle_profile
 
         cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
     if args.json:
-        print(dumps({**problem_header(problem, args.overrides), "design": sim.design, **sim.metrics}))
+        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics}))
     else:
         from tabulate import tabulate
 
-        print(f"{problem.spec.name} on {problem.cycle.name}")
-        rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
+        print("\n".join([f"{problem.spec.name} on {problem.cycle.name}", *overrides_line(overrides_of(args))]))
+        rows = sim.labelled()
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
     return EXIT_OK
 
@@ -163,21 +129,81 @@ def _plot_path(given: str, problem):
 
 def cmd_import_fastsim(args) -> int:
     from .inputs.case import Case
-    from .inputs.fastsim import import_fastsim
+    from .inputs.fastsim import TEMPLATE, import_fastsim
+    from .inputs.shipped import problem_file
 
     command = "evopt import-fastsim " + shlex.join(args.argv)
-    imported = import_fastsim(args.vehicle, args.template, command)
+    thermal = not args.no_thermal
+    if not args.out:
+        imported = import_fastsim(args.vehicle, args.template, command, thermal=thermal)
+        print(imported.text, end="")
+    else:  # checked before any work, locked, written atomically once it loads back
+        from .atomic import check_output, output_lock, write_text
+
+        template = Case.from_file(problem_file(args.template or TEMPLATE))
+        out = check_output(args.out, inputs=[args.vehicle, *template.input_files()], what="-o")
+        with output_lock(out, what="-o"):
+            imported = import_fastsim(args.vehicle, args.template, command, out.absolute().parent, thermal)
+            write_text(out, imported.text)
     for note in imported.notes:
         print(f"evopt: not mapped: {note}", file=sys.stderr)
-    if args.out:
-        from .atomic import check_output, write_text
-
-        inputs = [args.vehicle] + ([args.template] if args.template else [])
-        write_text(check_output(args.out, inputs=inputs, what="-o"), imported.text)
-        Case.from_file(args.out)  # the written file loads and validates
-    else:
-        print(imported.text, end="")
     return EXIT_OK
+
+
+def cmd_export_fastsim(args) -> int:
+    from pathlib import Path
+
+    from .atomic import check_output, output_lock, write_text
+    from .inputs.fastsim_export import export_text, fastsim_vehicle
+    from .model.simulator import DESIGN_KEYS, production_design
+    from .problem import load_problem
+
+    given = Path(args.problem)
+    if given.suffix.lower() == ".json":  # a result of evopt solve --json: its problem (and --set) at its x
+        record = _result_record(given)
+        problem = load_problem(record["problem"]["source"], record["problem"].get("overrides") or None)
+        extra = list(args.overrides) + ([f"cycle.name={args.cycle}"] if args.cycle else [])
+        problem = problem.with_overrides(extra) if extra else problem
+        design = record["x"]
+    else:
+        problem = _load(args)
+        design = None if args.as_built else {}
+    out = check_output(args.out, inputs=problem.input_files() + [given], what="-o")
+    fastsim_vehicle(problem.spec, {**production_design(problem), "peak_power_kw": 1.0})  # refusals before any work
+    if design == {}:
+        from .optimize.sizer import solve
+
+        design = dict(solve(problem).x)
+    design = production_design(problem) if design is None else design
+    dotted = {k: v for k, v in design.items() if k not in DESIGN_KEYS}
+    if dotted:
+        problem = problem.with_overrides(dotted, source="design")
+    x = {**production_design(problem), **{k: design[k] for k in DESIGN_KEYS if k in design}}
+    if x["peak_power_kw"] is None:
+        raise InputError(problem.source, "vehicle.motor_power_kw", "is not given: the vehicle as built needs its peak motor power")
+    with output_lock(out, what="-o"):
+        write_text(out, export_text(problem.spec, x, "evopt export-fastsim " + shlex.join(args.argv)))
+    print(f"evopt: wrote {out}: {problem.spec.name} at " + ", ".join(f"{k} = {v:.6g}" for k, v in x.items()), file=sys.stderr)
+    return EXIT_OK
+
+
+def _result_record(path) -> dict:
+    """A result JSON (``evopt solve --json``): its problem source, overrides and x."""
+    import json
+
+    from .inputs.toml import MAX_FILE_BYTES
+
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise InputError(str(path), None, f"a result file is at most {MAX_FILE_BYTES:,} bytes")
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
+        raise InputError(str(path), None, f"not a readable result JSON ({type(err).__name__})") from None
+    ok = (isinstance(record, dict) and isinstance(record.get("problem"), dict) and isinstance(record["problem"].get("source"), str)
+          and isinstance(record.get("x"), dict) and isinstance(record["problem"].get("overrides", {}), dict))
+    if not ok:
+        raise InputError(str(path), "x", "not a result of evopt solve --json (needs problem.source and x)")
+    return record
 
 
 def cmd_solve(args) -> int:
@@ -186,35 +212,14 @@ def cmd_solve(args) -> int:
     problem = _load(args)
     result = solve(problem, args.solver, args.formulation, sensitivities=args.sensitivities)
     if args.json:
-        print(dumps({**problem_header(problem, args.overrides), **result.to_dict()}))
+        print(dumps({**problem_header(problem, overrides_of(args)), **result.to_dict()}))
     else:
-        print(format_result(problem, result))
+        print(format_result(problem, result, overrides_of(args)))
     unmet = [n for n, c in result.constraints.items() if c.margin < -1e-6 * max(1.0, abs(c.limit))]
     if result.success and unmet:
         print(f"evopt: warning: the {result.formulation} optimum does not meet {', '.join(unmet)} (penalised, not"
               " required); --formulation constrained meets every requirement", file=sys.stderr)
     return EXIT_OK if result.success else EXIT_SOLVER
-
-
-def format_result(problem, r) -> str:
-    from tabulate import tabulate
-
-    lines = [f"{problem.spec.name}: {r.formulation} formulation, {r.solver} -> {r.status} ({'success' if r.success else 'FAILED'})"]
-    if r.message:
-        lines.append(r.message)
-    lines.append(tabulate([(k, v) for k, v in r.x.items()], headers=("variable", "optimum"), floatfmt=".4f"))
-    costs = [("objective J (exact)", r.objective_eur), ("CAPEX", r.capex_eur), ("OPEX", r.opex_eur), ("penalties", r.penalty_eur)]
-    lines.append(tabulate(costs, headers=("cost", "EUR"), floatfmt=",.2f"))
-    req = [(n, c.value, c.limit, c.unit, c.margin, "yes" if c.active else "", "" if c.multiplier is None else c.multiplier)
-           for n, c in r.constraints.items()]
-    lines.append(tabulate(req, headers=("requirement", "value", "limit", "unit", "margin", "active", "EUR per unit"), floatfmt=".4g"))
-    if r.sensitivities:
-        sens = sorted(r.sensitivities.items(), key=lambda kv: -abs(kv[1]))
-        lines.append(tabulate(sens, headers=("parameter", "dJ*/dp [EUR per unit]"), floatfmt=".6g"))
-    stages = [(s.name, s.status, s.solver_status, s.objective_eur, s.evaluations, s.iterations, s.wall_s) for s in r.stages]
-    lines.append(tabulate(stages, headers=("stage", "status", "solver status", "J [EUR]", "evaluations", "iterations", "wall [s]"),
-                          floatfmt=",.3f"))
-    return "\n\n".join(lines)
 
 
 def cmd_compare(args) -> int:
@@ -228,14 +233,18 @@ def cmd_compare(args) -> int:
     from .studies.progress import QUIET, Progress
 
     problem = _load(args)
-    stem, out = Path(problem.source).stem, check_output(args.out, inputs=problem.input_files(), folder=True)
+    stem = Path(problem.source).stem
+    out = check_output(args.out or f"comparison_{stem}", inputs=problem.input_files(), folder=True)
     with output_lock(out, folder=True):
         rows = comparison_rows(problem, QUIET if args.json else Progress("evopt compare"))
         table = write_rows(rows, out / f"comparison_{stem}.csv")
         text = comparison_markdown(read_csv(table, ("message", "status", "solver_status")))  # the report reads the CSV
         paths = [write_text(out / f"comparison_{stem}.md", text), table]
     if args.json:
-        print(dumps({"written": [str(p) for p in paths]}))
+        print(dumps({**problem_header(problem, overrides_of(args)), "written": [str(p) for p in paths]}))
+    else:
+        print("\n".join([f"{problem.spec.name}: every formulation and strategy compared", *overrides_line(overrides_of(args)),
+                         *(f"written: {p}" for p in paths)]))
     return EXIT_OK
 
 
@@ -266,7 +275,7 @@ def cmd_reproduce(args) -> int:
 def cmd_sweep(args) -> int:
     """Re-solve over a grid of problem keys: one CSV row per point and formulation."""
     from .inputs.overrides import parse_override
-    from .studies.sweep import SchedulerLost, is_parquet, parse_vary, run_sweep, store_summary
+    from .studies.sweep import parse_vary, row_counts, run_sweep
 
     vary = {}
     for spec in args.vary:
@@ -279,46 +288,31 @@ def cmd_sweep(args) -> int:
         if key in vary:
             raise InputError("--set", key, "is also varied with --vary: give it once")
     problem = _load(args)
-    stored = args.out is not None and is_parquet(args.out) and not args.json  # the rows stay in the store
-    try:
-        rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers,
-                         args.scheduler, args.out, args.resume, progress=sys.stderr.isatty(), chain=args.chain,
-                         chunk=args.chunk, keep_rows=not stored)
-    except SchedulerLost as err:
-        print(f"evopt sweep: {err}", file=sys.stderr)
-        return EXIT_LOST
-    if stored:
-        total, failed = store_summary(args.out)
-        print(f"{total} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
-        return EXIT_OK if not failed else EXIT_SOLVER
+    rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers, args.scheduler,
+                     args.out, args.resume, progress=True, chain=args.chain, given_by="--vary", chunk=args.chunk, keep_rows=args.json)
+    total, failed = row_counts(rows, args.out)  # (a parquet store's rows stay in the store)
     if args.json:
-        print(dumps({**problem_header(problem, args.overrides), "rows": [nested_row(r, list(vary)) for r in rows]}))
+        print(dumps({**problem_header(problem, overrides_of(args)), "rows": [nested_row(r, list(vary)) for r in rows]}))
     elif args.out is None:
         from .rows import to_csv
 
         print(to_csv(rows), end="")
     else:
-        failed = sum(not r["success"] for r in rows)
-        print(f"{len(rows)} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
-    return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
+        print(f"{total} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
+    return EXIT_SOLVER if failed else EXIT_OK
 
 
-def nested_row(row: dict, varied: list[str]) -> dict:
-    """A flat sweep row (dotted columns) as the nested object of ``solve --json``, the varied
-    problem keys under ``values``: flattening it with dots gives the CSV columns back."""
-    out: dict = {}
-    for key, value in row.items():
-        if key in varied:
-            out.setdefault("values", {})[key] = value
-            continue
-        node, parts = out, key.split(".")
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-        node[parts[-1]] = value
-    return out
+class _Format(argparse.ArgumentDefaultsHelpFormatter):
+    """Help lines with their default, once: none where the help already says it or there is none."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "(default" in text or action.default in (None, False, [], argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
 
 
-_FORMAT = argparse.ArgumentDefaultsHelpFormatter
+_FORMAT = _Format
 
 
 def _add(sub, name: str, help_text: str, run, problem: bool = True) -> argparse.ArgumentParser:
@@ -351,18 +345,31 @@ def _add_listings(sub) -> None:
 
 def _add_solving(sub) -> None:
     p = _add(sub, "simulate", "drive one design over the cycle", cmd_simulate)
-    p.add_argument("--e-bat-kwh", type=float, help="battery capacity [kWh] (default vehicle.battery_capacity_kwh)")
-    p.add_argument("--p-max-kw", type=float, help="peak motor power [kW] (default vehicle.motor_power_kw)")
-    p.add_argument("--m-load-kg", type=float, help="payload [kg] (default 0, or variables.payload_kg when fixed)")
+    p.add_argument("--battery-capacity-kwh", "--e-bat-kwh", type=float, metavar="E",
+                   help="battery capacity [kWh] (default: vehicle.battery_capacity_kwh, as built)")
+    p.add_argument("--peak-power-kw", "--p-max-kw", type=float, metavar="P",
+                   help="peak motor power [kW] (default: vehicle.motor_power_kw, as built)")
+    p.add_argument("--payload-kg", "--m-load-kg", type=float, metavar="M",
+                   help="payload [kg] (default: 0, the empty car; variables.payload_kg where the problem fixes it)")
     p.add_argument("--plot", metavar="FILE.png", help="write speed, output power and SoC over time (.png, .svg or .pdf)")
     p.add_argument("--dpi", type=int, default=120, help="resolution of a PNG figure")
 
     p = _add(sub, "import-fastsim", "a FASTSim 3.x BEV vehicle file as an evopt problem file", cmd_import_fastsim,
              problem=False)
-    p.add_argument("vehicle", help="FASTSim vehicle YAML, e.g. tests/data/fastsim/2022_Renault_Zoe_ZE50_R135.yaml")
+    p.add_argument("vehicle", help="FASTSim vehicle file (YAML, JSON or TOML, as Vehicle.to_file writes it), e.g."
+                   " tests/data/fastsim/2022_Renault_Zoe_ZE50_R135.yaml")
     p.add_argument("-o", "--out", metavar="PROBLEM.toml", help="write the problem file here (default: stdout)")
     p.add_argument("--template", metavar="PROBLEM.toml",
-                   help="prices, requirements, penalties, bounds and cycle from this file (default: the paper's Zoe)")
+                   help="prices, requirements, penalties, bounds and cycle from this problem (a shipped name or a path;"
+                   " default: the paper's renault_zoe)")
+    p.add_argument("--no-thermal", action="store_true",
+                   help="leave the cabin, HVAC and battery thermal models out (they are inert at FASTSim's 22 °C)")
+
+    p = _add(sub, "export-fastsim", "a design (default: the optimum) as a FASTSim 3.1.0 vehicle file", cmd_export_fastsim,
+             problem=False)
+    _problem_args(p)
+    p.add_argument("-o", "--out", metavar="VEHICLE.yaml", required=True, help="write the FASTSim vehicle file here")
+    p.add_argument("--as-built", action="store_true", help="the vehicle as built (vehicle.battery_capacity_kwh, motor_power_kw), not the optimum")
 
     p = _add(sub, "solve", "find the least-cost design", cmd_solve)
     _solver_arg(p)
@@ -372,7 +379,8 @@ def _add_solving(sub) -> None:
                    help="also dJ*/dp for every numeric key of the problem [EUR per unit of the key]")
 
     p = _add(sub, "compare", "every formulation with every solver strategy, and the penalty-weight study", cmd_compare)
-    p.add_argument("--out", default="results", help="folder for the Markdown and CSV files")
+    p.add_argument("--out", metavar="DIR", help="folder for the Markdown and CSV files (default: comparison_PROBLEM,"
+                   " after the problem file's name)")
 
 
 def _add_studies(sub) -> None:
@@ -382,18 +390,15 @@ def _add_studies(sub) -> None:
                    help="a problem key and numpy.linspace(START, STOP, COUNT) values (repeatable: the full grid)")
     p.add_argument("--formulation", action="append", choices=FORMULATION_CHOICES,
                    help=f"repeatable (default: {DEFAULT_FORMULATION})")
-    p.add_argument("--out", metavar="FILE.csv|DIR.parquet",
-                   help="the CSV, appended chunk by chunk, or a parquet store (pip install evopt[parquet]) "
-                        "(default: CSV on stdout)")
+    p.add_argument("--out", metavar="FILE.csv|DIR.parquet", help="the CSV (default: on stdout), or a parquet store")
     p.add_argument("--workers", type=int, default=1,
                    help="worker processes on this machine (with --scheduler local: the cluster's workers)")
     p.add_argument("--scheduler", metavar="ADDRESS|local",
-                   help="run on a Dask cluster: a scheduler address, or local (pip install evopt[dask])")
+                   help="run on a Dask cluster: a scheduler address, or local (pip install evopt-sizing[dask])")
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and solve the rest")
     p.add_argument("--chain", type=int, default=10, metavar="N",
                    help="warm-start chains of at most N points, each started cold (1: every point cold)")
-    p.add_argument("--chunk", default="auto", metavar="N|auto",
-                   help="points per task (auto: about a second of solves, from the measured solve time)")
+    p.add_argument("--chunk", default="auto", metavar="N|auto", help="points per task (auto: about 1 s of solves)")
 
     p = _add(sub, "reproduce", "the paper's study for both shipped vehicles, number by number, and its extensions",
              cmd_reproduce, problem=False)
@@ -410,9 +415,9 @@ def _add_studies(sub) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="evopt", description="Size battery-electric vehicles: battery, motor and payload at least cost.",
                      formatter_class=_FORMAT)
-    from . import __version__
+    from . import DISTRIBUTION, __version__
 
-    parser.add_argument("--version", action="version", version=f"evopt {__version__}")
+    parser.add_argument("--version", action="version", version=f"{DISTRIBUTION} {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
     _add_listings(sub)
     _add_solving(sub)
@@ -451,7 +456,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(dumps({"error": str(err), "key": err.key, "source": err.source}))
             except BrokenPipeError:
                 sys.stderr.close()
-        return EXIT_INPUT
+        return getattr(err, "exit_code", EXIT_INPUT)  # (4: a sweep's scheduler went away)
     except BrokenPipeError:  # e.g. piped into head
         sys.stderr.close()
         return EXIT_OK

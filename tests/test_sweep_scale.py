@@ -152,7 +152,7 @@ def test_the_driver_keeps_at_most_capacity_chunks_in_flight(zoe):
             Recording.flying -= len(done)
             return done
 
-    plan = run_module._Plan(zoe, {"requirements.range_min_km": np.linspace(260, 300, 6)}, ["penalty"], None, 1)
+    plan = run_module._Plan(zoe, {"requirements.range_min_km": np.linspace(260, 300, 6)}, ["penalty"], None, 1, "vary")
     planner = Planner(plan.token, plan.last, plan.chains, plan.item, plan.pending, 1, 1)
     run_module._drive(plan, planner, Recording(zoe, Sizer(zoe).config), run_module.Output(None, False),
                       run_module._NoBar(), run_module._CtrlC(), None)
@@ -212,7 +212,7 @@ def test_parquet_without_pyarrow_names_the_extra(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
     assert main(["sweep", str(ZOE), *SPECS, "--out", str(tmp_path / "a.parquet")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "evopt[parquet]" in err[0]
+    assert len(err) == 1 and "[parquet]" in err[0] and "pip install" in err[0]
     assert not list(tmp_path.iterdir())
 
 

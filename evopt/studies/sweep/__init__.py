@@ -72,14 +72,14 @@ Chunks, and parallel runs
     workers with one thread each (``dask worker ADDRESS --nthreads 1 --nworkers N``). A worker
     that dies is replaced by Dask and its chunk run again; a scheduler that goes away ends the
     sweep with :class:`~.cluster.SchedulerLost` (exit 4 on the command line), the rows so far
-    kept for ``resume``. Dask is an optional extra (``pip install evopt[dask]``), imported only
+    kept for ``resume``. Dask is an optional extra (``pip install evopt-sizing[dask]``), imported only
     when a scheduler is given; the workers must be able to import ``evopt``.
 
 The output file
     A CSV (:mod:`.store`), or for an ``out`` ending in ``.parquet`` a columnar store
     (:mod:`.parquet`: a folder of one parquet file per chunk, readable by
     ``pandas.read_parquet`` and ``dask.dataframe.read_parquet``; ``pip install
-    evopt[parquet]``), with the same life: finished rows go to a hidden partial file (or
+    evopt-sizing[parquet]``), with the same life: finished rows go to a hidden partial file (or
     folder) beside ``out`` as each chunk is done (flush and fsync), in completion order.
     ``resume=True`` reads it, drops a partially written last line (one without its newline: a
     process killed mid-write; a parquet part is renamed into place only when whole), checks
@@ -102,9 +102,9 @@ from __future__ import annotations
 from .cluster import SchedulerLost
 from .executors import make_row, shared_pool
 from .grid import DEFAULT_CHAIN, grid_points, parse_vary
-from .parquet import is_parquet, read_store, store_summary
+from .parquet import is_parquet, read_store, row_counts
 from .run import run_sweep
 from .store import read_rows
 
 __all__ = ["DEFAULT_CHAIN", "SchedulerLost", "grid_points", "is_parquet", "make_row", "parse_vary", "read_rows",
-           "read_store", "run_sweep", "shared_pool", "store_summary"]
+           "read_store", "row_counts", "run_sweep", "shared_pool"]

@@ -14,8 +14,11 @@ from .executors import CHUNKS_PER_WORKER, quiet_sigint, solve_chunk
 RETRIES = 2  # re-runs of a chunk whose task failed (a worker that dies is replaced by Dask itself)
 
 
-class SchedulerLost(RuntimeError):
-    """The Dask scheduler went away during a sweep (the rows finished so far are kept)."""
+class SchedulerLost(InputError):
+    """The Dask scheduler went away during a sweep: one line, as for bad input, but the command
+    line exits with ``exit_code`` 4 (the rows finished so far are kept for ``resume``)."""
+
+    exit_code = 4
 
 
 def _distributed():
@@ -23,7 +26,7 @@ def _distributed():
         import distributed
     except ImportError as err:
         raise InputError("--scheduler", None, f"needs Dask distributed, which is not installed ({err}); "
-                         "install it with: pip install 'evopt[dask]'") from None
+                         "install it with: pip install 'evopt-sizing[dask]'") from None
     return distributed
 
 
@@ -96,7 +99,7 @@ class DaskExecutor:
         except (self.distributed.client.FutureCancelledError, self.distributed.comm.CommClosedError, OSError) as err:
             if isinstance(err, OSError) and self.client.status == "running":
                 raise  # the task's own error
-            raise SchedulerLost(f"the Dask scheduler {self.address} went away") from None
+            raise SchedulerLost("--scheduler", self.address, "the Dask scheduler went away") from None
 
     def close(self, cancel: bool = False):
         try:

@@ -8,7 +8,7 @@ run leaves only whole parts; at the end the partial folder replaces the output. 
 completion order (sort by ``point`` and ``formulation``); the columns are typed as the CSV's are
 read back (``point``, ``evaluations``, ``iterations``: int64; ``success``, ``*.active``: bool;
 the solver and status texts: string; the rest: float64), so every part has one schema. Needs
-pyarrow (``pip install 'evopt[parquet]'``).
+pyarrow (``pip install 'evopt-sizing[parquet]'``).
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ import uuid
 from pathlib import Path
 
 from ...errors import InputError
-from .store import column_type, read_rows
+from .store import column_type
 
-EXTRA = "pip install 'evopt[parquet]'"
+EXTRA = "pip install 'evopt-sizing[parquet]'"
 
 
 def is_parquet(path) -> bool:
@@ -60,12 +60,12 @@ def read_store(path: Path, columns: list[str] | None = None) -> list[dict]:
     return rows
 
 
-def store_summary(path) -> tuple[int, int]:
-    """(rows, rows that did not succeed) of a finished sweep's output, CSV or parquet."""
-    if not is_parquet(path):
-        rows = read_rows(path)[1]
+def row_counts(rows: list[dict], out) -> tuple[int, int]:
+    """(rows, rows that did not succeed) of a finished sweep: from its ``rows``, or from its
+    parquet store ``out`` where the rows were not kept."""
+    if rows or out is None or not is_parquet(out):
         return len(rows), sum(not r["success"] for r in rows)
-    success = [r["success"] for r in read_store(Path(path), ["success"])]
+    success = [r["success"] for r in read_store(Path(out), ["success"])]
     return len(success), success.count(False)
 
 

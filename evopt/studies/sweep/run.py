@@ -28,10 +28,12 @@ class _Plan:
     """A sweep's points, chains and finished points (with their rows, if kept)."""
 
     def __init__(self, problem: Problem, vary: Mapping[str, Sequence[float]], formulations: list[str],
-                 config: SolverConfig, chain: int, keep: bool = True):
-        axes = [axis(problem, key, values, "--vary") for key, values in vary.items()]
+                 config: SolverConfig, chain: int, given_by: str, keep: bool = True):
+        axes = [axis(problem, key, values, given_by) for key, values in vary.items()]
+        if len({a.key for a in axes}) < len(axes):
+            raise InputError(given_by, None, f"a key is given twice: {', '.join(vary)}")
         self.points = grid_points({a.key: a.values for a in axes})
-        self.base = base_problem(problem, axes, self.points)
+        self.base = base_problem(problem, axes, self.points, given_by)
         if "slack" in formulations and self.base.spec.regen.enabled:
             raise InputError("--formulation", "slack", "needs regen.enabled = false; use penalty or constrained")
         self.token = uuid.uuid4().hex
@@ -112,14 +114,15 @@ def _drive(plan: _Plan, planner: Planner, pool, output, bar, guard: "_CtrlC", ca
 def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulations: Sequence[str] = ("penalty",),
               solver: str | Path | SolverConfig | None = None, workers: int = 1, scheduler=None,
               out: str | Path | None = None, resume: bool = False, progress: bool = False,
-              chain: int = DEFAULT_CHAIN, callback: Callable[[dict], None] | None = None, chunk: int | str | None = None,
-              keep_rows: bool = True) -> list[dict]:
+              chain: int = DEFAULT_CHAIN, callback: Callable[[dict], None] | None = None,
+              given_by: str = "vary", chunk: int | str | None = None, keep_rows: bool = True) -> list[dict]:
     """Solve ``problem`` at every point of the grid over ``vary`` (``{'section.key': values}``) in
     each formulation; return the rows sorted by (point, formulation) and, with ``out``, write
     them as they finish: a CSV, or a parquet store for an ``out`` ending in ``.parquet`` (see the
     package docstring for warm starts, chunks, ``resume`` and the parallel runs). ``progress``: a
     tqdm bar (a terminal's or a notebook's); ``callback(row)`` is called with each row as it
-    arrives (in completion order); ``chunk``: points per task (None: about a second of solves);
+    arrives (in completion order); an error in ``vary`` names ``given_by`` (``--vary`` on the
+    command line); ``chunk``: points per task (None: about a second of solves);
     ``keep_rows=False`` (with a parquet ``out`` only) keeps no rows in memory and returns none."""
     formulations = _checked_formulations(vary, formulations, workers, chain, resume, out)
     size = checked_chunk(chunk)
@@ -127,11 +130,11 @@ def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulation
     parquet = out is not None and is_parquet(out)
     if parquet:
         require_pyarrow()
-    plan = _Plan(problem, vary, formulations, config, chain, keep=keep_rows or not parquet)
+    plan = _Plan(problem, vary, formulations, config, chain, given_by, keep=keep_rows or not parquet)
     if out is None:
         return _run(plan, Output(None, False), config, workers, scheduler, progress, callback, size)
     out = checked_store(out, parquet, resume, problem.input_files())
-    fp = fingerprint(problem, config, formulations, {k: list(vary[k]) for k in plan.keys}, chain)
+    fp = fingerprint(problem, config, formulations, {k: list(v) for k, v in zip(plan.keys, vary.values())}, chain)
     with output_lock(out):
         store = ParquetOutput if parquet else Output
         if resume and (out.exists() or store.partial_of(out).exists()):
@@ -174,7 +177,7 @@ def _run(plan: _Plan, output, config, workers, scheduler, progress, callback, si
     except SchedulerLost as err:
         lost = True
         kept = f"; {len(plan.done)} of {plan.wanted} points are in {output.partial} (--resume goes on from there)"
-        raise SchedulerLost(f"{err}{kept if output.path is not None else ''}") from None
+        raise SchedulerLost(err.source, err.key, f"{err.problem}{kept if output.path is not None else ''}") from None
     finally:
         guard.uninstall()
         bar.close()
@@ -230,7 +233,9 @@ def _progress(progress: bool, total: int, initial: int):
         return _NoBar()
     from tqdm.auto import tqdm  # a notebook widget in Jupyter, text on a terminal
 
-    return tqdm(total=total, initial=initial, unit="solve", desc="evopt sweep", file=sys.stderr, dynamic_ncols=True)
+    # disable=None: tqdm's convention, a bar on a terminal or in a notebook only (not in a log file)
+    return tqdm(total=total, initial=initial, unit="solve", desc="evopt sweep", file=sys.stderr, dynamic_ncols=True,
+                disable=None)
 
 
 def sweep(problem: Problem | str | Path, vary: Mapping[str, Sequence[float]], formulation: str | Sequence[str] = "constrained",
@@ -247,5 +252,6 @@ def sweep(problem: Problem | str | Path, vary: Mapping[str, Sequence[float]], fo
     if not isinstance(problem, Problem):
         problem = load_problem(problem)
     formulations = [formulation] if isinstance(formulation, str) else list(formulation)
-    rows = run_sweep(problem, vary, formulations, solver, workers, scheduler, out, resume, progress, chain, callback, chunk)
+    rows = run_sweep(problem, vary, formulations, solver, workers, scheduler, out, resume, progress, chain, callback,
+                     chunk=chunk)
     return pd.DataFrame(rows)
