@@ -1,8 +1,8 @@
 """The ``evopt`` command line.
 
 Exit codes: 0 success; 2 bad input (one line on stderr; with ``--json`` also an error object on
-stdout); 3 the solver did not succeed (the result is still printed); 130 interrupted (Ctrl-C);
-143 terminated (SIGTERM).
+stdout); 3 the solver did not succeed (the result is still printed); 4 a sweep's Dask scheduler
+went away (one line; the rows so far kept); 130 interrupted (Ctrl-C); 143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
@@ -275,7 +275,7 @@ def cmd_reproduce(args) -> int:
 def cmd_sweep(args) -> int:
     """Re-solve over a grid of problem keys: one CSV row per point and formulation."""
     from .inputs.overrides import parse_override
-    from .studies.sweep import parse_vary, run_sweep
+    from .studies.sweep import parse_vary, row_counts, run_sweep
 
     vary = {}
     for spec in args.vary:
@@ -288,8 +288,9 @@ def cmd_sweep(args) -> int:
         if key in vary:
             raise InputError("--set", key, "is also varied with --vary: give it once")
     problem = _load(args)
-    rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers,
-                     args.scheduler, args.out, args.resume, progress=True, chain=args.chain, given_by="--vary")
+    rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers, args.scheduler,
+                     args.out, args.resume, progress=True, chain=args.chain, given_by="--vary", chunk=args.chunk, keep_rows=args.json)
+    total, failed = row_counts(rows, args.out)  # (a parquet store's rows stay in the store)
     if args.json:
         print(dumps({**problem_header(problem, overrides_of(args)), "rows": [nested_row(r, list(vary)) for r in rows]}))
     elif args.out is None:
@@ -297,9 +298,8 @@ def cmd_sweep(args) -> int:
 
         print(to_csv(rows), end="")
     else:
-        failed = sum(not r["success"] for r in rows)
-        print(f"{len(rows)} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
-    return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
+        print(f"{total} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
+    return EXIT_SOLVER if failed else EXIT_OK
 
 
 class _Format(argparse.ArgumentDefaultsHelpFormatter):
@@ -390,7 +390,7 @@ def _add_studies(sub) -> None:
                    help="a problem key and numpy.linspace(START, STOP, COUNT) values (repeatable: the full grid)")
     p.add_argument("--formulation", action="append", choices=FORMULATION_CHOICES,
                    help=f"repeatable (default: {DEFAULT_FORMULATION})")
-    p.add_argument("--out", metavar="FILE.csv", help="the CSV, appended point by point (default: CSV on stdout)")
+    p.add_argument("--out", metavar="FILE.csv|DIR.parquet", help="the CSV (default: on stdout), or a parquet store")
     p.add_argument("--workers", type=int, default=1,
                    help="worker processes on this machine (with --scheduler local: the cluster's workers)")
     p.add_argument("--scheduler", metavar="ADDRESS|local",
@@ -398,6 +398,7 @@ def _add_studies(sub) -> None:
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and solve the rest")
     p.add_argument("--chain", type=int, default=10, metavar="N",
                    help="warm-start chains of at most N points, each started cold (1: every point cold)")
+    p.add_argument("--chunk", default="auto", metavar="N|auto", help="points per task (auto: about 1 s of solves)")
 
     p = _add(sub, "reproduce", "the paper's study for both shipped vehicles, number by number, and its extensions",
              cmd_reproduce, problem=False)
@@ -455,7 +456,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(dumps({"error": str(err), "key": err.key, "source": err.source}))
             except BrokenPipeError:
                 sys.stderr.close()
-        return EXIT_INPUT
+        return getattr(err, "exit_code", EXIT_INPUT)  # (4: a sweep's scheduler went away)
     except BrokenPipeError:  # e.g. piped into head
         sys.stderr.close()
         return EXIT_OK

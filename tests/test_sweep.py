@@ -317,7 +317,7 @@ def test_other_bad_sweep_inputs_exit_2(capsys, tmp_path):
 
 def test_missing_dask_is_a_clear_input_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
-    with pytest.raises(InputError, match=r"pip install 'evopt\[dask\]'"):
+    with pytest.raises(InputError, match=r"pip install 'evopt-sizing\[dask\]'"):
         run_sweep(load_problem(ZOE), {"costs.motor_eur_per_kw": [500.0]}, ["penalty"], scheduler="local")
 
 
