@@ -1,0 +1,98 @@
+"""Reference capacity fade of NREL BLAST-Lite 1.1.1 for evopt's ageing model.
+
+BLAST-Lite is not an evopt dependency (it needs numpy < 2): run it in an environment of its own.
+Two steps, from the repository root::
+
+    python benchmarks/validate_blast.py --profiles                   # evopt's environment
+    /work/venvs/blast/bin/python benchmarks/validate_blast.py        # pip install blast-lite==1.1.1
+
+The first writes tests/data/blast/profiles.json: for each shipped cell model and each of three
+usage profiles (30 km/day at 10 C charged to 90 %, 60 km/day at 25 C to 100 %, 120 km/day at
+35 C to 90 %), the hourly SoC of a day and the battery temperature of each month that evopt
+derives from a design (the production Tesla Model 3 RWD for the LFP cell, the Renault Zoe ZE50
+for the others). The second tiles each into a 365-day year of hourly samples, runs BLAST-Lite's
+``simulate_battery_life`` on it (its defaults: the energy throughput is conserved as the cell
+fades) for 15 years, and writes ``reference.csv`` (BLAST-Lite's relative capacity at each whole
+year) and ``BLAST_LITE_LICENSE``; tests/test_ageing.py asserts evopt's capacity within
+0.5 percentage points of it. Both steps are deterministic: a rerun leaves the files unchanged.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.metadata
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "tests" / "data" / "blast"
+YEARS = 15
+CELLS = {  # cell model -> (shipped problem, BLAST-Lite class)
+    "lfp_gr_250AhPrismatic_2019": ("tesla_model3_rwd", "Lfp_Gr_250AhPrismatic"),
+    "nmc811_grSi_LGMJ1_4Ah_2020": ("renault_zoe_ze50", "Nmc811_GrSi_LGMJ1_4Ah_Battery"),
+    "nca_gr_Panasonic3Ah_2018": ("renault_zoe_ze50", "Nca_Gr_Panasonic3Ah_Battery"),
+    "nmc622_gr_DENSO50Ah_2021": ("renault_zoe_ze50", "Nmc622_Gr_DENSO50Ah_Battery"),
+}
+USAGE = ({"km_per_day": 30.0, "ambient_c": 10.0, "charge_to_soc": 0.9},
+         {"km_per_day": 60.0, "ambient_c": 25.0, "charge_to_soc": 1.0},
+         {"km_per_day": 120.0, "ambient_c": 35.0, "charge_to_soc": 0.9})
+MONTH_DAYS = (31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31)
+
+
+def write_profiles() -> None:
+    """evopt's side: each run's settings, its design's range, hourly SoC and monthly temperature."""
+    import evopt
+    from evopt.model.ageing import AgeingModel, hourly_soc, NUMPY
+
+    runs = []
+    for cell, (problem_name, _) in CELLS.items():
+        for usage in USAGE:
+            changes = {"ageing.cell_model": cell, **{f"ageing.{k}": v for k, v in usage.items()}}
+            problem = evopt.load_problem(problem_name, changes)
+            model = AgeingModel.from_case(problem)
+            range_km = evopt.simulate(problem).metrics["range_km"]
+            dod = model.stressors(NUMPY, range_km)["dod"]
+            soc = hourly_soc(NUMPY, model.spec.charge_to_soc, dod, model.shape)
+            runs.append({"cell_model": cell, "problem": problem_name, "changes": changes, "range_km": range_km,
+                         "soc_hourly": [float(v) for v in soc], "temperature_c": [float(t) - 273.15 for t in model.temperature_k]})
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "profiles.json").write_text(json.dumps(runs, indent=1) + "\n")
+
+
+def one_year(run: dict) -> dict:
+    """The run's year of hourly samples (8761: hour 0 of the next year closes it)."""
+    days = sum(MONTH_DAYS)
+    soc = np.append(np.tile(run["soc_hourly"], days), run["soc_hourly"][0])
+    temperature = np.repeat(run["temperature_c"], [24 * d for d in MONTH_DAYS])
+    return {"Time_s": np.arange(24 * days + 1) * 3600.0, "SOC": soc,
+            "Temperature_C": np.append(temperature, run["temperature_c"][0])}
+
+
+def write_reference() -> None:
+    """BLAST-Lite's side: each run's relative capacity at whole years."""
+    import blast.models
+
+    runs = json.loads((OUT / "profiles.json").read_text())
+    rows = []
+    for i, run in enumerate(runs):
+        cell = getattr(blast.models, CELLS[run["cell_model"]][1])()
+        cell.simulate_battery_life(one_year(run), threshold_time=YEARS + 1e-6)
+        years = np.asarray(cell.stressors["t_days"]) / 365
+        q = np.asarray(cell.outputs["q"])
+        for year in range(1, YEARS + 1):
+            rows.append({"run": i, "cell_model": run["cell_model"], "years": year, "q": f"{np.interp(year, years, q):.10f}"})
+        print(run["cell_model"], run["changes"], [r["q"][:6] for r in rows[-YEARS:]][::4], flush=True)
+    with open(OUT / "reference.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+    meta = importlib.metadata.metadata("blast-lite")
+    (OUT / "BLAST_LITE_LICENSE").write_text(f"BLAST-Lite {meta['Version']}: its license as its wheel ships it\n\n"
+                                            f"{meta['License']}\n")
+
+
+if __name__ == "__main__":
+    write_profiles() if "--profiles" in sys.argv[1:] else write_reference()

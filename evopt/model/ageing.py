@@ -1,0 +1,214 @@
+"""Battery capacity fade of a design from its own cycle results (the optional ``[ageing]`` section).
+
+The design sets the stressors through its cycle range R [km] alone (R falls with the payload
+and rises with E_bat; every expression is a CasADi expression of the design or a numpy array of
+many designs):
+
+- the daily depth of discharge DoD = km per day / R (= daily km x Wh/km / usable kWh), which is
+  also the equivalent full cycles per day (the energy driven is conserved as the pack fades, so
+  the faded pack swings DoD / q);
+- the driving C-rate = the cycle's mean battery power / usable capacity = cycle km / (R x cycle
+  hours);
+- the day's hourly SoC profile: ``charge_to_soc`` - DoD x s_h, where s_h (0 = full, 1 = the day's
+  DoD used) is fixed by the schedule: two equal trips at the cycle's mean speed from
+  ``depart_hour`` and ``return_hour``, a charge spread over ``charge_hours`` from
+  ``charge_start_hour``; the day's mean SoC, mean |C-rate| and charging C-rate follow from it;
+- the battery temperature: the month's ambient plus ``battery_offset_c``.
+
+The fade integrates the cell's rates (:mod:`.ageing_cells`) month by month over 365-day years,
+q_cal = (sum k_cal^(1/p) days)^p and q_cyc = (sum k_cyc^(1/p) EFC)^p, with each month's rates at
+the SoH reached at its start (BLAST-Lite's coupling of the DoD to the faded capacity).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InputError
+from ..inputs.case import Case
+from ..inputs.schema import Ageing as AgeingSpec
+from .ageing_cells import CASADI, CELLS, KELVIN, NUMPY, Cell
+
+MONTH_DAYS = np.array([31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31], dtype=float)
+MONTH_START_DAY = np.concatenate([[0.0], np.cumsum(MONTH_DAYS)])
+DAY_H = 24
+Q_FLOOR = 0.02  # the SoH at which a dead pack stops fading (keeps dod / q finite)
+THRESHOLD_NODES = 5  # SoC levels a threshold-charged pack's days start from (trapezoid rule)
+
+
+def hourly_soc(lib, top, dod, shape):
+    """The day's hourly SoC: ``top - dod x shape`` (one row per design for numpy)."""
+    if lib is CASADI:
+        return top - dod * ca.DM(shape)
+    return np.asarray(top)[..., None] - np.asarray(dod)[..., None] * shape
+
+
+def hourly_mean(lib, v):
+    return ca.sum1(v) / v.size1() if lib is CASADI else np.mean(v, axis=-1)
+
+
+def discharged_fraction(spec: AgeingSpec, drive_h: float, where: str = "ageing") -> np.ndarray:
+    """s_h at the hours 0..23: the share of the day's DoD used by hour h (0 after a charge).
+
+    The day, counted from the end of the charge: the first trip, the second, then the charge;
+    each trip lasts ``drive_h`` / 2 and uses half the DoD."""
+    end = spec.charge_start_hour + spec.charge_hours
+    first, second = ((spec.depart_hour - end) % DAY_H, (spec.return_hour - end) % DAY_H)
+    trip, charge = drive_h / 2, DAY_H - spec.charge_hours  # trip length [h]; charge start, from the charge end
+    if not (first + trip <= second and second + trip <= charge):
+        raise InputError(where, "ageing.km_per_day",
+                         f"{spec.km_per_day:g} km/day: two trips of {trip:.2f} h each at the cycle's mean speed do not fit"
+                         " between the charge, depart_hour and return_hour (fewer km/day, or move the hours)")
+    t = (np.arange(DAY_H) - end) % DAY_H
+    driven = 0.5 * np.clip((t - first) / trip, 0, 1) + 0.5 * np.clip((t - second) / trip, 0, 1)
+    charged = np.clip((t - charge) / spec.charge_hours, 0, 1)
+    return driven - charged
+
+
+@dataclass(frozen=True, eq=False)
+class AgeingModel:
+    """One problem's fade model: its cell, usage schedule and climate (``from_case``: None when
+    the problem has no ``[ageing]`` section)."""
+
+    spec: AgeingSpec
+    cycle_km: float
+    cycle_h: float
+    distance_km: float
+    where: str = "ageing"
+
+    @classmethod
+    def from_case(cls, problem: Case) -> "AgeingModel | None":
+        spec = problem.spec.ageing
+        if spec is None:
+            return None
+        c = problem.cycle
+        return cls(spec, c.distance_km, c.duration_s / 3600, problem.spec.costs.distance_km, str(problem.source))
+
+    @property
+    def cell(self) -> Cell:
+        return CELLS[self.spec.cell_model]
+
+    @cached_property
+    def drive_h(self) -> float:
+        """Hours driven a day at the cycle's mean speed."""
+        return self.spec.km_per_day * self.cycle_h / self.cycle_km
+
+    @cached_property
+    def shape(self) -> np.ndarray:
+        return discharged_fraction(self.spec, self.drive_h, self.where)
+
+    @cached_property
+    def temperature_k(self) -> np.ndarray:
+        """The battery's temperature in each month [K]."""
+        return np.array(self.spec.monthly_c) + self.spec.battery_offset_c + KELVIN
+
+    @property
+    def life_years(self) -> float:
+        """The car's calendar life [years]: ``ageing.life_years`` or the lifetime distance at km_per_day."""
+        given = self.spec.life_years
+        return given if given is not None else self.distance_km / (365 * self.spec.km_per_day)
+
+    def stressors(self, lib, range_km) -> dict:
+        """The design's stressors from its cycle range [km] (expressions or arrays)."""
+        dod = self.spec.km_per_day / range_km
+        c_drive = self.cycle_km / (range_km * self.cycle_h)  # the cycle's mean battery power / capacity
+        swing = self._swing(lib, dod)
+        return {
+            "dod": dod,
+            "efc_per_day": dod,
+            "c_rate_drive_per_h": c_drive,
+            "c_rate_mean_per_h": (c_drive * self.drive_h + dod) / DAY_H,  # driving, then charging the same charge
+            "c_rate_charge_per_h": swing / self.spec.charge_hours,
+            "soc_mean": self.spec.charge_to_soc - float(np.mean(self.shape)) * dod - (swing - dod) / 2,
+            "temperature_mean_c": float(np.mean(self.temperature_k)) - KELVIN,
+        }
+
+    def _swing(self, lib, dod):
+        """The SoC a charge restores: the DoD (daily charging), or for threshold charging the
+        drop from charge_to_soc to about half a day's DoD below charge_below_soc."""
+        if self.spec.charging == "daily":
+            return dod
+        return dod + lib.pos(self.spec.charge_to_soc - self.spec.charge_below_soc - dod / 2)
+
+    def _tops(self, lib, dod, swing):
+        """(SoC a day starts from, weight) pairs: one for daily charging, a trapezoid rule over
+        the days between two charges for threshold charging."""
+        top = self.spec.charge_to_soc
+        if self.spec.charging == "daily":
+            return [(top, 1.0)]
+        n = THRESHOLD_NODES - 1
+        return [(top - (swing - dod) * i / n, (0.5 if i in (0, n) else 1.0) / n) for i in range(n + 1)]
+
+    def day_rates(self, lib, t_k: float, dod, faded_dod, st: dict):
+        """The day's mean (k_cal, k_cyc, EFC) at battery temperature ``t_k`` for the faded pack.
+
+        Its daily swing ``faded_dod`` (the DoD over the SoH) keeps the day's mean SoC (as
+        BLAST-Lite's rescaling of the SoC does on average) and is clipped to [0, 1], which also
+        cuts the day's equivalent full cycles below the DoD."""
+        cell, k_cal, k_cyc, efc = self.cell, 0.0, 0.0, 0.0
+        mean = float(np.mean(self.shape))
+        for top, weight in self._tops(lib, faded_dod, self._swing(lib, faded_dod)):
+            base = top - mean * (dod - faded_dod)
+            soc = lib.unit(hourly_soc(lib, base, faded_dod, self.shape))
+            swing = lib.unit(base) - lib.unit(base - faded_dod)  # the clipped swing
+            if not cell.hourly:
+                soc = hourly_mean(lib, soc)
+            kc, ky = cell.rates(lib, t_k, soc, swing, st["c_rate_mean_per_h"], st["c_rate_charge_per_h"])
+            k_cal = k_cal + weight * (hourly_mean(lib, kc) if cell.hourly else kc)
+            k_cyc = k_cyc + weight * ky
+            efc = efc + weight * dod * swing / faded_dod
+        return k_cal, k_cyc, efc
+
+    def integrals(self, lib, range_km, years: float) -> tuple[list, list]:
+        """The cumulative fade integrals (sum k_cal^(1/p) days, sum k_cyc^(1/p) EFC) at the
+        start of each month up to ``years``: two lists of ``12 x ceil(years) + 1``."""
+        st = self.stressors(lib, range_km)
+        dod, cell = st["dod"], self.cell
+        s_cal, s_cyc, q = [0.0], [0.0], 1.0
+        for m in range(12 * math.ceil(years)):
+            days = MONTH_DAYS[m % 12]
+            faded = dod / (lib.pos(q - Q_FLOOR) + Q_FLOOR)  # the swing grows as the pack fades
+            k_cal, k_cyc, efc = self.day_rates(lib, self.temperature_k[m % 12], dod, faded, st)
+            s_cal.append(s_cal[-1] + k_cal ** (1 / cell.p_cal) * days)
+            s_cyc.append(s_cyc[-1] + k_cyc ** (1 / cell.p_cyc) * days * efc)
+            q = 1 - s_cal[-1] ** cell.p_cal - s_cyc[-1] ** cell.p_cyc
+        return s_cal, s_cyc
+
+    def soh(self, lib, range_km, years) -> list:
+        """The state of health q (capacity over new) at each of ``years`` (expressions or arrays)."""
+        s_cal, s_cyc = self.integrals(lib, range_km, max(years))
+        return [self._soh_at(s_cal, s_cyc, y) for y in years]
+
+    def _soh_at(self, s_cal, s_cyc, years: float):
+        if years <= 0:
+            return 1.0 + 0 * s_cal[-1]
+        whole, day = divmod(years * 365, 365)
+        m = int(np.searchsorted(MONTH_START_DAY, day, side="right")) - 1
+        i, f = 12 * int(whole) + m, (day - MONTH_START_DAY[m]) / MONTH_DAYS[m]  # rates constant in a month
+        if i + 1 >= len(s_cal):  # exactly at the horizon's end
+            i, f = len(s_cal) - 2, 1.0
+        cal = s_cal[i] + f * (s_cal[i + 1] - s_cal[i])
+        cyc = s_cyc[i] + f * (s_cyc[i + 1] - s_cyc[i])
+        return 1 - cal ** self.cell.p_cal - cyc ** self.cell.p_cyc
+
+    def years_to(self, range_km: float, soh: float, horizon_years: float = 100.0) -> float:
+        """Years until the SoH falls to ``soh`` (numpy, one design; inf beyond ``horizon_years``)."""
+        s_cal, s_cyc = self.integrals(NUMPY, float(range_km), horizon_years)
+        q = [self._soh_at(s_cal, s_cyc, m_end) for m_end in self._month_years(len(s_cal))]
+        below = np.nonzero(np.asarray(q) <= soh)[0]
+        if below.size == 0:
+            return math.inf
+        lo, hi = self._month_years(len(s_cal))[below[0] - 1: below[0] + 1]
+        for _ in range(60):  # bisection inside the month (q falls monotonically)
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if self._soh_at(s_cal, s_cyc, mid) > soh else (lo, mid)
+        return 0.5 * (lo + hi)
+
+    @staticmethod
+    def _month_years(n: int) -> list[float]:
+        return [((i // 12) * 365 + MONTH_START_DAY[i % 12]) / 365 for i in range(n)]
