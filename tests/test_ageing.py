@@ -1,0 +1,108 @@
+"""Battery ageing: evopt's closed-form fade against NREL BLAST-Lite 1.1.1, and the model's own
+properties (CasADi against numpy, exact derivatives against finite differences, the schedule)."""
+
+import csv
+import json
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import evopt
+from evopt.inputs.schema import CELL_MODELS
+from evopt.model.ageing import AgeingModel, hourly_soc
+from evopt.model.ageing_cells import CASADI, CELLS, NUMPY
+
+BLAST = Path(__file__).resolve().parent / "data" / "blast"
+RUNS = json.loads((BLAST / "profiles.json").read_text())
+REFERENCE = list(csv.DictReader(open(BLAST / "reference.csv")))
+YEARS = (1, 5, 8, 15)
+
+
+def model(problem="renault_zoe_ze50", **changes) -> AgeingModel:
+    keys = {"ageing.cell_model": "nca_gr_Panasonic3Ah_2018", "ageing.km_per_day": 60.0}
+    keys.update({f"ageing.{k}": v for k, v in changes.items()})
+    return AgeingModel.from_case(evopt.load_problem(problem, keys))
+
+
+def test_cell_table_matches_the_schema():
+    assert tuple(CELLS) == CELL_MODELS
+    assert {c.chemistry for c in CELLS.values()} == {"LFP", "NMC", "NCA"}
+
+
+def test_no_ageing_section_no_model():
+    assert AgeingModel.from_case(evopt.load_problem("renault_zoe")) is None
+
+
+@pytest.mark.parametrize("i", range(len(RUNS)), ids=[f"{r['cell_model']}-{r['changes']['ageing.km_per_day']:g}" for r in RUNS])
+def test_capacity_matches_blast_lite(i):
+    # reference: BLAST-Lite 1.1.1's simulate_battery_life fed this run's hourly SoC and
+    # temperature for 15 years (benchmarks/validate_blast.py writes tests/data/blast/)
+    run = RUNS[i]
+    m = AgeingModel.from_case(evopt.load_problem(run["problem"], run["changes"]))
+    dod = m.stressors(NUMPY, run["range_km"])["dod"]
+    soc = hourly_soc(NUMPY, m.spec.charge_to_soc, dod, m.shape)
+    np.testing.assert_allclose(soc, run["soc_hourly"], rtol=0, atol=1e-12)  # the profile BLAST-Lite was fed
+    blast = {int(r["years"]): float(r["q"]) for r in REFERENCE if int(r["run"]) == i}
+    ours = m.soh(NUMPY, run["range_km"], YEARS)
+    for years, q in zip(YEARS, ours):
+        # 0.5 percentage points; a pack below 10 % of its capacity (one run: NMC811 at
+        # 120 km/day after 15 years, BLAST-Lite 7.4 %) is clipped at both SoC ends: 0.7 points
+        tol = 0.005 if blast[years] >= 0.1 else 0.007
+        assert abs(q - blast[years]) <= tol, (years, q, blast[years])
+
+
+def test_design_ranges_of_the_reference():
+    # the ranges the reference profiles were derived from: evopt's own simulation of the
+    # production vehicles (a change of the vehicle model would invalidate tests/data/blast)
+    for name in {r["problem"] for r in RUNS}:
+        stored = {r["range_km"] for r in RUNS if r["problem"] == name}
+        assert len(stored) == 1
+        assert evopt.simulate(evopt.load_problem(name)).metrics["range_km"] == pytest.approx(stored.pop(), rel=1e-12)
+
+
+@pytest.mark.parametrize("cell", CELL_MODELS)
+def test_casadi_equals_numpy_and_derivative_matches_finite_difference(cell):
+    m = model(cell_model=cell, ambient_c=[-2.0, 0.0, 4.0, 9.0, 14.0, 18.0, 21.0, 20.0, 16.0, 10.0, 5.0, 1.0],
+              battery_offset_c=5.0)
+    r = ca.SX.sym("r")
+    q = ca.vertcat(*m.soh(CASADI, r, [3.5, 8.0]))
+    f = ca.Function("f", [r], [q, ca.jacobian(q, r)])
+    value, slope = (np.asarray(v).ravel() for v in f(300.0))
+    np.testing.assert_allclose(value, m.soh(NUMPY, 300.0, [3.5, 8.0]), rtol=1e-13)
+    h = 1e-3  # central difference of the numpy path: error ~ h^2 q''' ~ 1e-10
+    fd = (np.array(m.soh(NUMPY, 300.0 + h, [3.5, 8.0])) - np.array(m.soh(NUMPY, 300.0 - h, [3.5, 8.0]))) / (2 * h)
+    np.testing.assert_allclose(slope, fd, rtol=1e-5)
+
+
+def test_numpy_batch_equals_one_design_at_a_time():
+    m = model()
+    ranges = np.array([250.0, 320.0, 410.0])
+    batch = m.soh(NUMPY, ranges, [8.0])[0]
+    np.testing.assert_allclose(batch, [m.soh(NUMPY, r, [8.0])[0] for r in ranges], rtol=1e-14)
+
+
+def test_years_to_threshold_inverts_the_soh():
+    m = model()
+    years = m.years_to(300.0, 0.8)
+    assert 1 < years < 40
+    assert m.soh(NUMPY, 300.0, [years])[0] == pytest.approx(0.8, abs=1e-9)
+
+
+def test_threshold_charging_with_a_high_threshold_is_daily_charging():
+    # a pack that ends every day below the threshold charges every day: the same fade
+    daily, high = model(), model(charging="threshold", charge_below_soc=0.89)
+    np.testing.assert_allclose(high.soh(NUMPY, 300.0, YEARS), daily.soh(NUMPY, 300.0, YEARS), rtol=1e-14)
+    low = model(charging="threshold", charge_below_soc=0.2)  # the NCA cell's calendar fade falls with the SoC
+    assert low.soh(NUMPY, 300.0, [8.0])[0] > daily.soh(NUMPY, 300.0, [8.0])[0]
+
+
+def test_constant_monthly_temperatures_equal_one_temperature():
+    a, b = model(ambient_c=12.0), model(ambient_c=[12.0] * 12)
+    assert a.soh(NUMPY, 300.0, YEARS) == b.soh(NUMPY, 300.0, YEARS)
+
+
+def test_trips_that_do_not_fit_the_day_are_an_input_error():
+    with pytest.raises(evopt.InputError, match="ageing.km_per_day.*do not fit"):
+        model(km_per_day=1500.0).shape
