@@ -1,0 +1,77 @@
+"""The ``[ageing]`` section of a problem file: the cell model, the usage and the climate."""
+
+from __future__ import annotations
+
+from difflib import get_close_matches
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, field_validator, model_validator
+
+from .fields import Fraction, Positive, Text, Unit, _Section, doc
+from .validation import KeyedError
+
+CELL_MODELS = ("lfp_gr_250AhPrismatic_2019", "nmc811_grSi_LGMJ1_4Ah_2020", "nca_gr_Panasonic3Ah_2018",
+               "nmc622_gr_DENSO50Ah_2021")  # BLAST-Lite's names of the cells whose fade equations evopt carries
+Celsius = Annotated[float, Field(ge=-60, le=80, strict=True, allow_inf_nan=False)]
+Hour = Annotated[float, Field(ge=0, lt=24, strict=True, allow_inf_nan=False)]
+
+
+class Ageing(_Section):
+    """Battery capacity fade from the design's own stressors (optional section; absent: no ageing).
+
+    The daily SoC profile follows from the design: two equal trips a day (at ``depart_hour`` and
+    ``return_hour``, at the cycle's mean speed and battery power) and a charge back to
+    ``charge_to_soc`` spread over ``charge_hours`` from ``charge_start_hour``; the fade equations
+    are those of the BLAST-Lite cell model ``cell_model`` (docs/model.md, "Battery ageing")."""
+
+    cell_model: Text = doc("-", "BLAST-Lite cell model whose fitted fade equations are used: " + ", ".join(CELL_MODELS))
+    km_per_day: Positive = doc("km/day", "distance driven each day (the car's life in years follows from costs.distance_km)", le=2000)
+    charging: Literal["daily", "threshold"] = doc(
+        "-", "daily: charge to charge_to_soc every day; threshold: only on days that end below charge_below_soc", "daily")
+    charge_to_soc: Fraction = doc("-", "SoC (of the usable window) a charge ends at", 0.9)
+    charge_below_soc: Unit = doc("-", "with charging = threshold: a day that ends below this SoC ends with a charge", 0.3)
+    charge_start_hour: Hour = doc("h", "hour of the day a charge starts", 22.0)
+    charge_hours: Positive = doc("h", "duration of a charge (the charger spreads it evenly)", 3.0, le=12)
+    depart_hour: Hour = doc("h", "hour of the day the first trip starts (half the day's distance)", 8.0)
+    return_hour: Hour = doc("h", "hour of the day the second trip starts (the other half)", 17.0)
+    ambient_c: Celsius | tuple[Celsius, ...] = doc(
+        "°C", "ambient temperature: one number, or 12 monthly means from January", 20.0)
+    battery_offset_c: Annotated[float, Field(ge=-30, le=30, strict=True, allow_inf_nan=False)] = doc(
+        "°C", "battery temperature above ambient", 0.0)
+    eol_soh: Annotated[float, Field(gt=0, lt=1, strict=True, allow_inf_nan=False)] = doc(
+        "-", "state of health (capacity over new) that ends the battery's life", 0.7)
+    life_years: Positive | None = doc(
+        "years", "the car's calendar life (absent: costs.distance_km / (365 km_per_day))", None, le=100)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _section_complete(cls, data: Any):
+        if isinstance(data, dict):
+            for key in ("cell_model", "km_per_day"):
+                if key not in data:
+                    given = ", ".join(sorted(data)) or "no keys"
+                    raise KeyedError(f"ageing.{key}", f"is missing: an [ageing] section ({given} given) needs"
+                                     " cell_model and km_per_day, or leave every ageing key out (no ageing)")
+        return data
+
+    @field_validator("cell_model")
+    @classmethod
+    def _known_cell(cls, value: str):
+        if value not in CELL_MODELS:
+            near = get_close_matches(value, CELL_MODELS, n=1, cutoff=0.0)
+            raise ValueError(f"unknown cell model '{value}' (did you mean '{near[0]}'? one of {', '.join(CELL_MODELS)})")
+        return value
+
+    @field_validator("ambient_c", mode="before")
+    @classmethod
+    def _twelve_months(cls, value: Any):
+        if isinstance(value, (list, tuple)):
+            if len(value) != 12:
+                raise ValueError(f"must be one temperature or 12 monthly ones, got {len(value)} numbers")
+            return tuple(value)
+        return value
+
+    @property
+    def monthly_c(self) -> tuple[float, ...]:
+        """The 12 monthly ambient temperatures [°C] (a constant repeated)."""
+        return self.ambient_c if isinstance(self.ambient_c, tuple) else (self.ambient_c,) * 12
