@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import evopt
-from evopt.inputs.schema import CELL_MODELS
+from evopt.inputs.ageing import CELL_MODELS
 from evopt.model.ageing import AgeingModel, hourly_soc
 from evopt.model.ageing_cells import CASADI, CELLS, NUMPY
 

@@ -17,7 +17,7 @@ Hour = Annotated[float, Field(ge=0, lt=24, strict=True, allow_inf_nan=False)]
 
 
 class Ageing(_Section):
-    """Battery capacity fade from the design's own stressors (optional section; absent: no ageing).
+    """Battery capacity fade from the design's own stressors (absent: no ageing).
 
     The daily SoC profile follows from the design: two equal trips a day (at ``depart_hour`` and
     ``return_hour``, at the cycle's mean speed and battery power) and a charge back to

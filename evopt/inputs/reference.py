@@ -39,8 +39,9 @@ def _rows(model: type[BaseModel], prefix: str) -> list[dict]:
     rows = []
     for name, info in model.model_fields.items():
         key = f"{prefix}{name}"
-        if is_section(info.annotation):
-            rows += _rows(info.annotation, f"{key}.")
+        inner = inner_model(info.annotation)
+        if is_section(inner) and inner is not MixEntry:  # a section, optional ones too
+            rows += _rows(inner, f"{key}.")
             continue
         default = "required" if info.is_required() else ("none" if info.default is None else repr(info.default).lower())
         rows.append({"key": key, "type": _type(info.annotation), "unit": (info.json_schema_extra or {}).get("unit", "-"),
@@ -86,8 +87,9 @@ def markdown() -> str:
             continue
         info = ProblemSpec.model_fields[section]
         title = "Top level" if section == "name" else f"[{section}]"
-        doc = (info.annotation.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ") if is_section(info.annotation) else ""
-        optional = " Optional section." if is_section(info.annotation) and not info.is_required() else ""
+        inner = inner_model(info.annotation)
+        doc = (inner.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ") if is_section(inner) else ""
+        optional = " Optional section." if is_section(inner) and not info.is_required() else ""
         out += [f"## {title}", ""] + ([doc + optional, ""] if doc or optional else [])
         out += ["| key | type | unit | default | allowed | meaning |", "| --- | --- | --- | --- | --- | --- |"]
         out += [f"| `{r['key']}` | {r['type']} | {r['unit']} | {r['default']} | {r['range']} | {r['meaning']} |" for r in mine]

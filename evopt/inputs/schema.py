@@ -15,8 +15,8 @@ from typing import Annotated, Any, ClassVar, Literal, get_args
 from pydantic import ConfigDict, field_validator, model_validator
 
 from ..errors import InputError
-from .cycles import shipped_cycles
 from .ageing import Ageing
+from .cycles import shipped_cycles
 from .fields import Fraction, NonNegative, Positive, Text, Unit, _Section, doc
 from .validation import KeyedError, describe, show, validate
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..inputs.case import Case
-from ..inputs.schema import Ageing as AgeingSpec
+from ..inputs.ageing import Ageing as AgeingSpec
 from .ageing_cells import CASADI, CELLS, KELVIN, NUMPY, Cell
 
 MONTH_DAYS = np.array([31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31], dtype=float)
