@@ -124,6 +124,7 @@ def _print_rows(rows: list[dict], as_json: bool) -> None:
 
 
 def cmd_simulate(args) -> int:
+    from .model.ageing import AgeingModel
     from .model.simulator import simulate
 
     problem = _load(args)
@@ -134,19 +135,36 @@ def cmd_simulate(args) -> int:
         if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
     sim = simulate(problem, *given.values())  # values not given: the vehicle as built
+    aged = AgeingModel.from_case(problem)  # None without an [ageing] section
+    ageing = None if aged is None else aged.summary(sim.metrics["range_km"])
     if args.plot:
         from .report.figures import FigureFormat, cycle_profile
 
         cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
+        if ageing is not None:
+            _soh_figure(ageing, problem, sim, plot, args.dpi)
     if args.json:
-        print(dumps({**problem_header(problem, args.overrides), "design": sim.design, **sim.metrics}))
+        extra = {"ageing": ageing} if ageing is not None else {}
+        print(dumps({**problem_header(problem, args.overrides), "design": sim.design, **sim.metrics, **extra}))
     else:
         from tabulate import tabulate
 
         print(f"{problem.spec.name} on {problem.cycle.name}")
         rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
+        if ageing is not None:
+            from .report.ageing import ageing_text
+
+            print(ageing_text(ageing))
     return EXIT_OK
+
+
+def _soh_figure(ageing: dict, problem, sim, plot, dpi: int) -> None:
+    from .atomic import check_output
+    from .report.ageing import soh_figure
+
+    path = check_output(str(plot.with_name(plot.stem + "_soh" + plot.suffix)), inputs=problem.input_files(), what="--plot")
+    print(f"evopt: SoH figure {soh_figure(ageing, problem.spec.name, sim.design, sim.metrics, path, dpi)}", file=sys.stderr)
 
 
 def _plot_path(given: str, problem):

@@ -106,3 +106,25 @@ def test_constant_monthly_temperatures_equal_one_temperature():
 def test_trips_that_do_not_fit_the_day_are_an_input_error():
     with pytest.raises(evopt.InputError, match="ageing.km_per_day.*do not fit"):
         model(km_per_day=1500.0).shape
+
+
+def test_simulate_shows_the_soh_over_the_years(tmp_path, capsys):
+    from evopt.cli import main
+
+    sets = ["--set", 'ageing.cell_model="lfp_gr_250AhPrismatic_2019"', "--set", "ageing.km_per_day=80"]
+    assert main(["simulate", "tesla_model3_rwd", *sets, "--json", "--plot", str(tmp_path / "m3.png")]) == 0
+    out = json.loads(capsys.readouterr().out)["ageing"]
+    m = model("tesla_model3_rwd", cell_model="lfp_gr_250AhPrismatic_2019", km_per_day=80.0)
+    range_km = evopt.simulate(evopt.load_problem("tesla_model3_rwd")).metrics["range_km"]
+    assert out["soh"][out["years"].index(8.0)] == pytest.approx(m.soh(NUMPY, range_km, [8.0])[0], rel=1e-12)
+    assert out["stressors"]["dod"] == pytest.approx(80.0 / range_km, rel=1e-12)  # km a day over the range
+    assert (tmp_path / "m3_soh.png").stat().st_size > 0 and (tmp_path / "m3.png").stat().st_size > 0
+    assert main(["simulate", "tesla_model3_rwd", *sets]) == 0
+    assert "battery ageing (lfp_gr_250AhPrismatic_2019, LFP)" in capsys.readouterr().out
+
+
+def test_simulate_without_ageing_has_no_ageing_output(capsys):
+    from evopt.cli import main
+
+    assert main(["simulate", "tesla_model3_rwd", "--json"]) == 0
+    assert "ageing" not in json.loads(capsys.readouterr().out)

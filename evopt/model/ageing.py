@@ -212,3 +212,16 @@ class AgeingModel:
     @staticmethod
     def _month_years(n: int) -> list[float]:
         return [((i // 12) * 365 + MONTH_START_DAY[i % 12]) / 365 for i in range(n)]
+
+    def summary(self, range_km: float, step_years: float = 0.25) -> dict:
+        """One design's ageing results (numpy): its stressors, the SoH every ``step_years`` up
+        to the latest of 15 years, the car's life and the end of life (at most 40 years), the SoH
+        at the car's life and the years until ``eol_soh`` (None: not within 40 years)."""
+        st = {k: float(v) for k, v in self.stressors(NUMPY, float(range_km)).items()}
+        eol = self.years_to(range_km, self.spec.eol_soh, horizon_years=40.0)
+        span = min(max(self.life_years, eol if math.isfinite(eol) else 0.0, 15.0), 40.0)
+        years = [float(y) for y in np.round(np.arange(0.0, span + 1e-9, step_years), 6)]
+        soh = [float(q) for q in self.soh(NUMPY, float(range_km), years)]
+        return {"cell_model": self.spec.cell_model, "chemistry": self.cell.chemistry, "stressors": st,
+                "life_years": self.life_years, "soh_at_life": float(self.soh(NUMPY, float(range_km), [self.life_years])[0]),
+                "eol_soh": self.spec.eol_soh, "years_to_eol": eol if math.isfinite(eol) else None, "years": years, "soh": soh}
