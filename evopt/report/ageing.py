@@ -7,6 +7,7 @@ from pathlib import Path
 
 from tabulate import tabulate
 
+from ..atomic import check_output
 from .figures import FigureFormat, figure, save
 
 SHOWN_YEARS = (1, 2, 3, 5, 8, 10, 12, 15, 20, 25, 30, 40)
@@ -41,9 +42,11 @@ def soh_over_years(curves: dict[str, tuple[list, list]], eol_soh: float, life_ye
     return save(fig, path)
 
 
-def soh_figure(ageing: dict, name: str, design: dict, metrics: dict, path: Path, dpi: int) -> Path:
-    """One design's SoH over the years (``evopt simulate --plot``)."""
-    label = f"E_bat {design['battery_capacity_kwh']:.1f} kWh, range {metrics['range_km']:.0f} km"
+def soh_figure(ageing: dict, name: str, sim, plot: Path, dpi: int, inputs: list) -> Path:
+    """One design's SoH over the years beside its cycle figure ``plot``: ``<stem>_soh<suffix>``
+    (``evopt simulate --plot``); ``sim`` has ``design`` and ``metrics``."""
+    path = check_output(str(plot.with_name(plot.stem + "_soh" + plot.suffix)), inputs=inputs, what="--plot")
+    label = f"E_bat {sim.design['battery_capacity_kwh']:.1f} kWh, range {sim.metrics['range_km']:.0f} km"
     title = f"{name}: {ageing['cell_model']}, {ageing['stressors']['dod']:.3f} DoD a day"
     target = FigureFormat(path.suffix[1:].lower(), dpi).target(path)
     return soh_over_years({label: (ageing["years"], ageing["soh"])}, ageing["eol_soh"], ageing["life_years"], title, target)
