@@ -1,4 +1,4 @@
-"""The schema's building blocks: strict number types, a key's documentation, the section base."""
+"""The typed numbers and the section base of the problem-file schema (shared by its modules)."""
 
 from __future__ import annotations
 
