@@ -1,8 +1,9 @@
 """Capacity-fade rate equations of four Li-ion cells, closed form, for CasADi and numpy alike.
 
-The equations and their fitted parameters are those of NREL's BLAST-Lite 1.1.1 (Apache License
-2.0, Copyright Alliance for Sustainable Energy, LLC; see evopt/model/BLAST_LITE_NOTICE); the
-code is evopt's own. Each cell's capacity is q = 1 - q_cal - q_cyc with
+The equations and their fitted parameters are those of NREL's BLAST-Lite 1.1.1 (Copyright
+Alliance for Energy Innovation, LLC; its licence: tests/data/blast/BLAST_LITE_LICENSE and
+THIRD_PARTY_NOTICES.md), each cell's source named below; the code is evopt's own. Each cell's
+capacity is q = 1 - q_cal - q_cyc with
 
     q_cal = (integral of k_cal^(1/p_cal) dt)^p_cal        (t in days)
     q_cyc = (integral of k_cyc^(1/p_cyc) dEFC)^p_cyc      (EFC: equivalent full cycles)
