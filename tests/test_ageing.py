@@ -84,10 +84,25 @@ def test_numpy_batch_equals_one_design_at_a_time():
 
 
 def test_years_to_threshold_inverts_the_soh():
-    m = model()
-    years = m.years_to(300.0, 0.8)
+    m = model(ambient_c=[-2.0, 0.0, 4.0, 9.0, 14.0, 18.0, 21.0, 20.0, 16.0, 10.0, 5.0, 1.0])
+    years = float(m.years_to(NUMPY, 300.0, 0.8))
     assert 1 < years < 40
-    assert m.soh(NUMPY, 300.0, [years])[0] == pytest.approx(0.8, abs=1e-9)
+    assert m.soh(NUMPY, 300.0, [years])[0] == pytest.approx(0.8, abs=1e-12)  # Newton inside the month
+    batch = m.years_to(NUMPY, np.array([250.0, 300.0]), 0.8)
+    assert batch[1] == years and batch[0] != years
+    assert float(m.years_to(NUMPY, 300.0, 0.1, horizon_years=10.0)) == 10.0  # not reached: the horizon
+
+
+def test_years_to_derivative_matches_finite_difference():
+    m = model(cell_model="nmc811_grSi_LGMJ1_4Ah_2020")
+    r = ca.SX.sym("r")
+    t = m.years_to(CASADI, r, 0.7, horizon_years=20.0)
+    f = ca.Function("f", [r], [t, ca.jacobian(t, r)])
+    value, slope = (float(v) for v in f(300.0))
+    assert value == pytest.approx(float(m.years_to(NUMPY, 300.0, 0.7, horizon_years=20.0)), rel=1e-13)
+    h = 1e-3  # central difference of the numpy path: error ~ h^2 x third derivative ~ 1e-10
+    fd = (float(m.years_to(NUMPY, 300.0 + h, 0.7, 20.0)) - float(m.years_to(NUMPY, 300.0 - h, 0.7, 20.0))) / (2 * h)
+    assert slope == pytest.approx(fd, rel=1e-5)
 
 
 def test_threshold_charging_with_a_high_threshold_is_daily_charging():

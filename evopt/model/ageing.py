@@ -38,6 +38,7 @@ MONTH_DAYS = np.array([31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31], dtype=fl
 MONTH_START_DAY = np.concatenate([[0.0], np.cumsum(MONTH_DAYS)])
 DAY_H = 24
 Q_FLOOR = 0.02  # the SoH at which a dead pack stops fading (keeps dod / q finite)
+NEWTON_STEPS = 4  # inside a month the SoH is smooth, convex and falling: Newton converges quadratically
 THRESHOLD_NODES = 5  # SoC levels a threshold-charged pack's days start from (trapezoid rule)
 
 
@@ -48,8 +49,25 @@ def hourly_soc(lib, top, dod, shape):
     return np.asarray(top)[..., None] - np.asarray(dod)[..., None] * shape
 
 
-def hourly_mean(lib, v):
-    return ca.sum1(v) / v.size1() if lib is CASADI else np.mean(v, axis=-1)
+def weighted(lib, v, share: np.ndarray):
+    """The share-weighted sum of the levels' values ``v`` (one per design for numpy)."""
+    return ca.dot(ca.DM(share), v) if lib is CASADI else v @ share
+
+
+def month_start_years(n: int) -> list[float]:
+    """The times [years] at which the first ``n`` months start."""
+    return [((i // 12) * 365 + MONTH_START_DAY[i % 12]) / 365 for i in range(n)]
+
+
+def step_months(months: int) -> list[tuple[int, int]]:
+    """(first month, months) of each step: monthly in the first year, quarterly in the next
+    two, yearly after (the SoH couples back into the rates once per step)."""
+    out, m = [], 0
+    while m < months:
+        length = 1 if m < 12 else 3 if m < 36 else 12
+        out.append((m, min(length, months - m)))
+        m += length
+    return out
 
 
 def discharged_fraction(spec: AgeingSpec, drive_h: float, where: str = "ageing") -> np.ndarray:
@@ -144,6 +162,13 @@ class AgeingModel:
         n = THRESHOLD_NODES - 1
         return [(top - (swing - dod) * i / n, (0.5 if i in (0, n) else 1.0) / n) for i in range(n + 1)]
 
+    @cached_property
+    def levels(self) -> tuple[np.ndarray, np.ndarray]:
+        """The distinct values of the day's f_h and the share of the day at each: a mean over
+        the 24 hours is a weighted sum over these few levels."""
+        values, counts = np.unique(np.round(self.shape, 12), return_counts=True)
+        return values, counts / DAY_H
+
     def day_rates(self, lib, t_k: float, dod, faded_dod, st: dict):
         """The day's mean (k_cal, k_cyc, EFC) at battery temperature ``t_k`` for the faded pack.
 
@@ -151,32 +176,45 @@ class AgeingModel:
         BLAST-Lite's rescaling of the SoC does on average) and is clipped to [0, 1], which also
         cuts the day's equivalent full cycles below the DoD."""
         cell, k_cal, k_cyc, efc = self.cell, 0.0, 0.0, 0.0
-        mean = float(np.mean(self.shape))
+        levels, share = self.levels
+        mean = float(levels @ share)
         for top, weight in self._tops(lib, faded_dod, self._swing(lib, faded_dod)):
             base = top - mean * (dod - faded_dod)
-            soc = lib.unit(hourly_soc(lib, base, faded_dod, self.shape))
+            soc = lib.unit(hourly_soc(lib, base, faded_dod, levels))
             swing = lib.unit(base) - lib.unit(base - faded_dod)  # the clipped swing
             if not cell.hourly:
-                soc = hourly_mean(lib, soc)
+                soc = weighted(lib, soc, share)
             kc, ky = cell.rates(lib, t_k, soc, swing, st["c_rate_mean_per_h"], st["c_rate_charge_per_h"])
-            k_cal = k_cal + weight * (hourly_mean(lib, kc) if cell.hourly else kc)
+            k_cal = k_cal + weight * (weighted(lib, kc, share) if cell.hourly else kc)
             k_cyc = k_cyc + weight * ky
             efc = efc + weight * dod * swing / faded_dod
         return k_cal, k_cyc, efc
 
     def integrals(self, lib, range_km, years: float) -> tuple[list, list]:
         """The cumulative fade integrals (sum k_cal^(1/p) days, sum k_cyc^(1/p) EFC) at the
-        start of each month up to ``years``: two lists of ``12 x ceil(years) + 1``."""
+        start of each month up to ``years``: two lists of ``12 x ceil(years) + 1``.
+
+        The rates of each month of a step (:func:`step_months`) are taken at the SoH of the
+        step's middle (extrapolated from the last step), once per distinct temperature."""
         st = self.stressors(lib, range_km)
         dod, cell = st["dod"], self.cell
-        s_cal, s_cyc, q = [0.0], [0.0], 1.0
-        for m in range(12 * math.ceil(years)):
-            days = MONTH_DAYS[m % 12]
-            faded = dod / (lib.pos(q - Q_FLOOR) + Q_FLOOR)  # the swing grows as the pack fades
-            k_cal, k_cyc, efc = self.day_rates(lib, self.temperature_k[m % 12], dod, faded, st)
-            s_cal.append(s_cal[-1] + k_cal ** (1 / cell.p_cal) * days)
-            s_cyc.append(s_cyc[-1] + k_cyc ** (1 / cell.p_cyc) * days * efc)
+        s_cal, s_cyc, q, slope = [0.0], [0.0], 1.0, 0.0
+        months = 12 * math.ceil(years)
+        for start, length in step_months(months):
+            q_mid = q + slope * length / 2  # the SoH mid-step, extrapolated from the last step
+            faded = dod / (lib.pos(q_mid - Q_FLOOR) + Q_FLOOR)  # the swing grows as the pack fades
+            q_start = q
+            rates = {}
+            for m in range(start, start + length):
+                t_k = float(self.temperature_k[m % 12])
+                if t_k not in rates:
+                    k_cal, k_cyc, efc = self.day_rates(lib, t_k, dod, faded, st)
+                    rates[t_k] = (k_cal ** (1 / cell.p_cal), k_cyc ** (1 / cell.p_cyc) * efc)
+                days = MONTH_DAYS[m % 12]
+                s_cal.append(s_cal[-1] + rates[t_k][0] * days)
+                s_cyc.append(s_cyc[-1] + rates[t_k][1] * days)
             q = 1 - s_cal[-1] ** cell.p_cal - s_cyc[-1] ** cell.p_cyc
+            slope = (q - q_start) / length
         return s_cal, s_cyc
 
     def soh(self, lib, range_km, years) -> list:
@@ -196,32 +234,35 @@ class AgeingModel:
         cyc = s_cyc[i] + f * (s_cyc[i + 1] - s_cyc[i])
         return 1 - cal ** self.cell.p_cal - cyc ** self.cell.p_cyc
 
-    def years_to(self, range_km: float, soh: float, horizon_years: float = 100.0) -> float:
-        """Years until the SoH falls to ``soh`` (numpy, one design; inf beyond ``horizon_years``)."""
-        s_cal, s_cyc = self.integrals(NUMPY, float(range_km), horizon_years)
-        q = [self._soh_at(s_cal, s_cyc, m_end) for m_end in self._month_years(len(s_cal))]
-        below = np.nonzero(np.asarray(q) <= soh)[0]
-        if below.size == 0:
-            return math.inf
-        lo, hi = self._month_years(len(s_cal))[below[0] - 1: below[0] + 1]
-        for _ in range(60):  # bisection inside the month (q falls monotonically)
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if self._soh_at(s_cal, s_cyc, mid) > soh else (lo, mid)
-        return 0.5 * (lo + hi)
-
-    @staticmethod
-    def _month_years(n: int) -> list[float]:
-        return [((i // 12) * 365 + MONTH_START_DAY[i % 12]) / 365 for i in range(n)]
+    def years_to(self, lib, range_km, soh: float, horizon_years: float = 40.0):
+        """Years until the SoH falls to ``soh`` (an expression or array; ``horizon_years`` where
+        it does not within them). The month it falls in is selected by comparisons (zero
+        derivative); inside it, Newton steps on the month's constant-rate SoH give the time,
+        so the derivative with respect to the design is exact there."""
+        s_cal, s_cyc = self.integrals(lib, range_km, horizon_years)
+        ends = month_start_years(len(s_cal))
+        q = [1 - c ** self.cell.p_cal - y ** self.cell.p_cyc for c, y in zip(s_cal, s_cyc)]
+        out = horizon_years + 0 * q[-1]
+        for i in reversed(range(len(q) - 1)):  # the earliest month whose end is at or below soh wins
+            f = lib.unit((q[i] - soh) / (q[i] - q[i + 1]))  # the chord's root, then Newton on the month's SoH
+            for _ in range(NEWTON_STEPS):  # convex and falling: from the chord's root down to the root, in [0, 1]
+                cal, cyc = s_cal[i] + f * (s_cal[i + 1] - s_cal[i]), s_cyc[i] + f * (s_cyc[i + 1] - s_cyc[i])
+                g = 1 - cal ** self.cell.p_cal - cyc ** self.cell.p_cyc - soh
+                dg = (-self.cell.p_cal * cal ** (self.cell.p_cal - 1) * (s_cal[i + 1] - s_cal[i])
+                      - self.cell.p_cyc * cyc ** (self.cell.p_cyc - 1) * (s_cyc[i + 1] - s_cyc[i]))
+                f = lib.unit(f - g / dg)  # (the clip only keeps the months not selected finite)
+            out = lib.where((q[i] > soh) * (q[i + 1] <= soh), ends[i] + f * (ends[i + 1] - ends[i]), out)
+        return out
 
     def summary(self, range_km: float, step_years: float = 0.25) -> dict:
         """One design's ageing results (numpy): its stressors, the SoH every ``step_years`` up
         to the latest of 15 years, the car's life and the end of life (at most 40 years), the SoH
         at the car's life and the years until ``eol_soh`` (None: not within 40 years)."""
         st = {k: float(v) for k, v in self.stressors(NUMPY, float(range_km)).items()}
-        eol = self.years_to(range_km, self.spec.eol_soh, horizon_years=40.0)
-        span = min(max(self.life_years, eol if math.isfinite(eol) else 0.0, 15.0), 40.0)
+        eol = float(self.years_to(NUMPY, float(range_km), self.spec.eol_soh, horizon_years=40.0))
+        span = min(max(self.life_years, eol, 15.0), 40.0)
         years = [float(y) for y in np.round(np.arange(0.0, span + 1e-9, step_years), 6)]
         soh = [float(q) for q in self.soh(NUMPY, float(range_km), years)]
         return {"cell_model": self.spec.cell_model, "chemistry": self.cell.chemistry, "stressors": st,
                 "life_years": self.life_years, "soh_at_life": float(self.soh(NUMPY, float(range_km), [self.life_years])[0]),
-                "eol_soh": self.spec.eol_soh, "years_to_eol": eol if math.isfinite(eol) else None, "years": years, "soh": soh}
+                "eol_soh": self.spec.eol_soh, "years_to_eol": eol if eol < 40.0 else None, "years": years, "soh": soh}

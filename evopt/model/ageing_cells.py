@@ -28,9 +28,9 @@ import casadi as ca
 import numpy as np
 
 CASADI = SimpleNamespace(exp=ca.exp, tanh=ca.tanh, sqrt=ca.sqrt, pos=lambda a: ca.fmax(a, 0),
-                         unit=lambda a: ca.fmin(ca.fmax(a, 0), 1))
+                         unit=lambda a: ca.fmin(ca.fmax(a, 0), 1), where=ca.if_else)
 NUMPY = SimpleNamespace(exp=np.exp, tanh=np.tanh, sqrt=np.sqrt, pos=lambda a: np.maximum(a, 0),
-                        unit=lambda a: np.clip(a, 0, 1))  # unit: clipped to [0, 1]
+                        unit=lambda a: np.clip(a, 0, 1), where=np.where)  # unit: clipped to [0, 1]
 KELVIN = 273.15
 R_J_PER_MOL_K = 8.3144  # BLAST-Lite's gas constant (the DENSO cell's Arrhenius terms)
 
