@@ -54,6 +54,17 @@ def weighted(lib, v, share: np.ndarray):
     return ca.dot(ca.DM(share), v) if lib is CASADI else v @ share
 
 
+def stack(lib, values: list):
+    """The months' values as one column (CasADi) or one row per month (numpy, designs last)."""
+    if lib is CASADI:
+        return ca.vertcat(*values)
+    return np.stack(np.broadcast_arrays(*[np.asarray(v, dtype=float) for v in values]))
+
+
+def column_sum(lib, v):
+    return ca.sum1(v) if lib is CASADI else np.sum(v, axis=0)
+
+
 def month_start_years(n: int) -> list[float]:
     """The times [years] at which the first ``n`` months start."""
     return [((i // 12) * 365 + MONTH_START_DAY[i % 12]) / 365 for i in range(n)]
@@ -237,22 +248,26 @@ class AgeingModel:
     def years_to(self, lib, range_km, soh: float, horizon_years: float = 40.0):
         """Years until the SoH falls to ``soh`` (an expression or array; ``horizon_years`` where
         it does not within them). The month it falls in is selected by comparisons (zero
-        derivative); inside it, Newton steps on the month's constant-rate SoH give the time,
-        so the derivative with respect to the design is exact there."""
-        s_cal, s_cyc = self.integrals(lib, range_km, horizon_years)
-        ends = month_start_years(len(s_cal))
-        q = [1 - c ** self.cell.p_cal - y ** self.cell.p_cyc for c, y in zip(s_cal, s_cyc)]
-        out = horizon_years + 0 * q[-1]
-        for i in reversed(range(len(q) - 1)):  # the earliest month whose end is at or below soh wins
-            f = lib.unit((q[i] - soh) / (q[i] - q[i + 1]))  # the chord's root, then Newton on the month's SoH
-            for _ in range(NEWTON_STEPS):  # convex and falling: from the chord's root down to the root, in [0, 1]
-                cal, cyc = s_cal[i] + f * (s_cal[i + 1] - s_cal[i]), s_cyc[i] + f * (s_cyc[i + 1] - s_cyc[i])
-                g = 1 - cal ** self.cell.p_cal - cyc ** self.cell.p_cyc - soh
-                dg = (-self.cell.p_cal * cal ** (self.cell.p_cal - 1) * (s_cal[i + 1] - s_cal[i])
-                      - self.cell.p_cyc * cyc ** (self.cell.p_cyc - 1) * (s_cyc[i + 1] - s_cyc[i]))
-                f = lib.unit(f - g / dg)  # (the clip only keeps the months not selected finite)
-            out = lib.where((q[i] > soh) * (q[i + 1] <= soh), ends[i] + f * (ends[i + 1] - ends[i]), out)
-        return out
+        derivative); inside it, Newton steps on the month's constant-rate SoH give the time, so
+        the derivative with respect to the design is exact there."""
+        s_cal, s_cyc = (stack(lib, v) for v in self.integrals(lib, range_km, horizon_years))
+        starts = np.array(month_start_years(s_cal.shape[0])).reshape((-1,) + (1,) * (len(s_cal.shape) - 1))
+        starts = ca.DM(starts) if lib is CASADI else starts
+        q = 1 - s_cal ** self.cell.p_cal - s_cyc ** self.cell.p_cyc
+        pick = (q[:-1] > soh) * (q[1:] <= soh)  # 1 for the month it falls in
+        found = column_sum(lib, pick)
+
+        def chosen(v):  # the value at the month's start and its change over the month
+            return column_sum(lib, pick * v[:-1]), column_sum(lib, pick * (v[1:] - v[:-1]))
+
+        (cal, d_cal), (cyc, d_cyc), (q0, dq), (t0, dt) = chosen(s_cal), chosen(s_cyc), chosen(q), chosen(starts)
+        f = (q0 - soh) / (-dq + 1 - found)  # the chord's root (finite where no month is found)
+        for _ in range(NEWTON_STEPS):  # convex and falling: from the chord's root down to the root
+            c, y = cal + f * d_cal + 1 - found, cyc + f * d_cyc + 1 - found  # (1 where no month is found)
+            g = 1 - c ** self.cell.p_cal - y ** self.cell.p_cyc - soh
+            dg = -self.cell.p_cal * c ** (self.cell.p_cal - 1) * d_cal - self.cell.p_cyc * y ** (self.cell.p_cyc - 1) * d_cyc
+            f = f - g / (dg - 1 + found)
+        return lib.where(found > 0, t0 + f * dt, horizon_years + 0 * f)
 
     def summary(self, range_km: float, step_years: float = 0.25) -> dict:
         """One design's ageing results (numpy): its stressors, the SoH every ``step_years`` up
@@ -266,3 +281,29 @@ class AgeingModel:
         return {"cell_model": self.spec.cell_model, "chemistry": self.cell.chemistry, "stressors": st,
                 "life_years": self.life_years, "soh_at_life": float(self.soh(NUMPY, float(range_km), [self.life_years])[0]),
                 "eol_soh": self.spec.eol_soh, "years_to_eol": eol if eol < 40.0 else None, "years": years, "soh": soh}
+
+    def soh_of(self, range_km, years: tuple[float, ...]) -> list:
+        """:meth:`soh` for numbers and numpy arrays, or for a CasADi range (SX or MX) through one
+        compiled function per problem and ``years``: one call node in the NLP, exact derivatives."""
+        if not isinstance(range_km, (ca.SX, ca.MX)):
+            return self.soh(NUMPY, range_km, years)
+        f = _compiled(self, ("soh", tuple(years)), lambda r: ca.vertcat(*self.soh(CASADI, r, years)))
+        out = f(range_km)
+        return [out[i] for i in range(len(years))]
+
+    def years_to_of(self, range_km, soh: float, horizon_years: float = 40.0):
+        """:meth:`years_to` for numbers, arrays or a CasADi range (as :meth:`soh_of`)."""
+        if not isinstance(range_km, (ca.SX, ca.MX)):
+            return self.years_to(NUMPY, range_km, soh, horizon_years)
+        return _compiled(self, ("years_to", soh, horizon_years), lambda r: self.years_to(CASADI, r, soh, horizon_years))(range_km)
+
+
+_FUNCTIONS: dict = {}  # compiled fade functions by (problem's ageing inputs, what)
+
+
+def _compiled(model: AgeingModel, what: tuple, expression) -> ca.Function:
+    key = (model.spec, model.cycle_km, model.cycle_h, model.distance_km, what)
+    if key not in _FUNCTIONS:
+        r = ca.SX.sym("range_km")
+        _FUNCTIONS[key] = ca.Function("ageing_" + what[0], [r], [expression(r)])
+    return _FUNCTIONS[key]
