@@ -12,7 +12,7 @@ import math
 import shlex
 import sys
 
-from .cli_output import dumps, format_result, nested_row, overrides_line, print_rows, problem_header
+from .cli_output import ageing_output, dumps, format_result, nested_row, overrides_line, print_ageing, print_rows, problem_header
 from .errors import InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
@@ -57,15 +57,14 @@ def cmd_cycles(args) -> int:
 
 
 def cmd_problems(args) -> int:
-    from .inputs.shipped import PROBLEM_DIR, shipped_problems
+    from .inputs.shipped import PROBLEM_DIR, first_sentence, shipped_problems
     from .inputs.toml import read_toml
 
     rows = []
     for name in shipped_problems():
         path = PROBLEM_DIR / f"{name}.toml"
-        first = next((ln.lstrip("# ").strip() for ln in path.read_text().splitlines() if ln.startswith("#")), "")
-        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first})
-    print_rows(rows, args.json)
+        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first_sentence(path.read_text())})
+    print_rows(rows, args.json, wrap="description")
     return EXIT_OK
 
 
@@ -87,12 +86,11 @@ def cmd_keys(args) -> int:
 
         print(markdown(), end="")
     else:
-        print_rows(rows, args.json)
+        print_rows(rows, args.json, wrap="meaning")
     return EXIT_OK
 
 
 def cmd_simulate(args) -> int:
-    from .model.ageing import AgeingModel
     from .model.simulator import simulate
 
     problem = _load(args)
@@ -104,16 +102,11 @@ def cmd_simulate(args) -> int:
         if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
     sim = simulate(problem, **{k.removeprefix("--").replace("-", "_"): v for k, v in given.items()})  # None: as built
-    aged = AgeingModel.from_case(problem)  # None without an [ageing] section
-    ageing = {} if aged is None else {"ageing": aged.summary(sim.metrics["range_km"])}
     if args.plot:
         from .report.figures import FigureFormat, cycle_profile
 
         cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
-        if ageing:
-            from .report.ageing import soh_figure
-
-            soh_figure(ageing["ageing"], problem.spec.name, sim, plot, args.dpi, problem.input_files())
+    ageing = ageing_output(problem, sim, plot, args.dpi)  # {} without an [ageing] section
     if args.json:
         print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics, **ageing}))
     else:
@@ -122,10 +115,7 @@ def cmd_simulate(args) -> int:
         print("\n".join([f"{problem.spec.name} on {problem.cycle.name}", *overrides_line(overrides_of(args))]))
         rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
-        if ageing:
-            from .report.ageing import ageing_text
-
-            print(ageing_text(ageing["ageing"]))
+        print_ageing(ageing)
     return EXIT_OK
 
 
@@ -145,8 +135,9 @@ def cmd_import_fastsim(args) -> int:
     from .inputs.shipped import problem_file
 
     command = "evopt import-fastsim " + shlex.join(args.argv)
+    thermal = not args.no_thermal
     if not args.out:
-        imported = import_fastsim(args.vehicle, args.template, command)
+        imported = import_fastsim(args.vehicle, args.template, command, thermal=thermal)
         print(imported.text, end="")
     else:  # checked before any work, locked, written atomically once it loads back
         from .atomic import check_output, output_lock, write_text
@@ -154,11 +145,67 @@ def cmd_import_fastsim(args) -> int:
         template = Case.from_file(problem_file(args.template or TEMPLATE))
         out = check_output(args.out, inputs=[args.vehicle, *template.input_files()], what="-o")
         with output_lock(out, what="-o"):
-            imported = import_fastsim(args.vehicle, args.template, command, out.absolute().parent)
+            imported = import_fastsim(args.vehicle, args.template, command, out.absolute().parent, thermal)
             write_text(out, imported.text)
     for note in imported.notes:
         print(f"evopt: not mapped: {note}", file=sys.stderr)
     return EXIT_OK
+
+
+def cmd_export_fastsim(args) -> int:
+    from pathlib import Path
+
+    from .atomic import check_output, output_lock, write_text
+    from .inputs.fastsim_export import export_text, fastsim_vehicle
+    from .model.simulator import DESIGN_KEYS, production_design
+    from .problem import load_problem
+
+    given = Path(args.problem)
+    if given.suffix.lower() == ".json":  # a result of evopt solve --json: its problem (and --set) at its x
+        record = _result_record(given)
+        problem = load_problem(record["problem"]["source"], record["problem"].get("overrides") or None)
+        extra = list(args.overrides) + ([f"cycle.name={args.cycle}"] if args.cycle else [])
+        problem = problem.with_overrides(extra) if extra else problem
+        design = record["x"]
+    else:
+        problem = _load(args)
+        design = None if args.as_built else {}
+    out = check_output(args.out, inputs=problem.input_files() + [given], what="-o")
+    fastsim_vehicle(problem.spec, {**production_design(problem), "peak_power_kw": 1.0})  # refusals before any work
+    if design == {}:
+        from .optimize.sizer import solve
+
+        design = dict(solve(problem).x)
+    design = production_design(problem) if design is None else design
+    dotted = {k: v for k, v in design.items() if k not in DESIGN_KEYS}
+    if dotted:
+        problem = problem.with_overrides(dotted, source="design")
+    x = {**production_design(problem), **{k: design[k] for k in DESIGN_KEYS if k in design}}
+    if x["peak_power_kw"] is None:
+        raise InputError(problem.source, "vehicle.motor_power_kw", "is not given: the vehicle as built needs its peak motor power")
+    with output_lock(out, what="-o"):
+        write_text(out, export_text(problem.spec, x, "evopt export-fastsim " + shlex.join(args.argv)))
+    print(f"evopt: wrote {out}: {problem.spec.name} at " + ", ".join(f"{k} = {v:.6g}" for k, v in x.items()), file=sys.stderr)
+    return EXIT_OK
+
+
+def _result_record(path) -> dict:
+    """A result JSON (``evopt solve --json``): its problem source, overrides and x."""
+    import json
+
+    from .inputs.toml import MAX_FILE_BYTES
+
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise InputError(str(path), None, f"a result file is at most {MAX_FILE_BYTES:,} bytes")
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
+        raise InputError(str(path), None, f"not a readable result JSON ({type(err).__name__})") from None
+    ok = (isinstance(record, dict) and isinstance(record.get("problem"), dict) and isinstance(record["problem"].get("source"), str)
+          and isinstance(record.get("x"), dict) and isinstance(record["problem"].get("overrides", {}), dict))
+    if not ok:
+        raise InputError(str(path), "x", "not a result of evopt solve --json (needs problem.source and x)")
+    return record
 
 
 def cmd_solve(args) -> int:
@@ -257,7 +304,17 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
 
 
-_FORMAT = argparse.ArgumentDefaultsHelpFormatter
+class _Format(argparse.ArgumentDefaultsHelpFormatter):
+    """Help lines with their default, once: none where the help already says it or there is none."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "(default" in text or action.default in (None, False, [], argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
+
+
+_FORMAT = _Format
 
 
 def _add(sub, name: str, help_text: str, run, problem: bool = True) -> argparse.ArgumentParser:
@@ -307,6 +364,14 @@ def _add_solving(sub) -> None:
     p.add_argument("--template", metavar="PROBLEM.toml",
                    help="prices, requirements, penalties, bounds and cycle from this problem (a shipped name or a path;"
                    " default: the paper's renault_zoe)")
+    p.add_argument("--no-thermal", action="store_true",
+                   help="leave the cabin, HVAC and battery thermal models out (they are inert at FASTSim's 22 °C)")
+
+    p = _add(sub, "export-fastsim", "a design (default: the optimum) as a FASTSim 3.1.0 vehicle file", cmd_export_fastsim,
+             problem=False)
+    _problem_args(p)
+    p.add_argument("-o", "--out", metavar="VEHICLE.yaml", required=True, help="write the FASTSim vehicle file here")
+    p.add_argument("--as-built", action="store_true", help="the vehicle as built (vehicle.battery_capacity_kwh, motor_power_kw), not the optimum")
 
     p = _add(sub, "solve", "find the least-cost design", cmd_solve)
     _solver_arg(p)
