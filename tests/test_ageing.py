@@ -143,3 +143,28 @@ def test_simulate_without_ageing_has_no_ageing_output(capsys):
 
     assert main(["simulate", "tesla_model3_rwd", "--json"]) == 0
     assert "ageing" not in json.loads(capsys.readouterr().out)
+
+
+def test_ageing_terms_of_a_design():
+    from evopt.model.ageing_terms import eol_range_km, replacements, soh_at, years_to_eol
+
+    case = evopt.load_problem("renault_zoe_ze50", {"ageing.cell_model": "nmc811_grSi_LGMJ1_4Ah_2020",
+                                                    "ageing.km_per_day": 60.0})
+    m = AgeingModel.from_case(case)
+    metrics = {"range_km": 300.0}
+    life = 150000.0 / (365 * 60.0)  # costs.distance_km over km a day
+    assert m.life_years == pytest.approx(life, rel=1e-15)
+    assert eol_range_km(case, metrics) == pytest.approx(300.0 * m.soh(NUMPY, 300.0, [life])[0], rel=1e-14)
+    assert soh_at(case, metrics, 8.0) == m.soh(NUMPY, 300.0, [8.0])[0]
+    t = float(years_to_eol(case, metrics))
+    assert t < life  # this cell reaches 70 % before the car's life ends
+    assert float(replacements(case, metrics, True, None)) == pytest.approx(life / t - 1, rel=1e-14)
+    r = ca.MX.sym("r")
+    n = replacements(case, {"range_km": r}, True, None)
+    f = ca.Function("f", [r], [n, ca.jacobian(n, r)])
+    value, slope = (float(v) for v in f(300.0))
+    assert value == pytest.approx(life / t - 1, rel=1e-12)
+    h = 1e-3  # central difference of the numpy path
+    fd = (float(replacements(case, {"range_km": 300.0 + h}, True, None))
+          - float(replacements(case, {"range_km": 300.0 - h}, True, None))) / (2 * h)
+    assert slope == pytest.approx(fd, rel=1e-5) and slope < 0  # a longer-range pack lasts longer
