@@ -6,9 +6,10 @@ Two steps, from the repository root::
     python benchmarks/validate_blast.py --profiles                   # evopt's environment
     /work/venvs/blast/bin/python benchmarks/validate_blast.py        # pip install blast-lite==1.1.1
 
-The first writes tests/data/blast/profiles.json: for each shipped cell model and each of three
+The first writes tests/data/blast/profiles.json: for each shipped cell model and each of four
 usage profiles (30 km/day at 10 C charged to 90 %, 60 km/day at 25 C to 100 %, 120 km/day at
-35 C to 90 %), the hourly SoC of a day and the battery temperature of each month that evopt
+35 C to 90 %, and 45 km/day in a central European climate of 12 monthly means with the pack
+5 C above ambient, charged to 80 %), the hourly SoC of a day and the battery temperature of each month that evopt
 derives from a design (the production Tesla Model 3 RWD for the LFP cell, the Renault Zoe ZE50
 for the others). The second tiles each into a 365-day year of hourly samples, runs BLAST-Lite's
 ``simulate_battery_life`` on it (its defaults: the energy throughput is conserved as the cell
@@ -38,7 +39,9 @@ CELLS = {  # cell model -> (shipped problem, BLAST-Lite class)
 }
 USAGE = ({"km_per_day": 30.0, "ambient_c": 10.0, "charge_to_soc": 0.9},
          {"km_per_day": 60.0, "ambient_c": 25.0, "charge_to_soc": 1.0},
-         {"km_per_day": 120.0, "ambient_c": 35.0, "charge_to_soc": 0.9})
+         {"km_per_day": 120.0, "ambient_c": 35.0, "charge_to_soc": 0.9},
+         {"km_per_day": 45.0, "ambient_c": [0.0, 1.0, 5.0, 9.0, 14.0, 17.0, 19.0, 19.0, 15.0, 10.0, 5.0, 1.0],
+          "battery_offset_c": 5.0, "charge_to_soc": 0.8})
 MONTH_DAYS = (31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31)
 
 
