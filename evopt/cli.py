@@ -12,7 +12,7 @@ import math
 import shlex
 import sys
 
-from .cli_output import dumps, format_result, nested_row, overrides_line, print_rows, problem_header
+from .cli_output import ageing_output, dumps, format_result, nested_row, overrides_line, print_ageing, print_rows, problem_header
 from .errors import InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
@@ -106,14 +106,16 @@ def cmd_simulate(args) -> int:
         from .report.figures import FigureFormat, cycle_profile
 
         cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
+    ageing = ageing_output(problem, sim, plot, args.dpi)  # {} without an [ageing] section
     if args.json:
-        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics}))
+        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics, **ageing}))
     else:
         from tabulate import tabulate
 
         print("\n".join([f"{problem.spec.name} on {problem.cycle.name}", *overrides_line(overrides_of(args))]))
-        rows = sim.labelled()
+        rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
+        print_ageing(ageing)
     return EXIT_OK
 
 
