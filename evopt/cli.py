@@ -13,6 +13,7 @@ import shlex
 import sys
 
 from .cli_output import ageing_output, dumps, format_result, nested_row, overrides_line, print_ageing, print_rows, problem_header
+from .cli_signals import Terminated, install_signals, restore_signals
 from .errors import InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
@@ -97,10 +98,12 @@ def cmd_simulate(args) -> int:
     plot = _plot_path(args.plot, problem) if args.plot else None
     given = {"--battery-capacity-kwh": args.battery_capacity_kwh, "--peak-power-kw": args.peak_power_kw,
              "--payload-kg": args.payload_kg}
+    earlier = {"--battery-capacity-kwh": "--e-bat-kwh", "--peak-power-kw": "--p-max-kw", "--payload-kg": "--m-load-kg"}
     for flag, value in given.items():
         least = None if flag == "--payload-kg" else 0.0
         if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
-            raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
+            used = earlier[flag] if any(a.split("=")[0] == earlier[flag] for a in args.argv) else flag  # as typed
+            raise InputError("command line", used, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
     sim = simulate(problem, **{k.removeprefix("--").replace("-", "_"): v for k, v in given.items()})  # None: as built
     if args.plot:
         from .report.figures import FigureFormat, cycle_profile
@@ -427,23 +430,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the program is (so that the same clean-up as for Ctrl-C runs)."""
-
-    def __eq__(self, other) -> bool:
-        return type(other) is type(self) and other.args == self.args
-
-    def __hash__(self) -> int:
-        return hash((type(self), self.args))
-
-
-def _terminate(signum, frame):
-    raise Terminated
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    handlers = _install_signals()
+    handlers = install_signals()
     try:
         args = build_parser().parse_args(argv)
         args.argv = argv[1:]
@@ -469,32 +458,7 @@ def main(argv: list[str] | None = None) -> int:
         print("evopt: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
-        _restore_signals(handlers)
-
-
-def _install_signals() -> dict:
-    """SIGTERM raises Terminated; Ctrl-C is noted as well as raised (CasADi may swallow it)."""
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return {}
-    state: dict = {}
-
-    def interrupt(signum, frame):
-        state["interrupted"] = True
-        raise KeyboardInterrupt
-
-    state["previous"] = (signal.signal(signal.SIGINT, interrupt), signal.signal(signal.SIGTERM, _terminate))
-    return state
-
-
-def _restore_signals(state: dict) -> None:
-    import signal
-
-    if "previous" in state:
-        signal.signal(signal.SIGINT, state["previous"][0])
-        signal.signal(signal.SIGTERM, state["previous"][1])
+        restore_signals(handlers)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,43 @@
+"""The command line's signals: SIGTERM raises :class:`Terminated` where the program is, and a
+Ctrl-C is noted as well as raised (CasADi may swallow it), so both run the same clean-up."""
+
+from __future__ import annotations
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is (so that the same clean-up as for Ctrl-C runs)."""
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other.args == self.args
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.args))
+
+
+def _terminate(signum, frame):
+    raise Terminated
+
+
+def install_signals() -> dict:
+    """SIGTERM raises Terminated; Ctrl-C is noted as well as raised (CasADi may swallow it)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    state: dict = {}
+
+    def interrupt(signum, frame):
+        state["interrupted"] = True
+        raise KeyboardInterrupt
+
+    state["previous"] = (signal.signal(signal.SIGINT, interrupt), signal.signal(signal.SIGTERM, _terminate))
+    return state
+
+
+def restore_signals(state: dict) -> None:
+    import signal
+
+    if "previous" in state:
+        signal.signal(signal.SIGINT, state["previous"][0])
+        signal.signal(signal.SIGTERM, state["previous"][1])
