@@ -104,6 +104,7 @@ class BatchModel:
         self.problem = problem
         self.metric_keys = metric_keys(problem)
         self.parts: tuple[BatchModel, ...] = ()
+        self._thermal = problem.spec.thermal  # evaluated on numbers, never as a graph (Simulator)
         if problem.is_mix:
             self._init_mix(chunk_size, fallback_elements, mass_range_kg, method)
             return
@@ -119,7 +120,6 @@ class BatchModel:
         self._distance_km = problem.cycle.distance_km
         self._dt = np.asarray(self.vehicle.steps["dt_s"], dtype=float)
         self._v = np.asarray(self.vehicle.steps["speed_ms"], dtype=float)
-        self._thermal = spec.thermal
         self._model_path = (spec.motor_map is not None or spec.battery_has_losses or spec.transmission.efficiency != 1
                             or self._thermal)
         self.mass_range_kg = self._mass_range(mass_range_kg)
@@ -149,9 +149,10 @@ class BatchModel:
         self.vehicle = self.parts[0].vehicle  # mass and performance point: the same on every cycle
         self.mass_range_kg = self.parts[0].mass_range_kg
         self.chunk_size, self.fallback_elements = int(chunk_size), int(fallback_elements)
-        x = ca.MX.sym("x", 3)
-        me = mix_expressions(self.problem, x[0], x[1], x[2], Exact)["metrics"]
-        self._metrics_fn = ca.Function("metrics", [x], [ca.vertcat(*[me[k] for k in self.metric_keys])])
+        if not self._thermal:
+            x = ca.MX.sym("x", 3)
+            me = mix_expressions(self.problem, x[0], x[1], x[2], Exact)["metrics"]
+            self._metrics_fn = ca.Function("metrics", [x], [ca.vertcat(*[me[k] for k in self.metric_keys])])
         self.method = method
         if method == "auto":
             capacity = self.problem.spec.vehicle.battery_capacity_kwh
@@ -483,7 +484,7 @@ class BatchModel:
     def _casadi_rows(self, X, rows, out, size: int = 256):
         if self._thermal:  # the reference: the model's expressions on numbers, one design at a time
             for i in rows:
-                me = expressions(self.vehicle, *map(float, X[i]), Exact)["metrics"]
+                me = mix_expressions(self.problem, *map(float, X[i]), Exact)["metrics"]
                 for k in self.metric_keys:
                     out[k][i] = float(me[k])
             return
