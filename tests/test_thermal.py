@@ -105,9 +105,8 @@ def test_batch_evaluates_the_thermal_chain(short_bolt):
 
 def test_ambient_column_is_the_constant_when_constant(short_bolt, tmp_path):
     # temp_amb_c held at one value is ambient.temperature_c (same model, two inputs)
-    src = (short_bolt.source if isinstance(short_bolt.source, str) else str(short_bolt.source))
-    text = open(src).read()
-    cycle = (tmp_path / "flat.csv")
+    text = open(short_bolt.source).read()
+    cycle = tmp_path / "flat.csv"
     t = np.arange(121.0)
     v = np.clip(60 * np.sin(np.pi * t / 120), 0, None)
     cycle.write_text("time_s,speed_kmh,temp_amb_c\n" + "\n".join(f"{a:g},{b:.6f},-7" for a, b in zip(t, v)) + "\n")
@@ -178,3 +177,22 @@ def test_ambient_at_its_defaults_leaves_the_paper_model_bit_for_bit():
     spelled = simulate(load_problem(ZOE, {"ambient.temperature_c": 22.0, "ambient.solar_load_w": 0.0}), 52, 110, 114)
     assert spelled.metrics["spec_wh_per_km"] == 197.11690240635193
     assert "p_hvac_w" not in spelled.traces and spelled.thermal == {}
+
+
+def test_batch_evaluates_a_thermal_mix(short_bolt, tmp_path):
+    # a [cycle] mix of two short cycles: the batch evaluator against one design at a time
+    from pathlib import Path
+
+    source = Path(short_bolt.source)
+    base = (source.parent / "short.csv").read_text()
+    (tmp_path / "a.csv").write_text(base)
+    (tmp_path / "b.csv").write_text(base.replace(",-", ",-1"))  # a colder ambient: -17 to -13 C
+    mix = 'mix = [{file = "a.csv", weight = 0.7}, {file = "b.csv", weight = 0.3}]'
+    (tmp_path / "mix.toml").write_text(source.read_text().replace('file = "short.csv"', mix))
+    problem = load_problem(tmp_path / "mix.toml")
+    X = np.array([[50.0, 130.0, 50.0], [80.0, 180.0, 300.0]])
+    got = BatchModel(problem).metrics(X)
+    for i, x in enumerate(X):
+        want = simulate(problem, *x).metrics
+        for k in ("spec_wh_per_km", "range_km", "soc_end"):
+            assert got[k][i] == pytest.approx(want[k], rel=1e-10), k
