@@ -14,10 +14,9 @@ import shlex
 import sys
 
 from .errors import InputError
+from .names import DEFAULT_FORMULATION, FORMULATIONS, unmet
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
-FORMULATION_CHOICES = ("penalty", "constrained", "slack")  # evopt.optimize.formulations.FORMULATIONS
-DEFAULT_FORMULATION = "constrained"  # its optimum meets every requirement (or says it cannot)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -94,7 +93,7 @@ def cmd_problems(args) -> int:
 
 def cmd_keys(args) -> int:
     from .inputs.reference import key_rows, value_of
-    from .model.requirements import nlp_parameter
+    from .model.parameters import nlp_parameter
 
     problem = _load(args) if args.problem else None
     rows = []
@@ -187,9 +186,9 @@ def cmd_solve(args) -> int:
         print(dumps({**problem_header(problem, args.overrides), **result.to_dict()}))
     else:
         print(format_result(problem, result))
-    unmet = [n for n, c in result.constraints.items() if c.margin < -1e-6 * max(1.0, abs(c.limit))]
-    if result.success and unmet:
-        print(f"evopt: warning: the {result.formulation} optimum does not meet {', '.join(unmet)} (penalised, not"
+    missed = [n for n, c in result.constraints.items() if unmet(c.limit, c.margin)]
+    if result.success and missed:
+        print(f"evopt: warning: the {result.formulation} optimum does not meet {', '.join(missed)} (penalised, not"
               " required); --formulation constrained meets every requirement", file=sys.stderr)
     return EXIT_OK if result.success else EXIT_SOLVER
 
@@ -354,7 +353,7 @@ def _add_solving(sub) -> None:
 
     p = _add(sub, "solve", "find the least-cost design", cmd_solve)
     _solver_arg(p)
-    p.add_argument("--formulation", default=DEFAULT_FORMULATION, choices=FORMULATION_CHOICES,
+    p.add_argument("--formulation", default=DEFAULT_FORMULATION, choices=FORMULATIONS,
                    help="constrained: every requirement met; penalty: the paper's penalised J; slack: its exact reformulation")
     p.add_argument("--sensitivities", action="store_true",
                    help="also dJ*/dp for every numeric key of the problem [EUR per unit of the key]")
@@ -368,7 +367,7 @@ def _add_studies(sub) -> None:
     _solver_arg(p)
     p.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:COUNT",
                    help="a problem key and numpy.linspace(START, STOP, COUNT) values (repeatable: the full grid)")
-    p.add_argument("--formulation", action="append", choices=FORMULATION_CHOICES,
+    p.add_argument("--formulation", action="append", choices=FORMULATIONS,
                    help=f"repeatable (default: {DEFAULT_FORMULATION})")
     p.add_argument("--out", metavar="FILE.csv", help="the CSV, appended point by point (default: CSV on stdout)")
     p.add_argument("--workers", type=int, default=1,

@@ -1,10 +1,13 @@
-"""The package's shape: layers that import only downward, no import cycles, small modules.
+"""The package's shape: layers that import only downward, no import cycles, small modules, one
+place for each piece (formulation names compared only in their registry, J summed in one function).
 
 Every ``import`` statement of every module under evopt/ is read with ``ast`` (those inside
 functions included), so a cycle hidden behind an import inside a function fails here too.
 """
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -12,7 +15,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "evopt"
 # lowest first; a module may import its own layer and the ones below it
 LAYERS = (
-    ("errors", "atomic", "frames", "rows", "data"),
+    ("errors", "atomic", "frames", "rows", "names", "objective", "data"),
     ("inputs",),
     ("model",),
     ("problem",),
@@ -23,7 +26,7 @@ LAYERS = (
     ("cli", "__main__", "__init__"),
 )
 # a report reads rows and files: it never reaches the model or a solver
-REPORT_MAY_IMPORT = {"errors", "atomic", "rows", "inputs", "report"}
+REPORT_MAY_IMPORT = {"errors", "atomic", "rows", "names", "objective", "inputs", "report"}
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 
@@ -123,3 +126,101 @@ def test_small_modules_and_functions(name):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
             length = node.end_lineno - node.lineno + 1
             assert length <= MAX_FUNCTION_LINES, f"{path.relative_to(PACKAGE)}:{node.lineno} {node.name}() has {length} lines"
+
+
+def test_only_report_modules_import_matplotlib():
+    # importing evopt leaves a notebook's backend alone: matplotlib only in the report, never pyplot
+    for name, path in MODULES.items():
+        text = path.read_text()
+        uses = any(isinstance(n, (ast.Import, ast.ImportFrom)) and "matplotlib" in ast.unparse(n) for n in ast.walk(ast.parse(text)))
+        if uses:
+            assert _layer(name)[1] == "report", name
+        assert "matplotlib.use(" not in text, name
+        assert "import matplotlib.pyplot" not in text and "from matplotlib import pyplot" not in text, name
+
+
+def test_importing_evopt_leaves_matplotlib_alone():
+    code = ("import sys, evopt, evopt.studies.paper, evopt.studies.sweep, evopt.studies.extensions; "
+            "print('matplotlib' in sys.modules); "
+            "import evopt.reproduce, evopt.cli, evopt.report.paper; print('matplotlib.pyplot' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["False", "False"]  # no matplotlib below the report, and no pyplot anywhere
+
+
+# ------------------------------------------------------------------ one place for each piece
+
+FORMULATION_HOME = {"evopt.names", "evopt.optimize.formulations"}  # the names, and the registry of the objects
+J_SUM = ("evopt.objective", "total_eur")  # the one function that sums J
+
+
+def _formulation_comparisons(tree: ast.AST) -> list[int]:
+    """Lines that compare something with a formulation name written as a string literal."""
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            operands = [node.left, *node.comparators]
+            literals = [c for o in operands for c in ([o] if not isinstance(o, (ast.Tuple, ast.List, ast.Set)) else o.elts)
+                        if isinstance(c, ast.Constant)]
+            if any(c.value in FORMULATION_NAMES for c in literals):
+                out.append(node.lineno)
+    return out
+
+
+def _names(node: ast.AST) -> set[str]:
+    """The identifiers, attributes and string subscripts (``r["capex_eur"]``) that an expression reads."""
+    out = set()
+    for n in ast.walk(node):
+        if isinstance(n, ast.Name):
+            out.add(n.id)
+        elif isinstance(n, ast.Attribute):
+            out.add(n.attr)
+        elif isinstance(n, ast.Subscript) and isinstance(n.slice, ast.Constant) and isinstance(n.slice.value, str):
+            out.add(n.slice.value)
+    return out
+
+
+def _j_sums(tree: ast.AST) -> list[tuple[int, str]]:
+    """(line, innermost enclosing function) of each sum of a CAPEX and an OPEX (J, or CAPEX + OPEX)."""
+    out = []
+
+    def visit(node, func):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            func = node.name
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add):
+            names = " ".join(_names(node)).lower()
+            if "capex" in names and "opex" in names:
+                out.append((node.lineno, func))
+                return
+        for child in ast.iter_child_nodes(node):
+            visit(child, func)
+
+    visit(tree, "<module>")
+    return out
+
+
+FORMULATION_NAMES = __import__("evopt.names", fromlist=["FORMULATIONS"]).FORMULATIONS
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_formulation_names_are_compared_in_the_registry_only(name):
+    if name in FORMULATION_HOME:
+        return
+    lines = _formulation_comparisons(ast.parse(MODULES[name].read_text()))
+    assert not lines, f"{name}:{lines} compares a formulation name: ask its object (evopt.optimize.formulations)"
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_j_is_summed_in_one_function(name):
+    sums = _j_sums(ast.parse(MODULES[name].read_text()))
+    if name == J_SUM[0]:
+        assert {f for _, f in sums} == {J_SUM[1]}, sums
+    else:
+        assert not sums, f"{name} sums CAPEX and OPEX at lines {sorted({ln for ln, _ in sums})}: call {'.'.join(J_SUM)}"
+
+
+def test_the_one_place_checks_can_fail():
+    # the two checks above on code that breaks them: each must see it
+    bad = ast.parse('def f(r, ev):\n    if r.formulation == "slack":\n        return ev.capex_eur + ev.opex_eur + 1\n')
+    assert _formulation_comparisons(bad) == [2]
+    assert {f for _, f in _j_sums(bad)} == {"f"}
+    assert not _formulation_comparisons(ast.parse('x = f in ("a", "b")'))

@@ -151,7 +151,7 @@ def test_casadi_method_and_the_self_check(zoe, zoe_sim):
 
 def test_problem_objective_matches_single_design_path(zoe):
     """Problem.objective (docs/problem-files.md and docs/json.md) against the one-design CasADi path, to 1e-9."""
-    from evopt.model.requirements import cost_terms, param_values
+    from evopt.model.parameters import param_values
 
     problem = zoe
     X = np.array([[52.0, 110.0, 114.0], [80.0, 60.0, 300.0], [140.0, 400.0, 550.0]])
@@ -161,11 +161,12 @@ def test_problem_objective_matches_single_design_path(zoe):
     for row, j in zip(X, J):
         m = sim.metrics(*row)
         x = dict(zip(("battery_capacity_kwh", "peak_power_kw", "payload_kg"), row))
-        costs = cost_terms(x, m, prm)
+        capex = prm["battery_eur_per_kwh"] * x["battery_capacity_kwh"] + prm["motor_eur_per_kw"] * x["peak_power_kw"]  # eq. 21
+        opex = prm["electricity_eur_per_kwh"] * m["spec_wh_per_km"] / 1000 * prm["distance_km"]  # eq. 22
         pen = (1.0 * max(300 - m["range_km"], 0) ** 2 + 5000 * max(m["peak_power_kw"] - row[1], 0)
                + 5000 * max(m["perf_power_kw"] - row[1], 0) + 5000 * max(row[1] / 0.97 - 3 * row[0], 0)
                + 1e5 * max(0.2 - m["soc_end"], 0))  # Table 1 with the problem file's weights
-        assert j == pytest.approx(costs["capex_eur"] + costs["opex_eur"] + pen, rel=1e-9)
+        assert j == pytest.approx(capex + opex + pen, rel=1e-9)
 
 
 def test_problem_pickles_without_its_evaluator():

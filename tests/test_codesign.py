@@ -48,7 +48,7 @@ def forward_accel_time_s(spec, x: dict, dt_s: float = 1e-3) -> float:
 ])
 def test_acceleration_matches_a_1_ms_forward_simulation(path, design):
     problem = load_problem(path)
-    model_s = float(problem.evaluator.evaluate(np.array([design]))["metrics"]["accel_time_s"][0])
+    model_s = float(problem.evaluator.evaluate(np.array([design])).metrics["accel_time_s"][0])
     x = problem.full_x(design)
     assert model_s == pytest.approx(forward_accel_time_s(problem.spec, x), rel=5e-3)
 

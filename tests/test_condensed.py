@@ -5,7 +5,7 @@ import pytest
 
 from evopt import load_problem
 from evopt.inputs.solvers import load_solver
-from evopt.model.requirements import param_values
+from evopt.model.parameters import param_values
 from evopt.optimize.resolve import resolve, warm_config
 from evopt.optimize.sizer import Sizer
 

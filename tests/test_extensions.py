@@ -18,7 +18,8 @@ from evopt.model.cycle import METRIC_KEYS
 from evopt.model.mix import CYCLE_METRIC_KEYS, cycle_key
 from evopt.model.vehicle import Vehicle
 from evopt.optimize.resolve import WARM_NAME
-from evopt.optimize.sizer import FEASIBILITY_TOL, Sizer
+from evopt.names import FEASIBILITY_TOL
+from evopt.optimize.sizer import Sizer
 from evopt.problem import Problem
 from evopt.studies import extensions
 from evopt.studies.extensions import front

@@ -13,8 +13,9 @@ from evopt.cli import main
 from evopt.inputs.fastsim import AIR_DENSITY_KG_M3, import_fastsim
 from evopt.inputs.solvers import GridOptions, SolverConfig
 from evopt.model.batch import BatchModel
-from evopt.model.requirements import PARAM_NAMES, param_values
-from evopt.optimize.sizer import FEASIBILITY_TOL, Sizer
+from evopt.model.parameters import param_names, param_values
+from evopt.names import FEASIBILITY_TOL
+from evopt.optimize.sizer import Sizer
 from evopt.studies.fastsim_validation import CYCLES, DATA, PRESETS, compare
 
 from .conftest import ROOT, TESLA, ZOE
@@ -222,7 +223,7 @@ def test_smoothed_map_tends_to_exact(vehicle):
     prm = param_values(problem)
     z = np.random.default_rng(5).uniform(0, 1, (4, 3))
     exact = sizer.exact(sizer.nlp("penalty").unscale(z), "penalty", prm)
-    errors = [np.max(np.abs(np.array([float(f(zi, [prm[n] for n in PARAM_NAMES] + [w])) * 1e4 for zi in z]) - exact))
+    errors = [np.max(np.abs(np.array([float(f(zi, [prm[n] for n in param_names()] + [w])) * 1e4 for zi in z]) - exact))
               for w in (100.0, 1.0, 0.01)]
     assert errors[0] > errors[1] > errors[2] and errors[2] < 1.0  # EUR
 

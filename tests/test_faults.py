@@ -61,7 +61,7 @@ def test_nan_parameter_is_an_input_error(zoe):
 def test_a_non_finite_value_inside_ipopt_is_a_numerical_error(zoe):
     # the API refuses such values up front; past that check (here: a parameter set directly on the
     # built NLP) an infinite OPEX stops IPOPT with Invalid_Number_Detected, evopt's numerical_error
-    from evopt.model.requirements import param_values
+    from evopt.model.parameters import param_values
     from evopt.optimize.result import status_of
 
     prm = {**param_values(zoe), "electricity_eur_per_kwh": 1e308}

@@ -4,7 +4,7 @@ import pytest
 
 from evopt import load_problem
 from evopt.inputs.schema import key_value
-from evopt.model.requirements import nlp_parameter
+from evopt.model.parameters import nlp_parameter
 from evopt.optimize.sizer import Sizer
 
 from .conftest import ROOT, TESLA, ZOE

@@ -8,9 +8,10 @@ import pytest
 
 from evopt.cli import main
 from evopt.inputs.solvers import IpoptOptions, SolverConfig
-from evopt.model.requirements import PARAM_NAMES, param_values
+from evopt.model.parameters import param_names, param_values
 from evopt.optimize.formulations import FORMULATIONS
-from evopt.optimize.sizer import FEASIBILITY_TOL, Sizer
+from evopt.names import FEASIBILITY_TOL
+from evopt.optimize.sizer import Sizer
 
 from .conftest import ZOE
 
@@ -72,7 +73,7 @@ def test_gradient_matches_finite_differences(zoe, formulation):
     grad = nlp.solver.get_function("nlp_grad_f")
     f = nlp.solver.get_function("nlp_f")
     prm = param_values(zoe)
-    p = [prm[n] for n in PARAM_NAMES] + [50.0]  # width 50 W
+    p = [prm[n] for n in param_names()] + [50.0]  # width 50 W
     rng = np.random.default_rng(1)
     for _ in range(5):
         z = rng.uniform(0.05, 0.95, 3)
@@ -91,7 +92,7 @@ def test_constraint_jacobian_matches_finite_differences(zoe):
     jac = nlp.solver.get_function("nlp_jac_g")
     gfun = nlp.solver.get_function("nlp_g")
     prm = param_values(zoe)
-    p = [prm[n] for n in PARAM_NAMES] + [50.0]
+    p = [prm[n] for n in param_names()] + [50.0]
     z = np.array([0.3, 0.4, 0.6])
     J = np.asarray(jac(z, p)[1])
     for i in range(3):
@@ -112,7 +113,7 @@ def test_smooth_objective_tends_to_exact(zoe):
     exact = sizer.exact(x, "penalty", prm)
     errors = []
     for width in (1000.0, 100.0, 10.0, 1.0, 0.1):
-        smooth = np.array([float(f(zi, [prm[n] for n in PARAM_NAMES] + [width])) * 1e4 for zi in z])
+        smooth = np.array([float(f(zi, [prm[n] for n in param_names()] + [width])) * 1e4 for zi in z])
         errors.append(np.max(np.abs(smooth - exact)))
     assert all(b < a for a, b in zip(errors, errors[1:]))
     assert errors[-1] < 1.0  # EUR, at a width of 0.1 W

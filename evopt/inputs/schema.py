@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, get_args
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic.fields import FieldInfo
 from pydantic_core import PydanticUndefined
 
 from ..errors import InputError
@@ -477,3 +478,23 @@ def _check_design_key(key: str, where: str) -> None:
     near = get_close_matches(key, valid + VARIABLE_NAMES, n=1, cutoff=0.5)
     hint = f" (did you mean '{near[0]}'?)" if near else f" (a numeric key of [{'], ['.join(DESIGN_SECTIONS)}])"
     raise KeyedError(f'{where}."{key}"', f"is not a numeric design key{hint}")
+
+
+def add_number_key(section: str, name: str, unit: str, meaning: str, default: float, upper: float) -> None:
+    """Add a non-negative number ``section.name`` to the schema (a registered cost term's or
+    requirement's own key): files, ``--set``, ``evopt keys`` and the docs then know it."""
+    model = ProblemSpec.model_fields[section].annotation
+    model.model_fields[name] = FieldInfo.from_annotated_attribute(NonNegative, doc(unit, meaning, default, le=upper))
+    _rebuild(model)
+
+
+def remove_key(section: str, name: str) -> None:
+    """Take a key that :func:`add_number_key` added out of the schema again."""
+    model = ProblemSpec.model_fields[section].annotation
+    del model.model_fields[name]
+    _rebuild(model)
+
+
+def _rebuild(model) -> None:
+    model.model_rebuild(force=True)
+    ProblemSpec.model_rebuild(force=True)

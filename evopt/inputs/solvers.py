@@ -9,11 +9,11 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..errors import InputError
+from ..names import STRATEGIES
 from .shipped import solver_file
 from .toml import read_toml
 from .validation import validate
 
-STRATEGIES = ("direct", "ipopt", "direct_ipopt", "grid")
 PosInt = Annotated[int, Field(gt=0, strict=True)]
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
@@ -62,7 +62,7 @@ class GridOptions(_Section):
 
 
 class SolverConfig(_Section):
-    strategy: Literal["direct", "ipopt", "direct_ipopt", "grid"]
+    strategy: Literal[STRATEGIES]
     direct: DirectOptions = DirectOptions()
     ipopt: IpoptOptions = IpoptOptions()
     grid: GridOptions = GridOptions()

@@ -14,7 +14,8 @@ from ..inputs.case import Case
 from .batch import BatchModel
 from .mapped import MappedModel
 from .performance import performance_keys
-from .requirements import cost_terms, exact_pos, param_values, penalty_terms, violations
+from .evaluation import Evaluation, evaluate
+from .parameters import param_values
 
 
 class Evaluator:
@@ -49,21 +50,14 @@ class Evaluator:
             metrics = {**metrics, **self.performance.metrics(X_full)}
         return metrics
 
-    def evaluate(self, X, prm: dict | None = None, full: bool = False) -> dict:
-        """Exact metrics, costs, penalties, violations and J (``objective_eur``) as arrays."""
+    def evaluate(self, X, prm: dict | None = None, full: bool = False) -> Evaluation:
+        """The exact :class:`~evopt.model.evaluation.Evaluation` of each row of X, as arrays
+        (``full``: X holds every variable, columns ``variable_keys``)."""
         prm = prm or param_values(self.problem)
         X_full = np.atleast_2d(np.asarray(X, dtype=float)) if full else self.full(X, prm)
         x = dict(zip(self.keys, X_full.T))
-        metrics = self.metrics(X_full)
-        viol = violations(self.problem, x, metrics, prm)
-        pen = penalty_terms(viol, prm, exact_pos)
-        costs = cost_terms(x, metrics, prm, self.problem)
-        penalty = sum(pen.values())
-        return {
-            "x": x, "metrics": metrics, "violations": viol, "penalties": pen, **costs,
-            "penalty_eur": penalty, "objective_eur": costs["capex_eur"] + costs["opex_eur"] + penalty,
-        }
+        return evaluate(self.problem, x, self.metrics(X_full), prm)
 
     def objective(self, X, prm: dict | None = None) -> np.ndarray:
         """The exact J (eq. 23) of each row of X."""
-        return self.evaluate(X, prm)["objective_eur"]
+        return self.evaluate(X, prm).total

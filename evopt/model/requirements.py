@@ -1,214 +1,193 @@
-"""Objective and requirements (eqs. 19-23) over the model's cycle results.
+"""The requirements (eqs. 18-20 and the co-design ones), one object each, in one registry.
+
+A :class:`Requirement` holds all that evopt knows of it: its unit, scale and smoothing width;
+how it reads its value and limit from the design, the metrics and the parameters (met when
+value >= limit; the violation is limit - value); its penalty (shape and weight key); its rows
+in the constrained NLP and its slack; its shadow-price parameter and finite-difference step;
+and its problem-file keys (:class:`~evopt.model.param.Param`). A new requirement is one object
+given to ``REQUIREMENTS.register``.
 
 The same functions serve the exact numpy evaluation (DIRECT, grids, every reported number) and
-the CasADi formulations: ``ops`` supplies (.)_+, and the parameters ``prm`` are floats or
-CasADi symbols (so an NLP is built once and re-solved for other prices and limits).
+the CasADi formulations: ``pos`` supplies (.)_+, and ``prm`` holds floats or CasADi symbols.
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
-from difflib import get_close_matches
 
+import casadi as ca
 import numpy as np
 
-from ..errors import InputError
 from ..inputs.case import Case
-from ..inputs.overrides import apply_overrides
-from ..inputs.schema import VARIABLE_LIMITS, VARIABLE_NAMES, ProblemSpec
-from ..inputs.validation import field_bounds, field_info
+from .param import Param, Registry
+
+QUADRATIC, LINEAR = "quadratic", "linear"
 
 
 @dataclass(frozen=True)
-class RequirementSpec:
-    """What evopt knows of one requirement; a new requirement is one row of :data:`TABLE`."""
+class RowContext:
+    """What a requirement's constrained rows are built from (:class:`~evopt.optimize.formulations.Constrained`)."""
 
+    case: Case
+    x: dict
+    prm: dict
+    violations: dict  # of the combined metrics
+    parts: list  # per cycle: {"metrics", "traces"}
+    value: Callable  # a spec value by dotted key (a symbol where the NLP makes it one)
+    usable_wh: object
+    energy_scale_wh: float
+
+
+@dataclass(frozen=True)
+class SlackContext:
+    """What a requirement's slack rows are built from (:class:`~evopt.optimize.formulations.Slack`)."""
+
+    case: Case
+    x: dict
+    prm: dict
+    violations: list  # per cycle
+    demands: list  # per cycle: the demand at each step [W]
+
+
+@dataclass(frozen=True)
+class Requirement:
+    """One requirement (module docstring)."""
+
+    name: str
     unit: str  # of its value, limit, margin and violation
-    scale: float  # a typical violation [unit]: makes violations comparable (DIRECT's L1 penalty)
+    scale: float  # a typical violation [unit]: makes violations comparable (DIRECT's L1 penalty, NLP rows)
     width_per_w: float  # the smoothing width [W] becomes this many units of violation
     penalty_key: str  # its weight in [penalties] (and an NLP parameter)
-    shadow_param: str  # the NLP parameter that tightens it: minus dJ*/d(that) is its shadow price
+    shadow_param: str  # the NLP parameter that tightens it: dJ*/d(that) is its shadow price
     fd_step: float  # a finite-difference step of ``shadow_param`` for checking the shadow price
+    value_limit: Callable  # (case, x, metrics, prm) -> (value, limit), or None where the problem does not set it
+    params: tuple[Param, ...]  # its NLP parameters (limits, the penalty weight, the tightening)
+    shape: str = LINEAR  # of its penalty: weight x (.)_+ or weight x (.)_+ ** 2
+    rows: Callable | None = None  # (RowContext, scale) -> constrained rows g <= 0; default: violation / scale
+    slack: Callable | None = None  # (SlackContext, scale) -> (rows, need or None); default: the combined violation
+    slack_scale: float | None = None  # the slack's unit (default: scale)
+    slack_first: bool = False  # its slack rows come first (the per-step peaks)
+    slack_ok: bool = True  # False: the slack formulation refuses a problem that sets it
+
+    def penalty(self, weight, pos_violation):
+        return weight * pos_violation ** 2 if self.shape == QUADRATIC else weight * pos_violation
+
+    def constrained_rows(self, ctx: RowContext) -> list:
+        return self.rows(ctx, self.scale) if self.rows is not None else [ctx.violations[self.name] / self.scale]
+
+    def slack_rows(self, ctx: SlackContext, scale: float) -> tuple[list, object]:
+        if self.slack is not None:
+            return self.slack(ctx, scale)
+        return [ctx.violations[0][self.name] / scale], None
 
 
-TABLE = {
-    "range": RequirementSpec("km", 100.0, 1e-3, "range_eur_per_km2", "range_min_km", 1.0),
-    "power": RequirementSpec("kW", 100.0, 1e-3, "power_eur_per_kw", "delta_power_kw", 1.0),
-    "perf": RequirementSpec("kW", 100.0, 1e-3, "perf_eur_per_kw", "delta_perf_kw", 1.0),
-    "c_rate": RequirementSpec("kW", 100.0, 1e-3, "c_rate_eur_per_kw", "delta_c_rate_kw", 1.0),
-    "soc": RequirementSpec("-", 0.1, 1e-5, "soc_eur", "soc_min", 0.01),
-    "accel": RequirementSpec("s", 1.0, 1e-5, "accel_eur_per_s", "delta_accel_s", 0.1),
-    "top_speed": RequirementSpec("kW", 100.0, 1e-3, "top_speed_eur_per_kw", "delta_top_speed_kw", 1.0),
-    "motor_speed": RequirementSpec("rpm", 1000.0, 1e-2, "motor_speed_eur_per_rpm", "delta_motor_speed_rpm", 10.0),
-}
-REQUIREMENTS = tuple(TABLE)
-
-# Parameters of every formulation (re-solves change them without rebuilding the NLP).
-# delta_*: a tightening of a requirement in its own units; its multiplier is the shadow price.
-PARAM_NAMES = (
-    "battery_capacity_kwh", "peak_power_kw", "payload_kg",  # values of the fixed variables
-    "battery_eur_per_kwh", "motor_eur_per_kw", "electricity_eur_per_kwh", "distance_km",
-    "range_min_km", "c_rate_max_per_h", "soc_min",
-    "range_eur_per_km2", "power_eur_per_kw", "perf_eur_per_kw", "c_rate_eur_per_kw", "soc_eur",
-    "delta_power_kw", "delta_perf_kw", "delta_c_rate_kw",
-    "accel_time_s", "accel_eur_per_s", "top_speed_eur_per_kw", "motor_speed_eur_per_rpm",
-    "delta_accel_s", "delta_top_speed_kw", "delta_motor_speed_rpm",
-)
-DELTAS = ("delta_power_kw", "delta_perf_kw", "delta_c_rate_kw", "delta_accel_s", "delta_top_speed_kw", "delta_motor_speed_rpm")
+def _eta_inv(case: Case, x: dict):
+    return x.get("powertrain.inverter_efficiency", case.spec.powertrain.inverter_efficiency)
 
 
-def param_values(problem: Case, changes: Mapping[str, float] | None = None, **aliases: float) -> dict[str, float]:
-    """The parameter values a problem file gives, with ``changes`` (dotted problem keys or short
-    names, :func:`parameter_changes`) and ``aliases`` (short names as keywords) applied."""
-    s = problem.spec
-    values: dict[str, float] = {}
-    for name in VARIABLE_NAMES:
-        v = getattr(s.variables, name)
-        values[name] = float(v[0]) if isinstance(v, tuple) else float(v)
-    for section in (s.costs, s.requirements, s.penalties):
-        values.update({k: float(v or 0.0) for k, v in section.model_dump().items() if k in PARAM_NAMES})
-    values.update(dict.fromkeys(DELTAS, 0.0))
-    new = parameter_changes({**(changes or {}), **aliases})
-    if "accel_time_s" in new and s.requirements.accel_time_s is None:
-        raise InputError(problem.source, "requirements.accel_time_s", "the problem sets no acceleration requirement:"
-                         " load it with the key (load_problem(..., overrides) or Problem.with_overrides)")
-    values.update(new)
-    return values
+def _max_rpm(case: Case, x: dict):
+    return x.get("powertrain.max_speed_rpm", case.spec.powertrain.max_speed_rpm)
 
 
-# short names accepted beside the dotted problem keys: each parameter's own name, and the
-# requirement tightenings (delta_*: the parameters whose multipliers are the shadow prices)
-def parameter_changes(changes: Mapping[str, float] | None, source: str = "changes") -> dict[str, float]:
-    """``{dotted problem key or short name: value}`` -> ``{NLP parameter: value}``.
+def _chem_wh_per_km(metrics: dict):
+    """Chemical Wh/km (range and SoC count it; the terminal Wh/km itself without battery losses)."""
+    chem = metrics["chem_energy_wh"]
+    return metrics["spec_wh_per_km"] if chem is metrics["energy_wh"] else chem / metrics["distance_km"]
 
-    A dotted key (``requirements.range_min_km``, ``costs.battery_eur_per_kwh``,
-    ``variables.payload_kg``) names a key of the problem file; a short name (``range_min_km``,
-    ``delta_perf_kw``) a parameter itself. Unknown names, keys that change the model (they need
-    a rebuilt problem: ``Problem.with_overrides``) and values that are not finite numbers raise
-    InputError naming the key (and the nearest valid one)."""
-    out: dict[str, float] = {}
-    for key, value in (changes or {}).items():
-        if not isinstance(key, str):
-            raise InputError(source, repr(key), "keys are strings such as 'requirements.range_min_km'")
-        if "." in key:
-            apply_overrides({}, {key: 0.0}, source)  # an unknown key: InputError with the nearest name
-            name = nlp_parameter(key)
-            if name is None:
-                raise InputError(source, key, "changes the model, not a parameter of the built NLP: load the problem"
-                                              " with it (load_problem(..., overrides) or Problem.with_overrides)")
-        elif key in PARAM_NAMES:
-            name = key
-        else:
-            near = get_close_matches(key, PARAM_NAMES, n=1)
-            hint = f" (did you mean '{near[0]}'?)" if near else " (use a dotted problem key, e.g. 'requirements.range_min_km')"
-            raise InputError(source, key, f"unknown parameter{hint}")
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
-            raise InputError(source, key, f"must be a finite number, got {value!r}")
-        lo, lo_open, hi = _range(name)
-        if value < lo or (lo_open and value == lo) or value > hi:
-            why = " (a negative price or weight would make the cost unbounded)" if value < 0 and lo == 0 else ""
-            raise InputError(source, key, f"must be in {'(' if lo_open else '['}{lo:g}, {hi:g}], got {value!r}{why}")
-        out[name] = float(value)
+
+def _range_rows(c: RowContext, scale: float) -> list:  # usable energy >= R_min x consumption, on each cycle range holds on
+    return [(c.prm["range_min_km"] * _chem_wh_per_km(c.parts[i]["metrics"]) - c.usable_wh) / c.energy_scale_wh
+            for i in c.case.range_cycles]
+
+
+def _peaks(demands, prm, x, scale) -> list:  # every step's demand <= P_max
+    return [(d / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / scale for d in demands]
+
+
+def _soc_rows(c: RowContext, scale: float) -> list:  # SoC_end >= SoC_min on each cycle
+    soc0 = c.value("battery.soc_initial")
+    return [(pt["metrics"]["chem_energy_wh"] - (soc0 - c.prm["soc_min"]) * c.usable_wh) / c.energy_scale_wh for pt in c.parts]
+
+
+def _power_slack(c: SlackContext, scale: float):
+    demand = c.demands[0] if len(c.demands) == 1 else ca.vertcat(*c.demands)
+    need = (ca.mmax(demand) / 1000 + c.prm["delta_power_kw"] - c.x["peak_power_kw"]) / scale
+    return _peaks(c.demands, c.prm, c.x, scale), need
+
+
+def _on_range_cycles(name: str):
+    return lambda c, scale: ([c.violations[i][name] / scale for i in c.case.range_cycles], None)
+
+
+def _on_every_cycle(name: str):
+    return lambda c, scale: ([v[name] / scale for v in c.violations], None)
+
+
+def _if(key: str, value_limit: Callable) -> Callable:
+    """Where the problem sets the requirement: its metric ``key`` is there."""
+    return lambda case, x, m, prm: value_limit(case, x, m, prm) if key in m else None
+
+
+_P = Param
+REQUIREMENTS = Registry((
+    Requirement("range", "km", 100.0, 1e-3, "range_eur_per_km2", "range_min_km", 1.0,
+                lambda case, x, m, prm: (m["range_km"], prm["range_min_km"]),
+                (_P("range_min_km", "requirements"), _P("range_eur_per_km2", "penalties")),
+                shape=QUADRATIC, rows=_range_rows, slack=_on_range_cycles("range")),
+    Requirement("power", "kW", 100.0, 1e-3, "power_eur_per_kw", "delta_power_kw", 1.0,
+                lambda case, x, m, prm: (x["peak_power_kw"], m["peak_power_kw"] + prm["delta_power_kw"]),
+                (_P("power_eur_per_kw", "penalties"), _P("delta_power_kw")),
+                rows=lambda c, scale: _peaks([pt["traces"]["demand_w"] for pt in c.parts], c.prm, c.x, scale), slack=_power_slack, slack_first=True),
+    Requirement("perf", "kW", 100.0, 1e-3, "perf_eur_per_kw", "delta_perf_kw", 1.0,
+                lambda case, x, m, prm: (x["peak_power_kw"], m["perf_power_kw"] + prm["delta_perf_kw"]),
+                (_P("perf_eur_per_kw", "penalties"), _P("delta_perf_kw"))),
+    Requirement("c_rate", "kW", 100.0, 1e-3, "c_rate_eur_per_kw", "delta_c_rate_kw", 1.0,
+                lambda case, x, m, prm: (prm["c_rate_max_per_h"] * x["battery_capacity_kwh"],
+                                         x["peak_power_kw"] / _eta_inv(case, x) + prm["delta_c_rate_kw"]),
+                (_P("c_rate_max_per_h", "requirements"), _P("c_rate_eur_per_kw", "penalties"), _P("delta_c_rate_kw"))),
+    Requirement("soc", "-", 0.1, 1e-5, "soc_eur", "soc_min", 0.01,
+                lambda case, x, m, prm: (m["soc_end"], prm["soc_min"]),
+                (_P("soc_min", "requirements"), _P("soc_eur", "penalties")),
+                rows=_soc_rows, slack=_on_every_cycle("soc"), slack_scale=1.0),
+    Requirement("accel", "s", 1.0, 1e-5, "accel_eur_per_s", "delta_accel_s", 0.1,  # the allowed time against the design's
+                _if("accel_time_s", lambda case, x, m, prm: (prm["accel_time_s"], m["accel_time_s"] + prm["delta_accel_s"])),
+                (_P("accel_time_s", "requirements"), _P("accel_eur_per_s", "penalties"), _P("delta_accel_s"))),
+    Requirement("top_speed", "kW", 100.0, 1e-3, "top_speed_eur_per_kw", "delta_top_speed_kw", 1.0,
+                _if("top_speed_power_kw", lambda case, x, m, prm: (x["peak_power_kw"],
+                                                                   m["top_speed_power_kw"] + prm["delta_top_speed_kw"])),
+                (_P("top_speed_eur_per_kw", "penalties"), _P("delta_top_speed_kw"))),
+    Requirement("motor_speed", "rpm", 1000.0, 1e-2, "motor_speed_eur_per_rpm", "delta_motor_speed_rpm", 10.0,
+                _if("top_speed_motor_rpm", lambda case, x, m, prm: (_max_rpm(case, x),
+                                                                    m["top_speed_motor_rpm"] + prm["delta_motor_speed_rpm"])),
+                (_P("motor_speed_eur_per_rpm", "penalties"), _P("delta_motor_speed_rpm"))),
+))
+
+
+def requirement_values(case: Case, x: dict, metrics: dict, prm: dict) -> dict[str, tuple]:
+    """(value, limit) of each requirement the problem sets, in its own unit (met: value >= limit);
+    ``x`` may also hold spec values by dotted key (symbols of an NLP)."""
+    out = {}
+    for name, req in REQUIREMENTS.items():
+        pair = req.value_limit(case, x, metrics, prm)
+        if pair is not None:
+            out[name] = pair
     return out
 
 
-def _range(name: str) -> tuple[float, bool, float]:
-    """(lower, lower excluded, upper) of a parameter, as the problem-file schema allows it."""
-    if name in VARIABLE_NAMES:
-        return 0.0, name != "payload_kg", VARIABLE_LIMITS[name]
-    if name.startswith("delta_"):
-        return -math.inf, False, math.inf
-    for section in ("costs", "requirements", "penalties"):
-        info = field_info(ProblemSpec, [section, name])
-        if info is not None:
-            b = field_bounds(info.metadata)
-            return (0.0 if b.lo is None else b.lo), b.lo_open, (math.inf if b.hi is None else b.hi)
-    raise KeyError(name)
-
-
-def _eta_inv(problem: Case, x: dict):
-    return x.get("powertrain.inverter_efficiency", problem.spec.powertrain.inverter_efficiency)
-
-
-def violations(problem: Case, x: dict, metrics: dict, prm: dict) -> dict:
-    """Each requirement's violation in its own unit (positive = not met); ``x`` may also hold
-    spec values by dotted key (symbols of an NLP)."""
-    eta = _eta_inv(problem, x)
-    p_kw, e_kwh = x["peak_power_kw"], x["battery_capacity_kwh"]
-    out = {
-        "range": prm["range_min_km"] - metrics["range_km"],
-        "power": metrics["peak_power_kw"] + prm["delta_power_kw"] - p_kw,
-        "perf": metrics["perf_power_kw"] + prm["delta_perf_kw"] - p_kw,
-        "c_rate": p_kw / eta + prm["delta_c_rate_kw"] - prm["c_rate_max_per_h"] * e_kwh,
-        "soc": prm["soc_min"] - metrics["soc_end"],
-    }
-    if "accel_time_s" in metrics:
-        out["accel"] = metrics["accel_time_s"] + prm["delta_accel_s"] - prm["accel_time_s"]
-    if "top_speed_power_kw" in metrics:
-        out["top_speed"] = metrics["top_speed_power_kw"] + prm["delta_top_speed_kw"] - p_kw
-    if "top_speed_motor_rpm" in metrics:
-        out["motor_speed"] = metrics["top_speed_motor_rpm"] + prm["delta_motor_speed_rpm"] - _max_rpm(problem, x)
-    return out
-
-
-def _max_rpm(problem: Case, x: dict):
-    return x.get("powertrain.max_speed_rpm", problem.spec.powertrain.max_speed_rpm)
-
-
-def cost_terms(x: dict, metrics: dict, prm: dict, problem: Case | None = None) -> dict:
-    """CAPEX (eq. 21, and the ``problem``'s ``[variable_costs]``: EUR per unit of change of a
-    dotted variable from the file's value) and OPEX (eq. 22) [EUR]."""
-    capex = prm["battery_eur_per_kwh"] * x["battery_capacity_kwh"] + prm["motor_eur_per_kw"] * x["peak_power_kw"]  # eq. 21
-    for key, rate in (problem.spec.variable_costs.rates if problem is not None else {}).items():
-        capex = capex + rate * (x[key] - problem.reference(key))
-    opex = prm["electricity_eur_per_kwh"] * metrics["spec_wh_per_km"] / 1000 * prm["distance_km"]  # eq. 22
-    return {"capex_eur": capex, "opex_eur": opex}
+def violations(case: Case, x: dict, metrics: dict, prm: dict) -> dict:
+    """Each requirement's violation, limit - value, in its own unit (positive: not met)."""
+    return {name: limit - value for name, (value, limit) in requirement_values(case, x, metrics, prm).items()}
 
 
 def penalty_terms(viol: dict, prm: dict, pos) -> dict:
-    """The penalties of Table 1 (quadratic in range, linear in the rest), and of accel and
-    top_speed where the problem sets them (linear).
-
-    ``pos(name, violation)`` is (.)_+ for that requirement (exact, or smoothed in the NLPs).
-    """
-    pen = {"range": prm["range_eur_per_km2"] * pos("range", viol["range"]) ** 2}
-    for name in viol:
-        if name != "range":
-            pen[name] = prm[TABLE[name].penalty_key] * pos(name, viol[name])
-    return pen
+    """Each requirement's penalty [EUR] (the paper's Table 1: quadratic in range, linear in the
+    rest). ``pos(name, violation)`` is (.)_+ for that requirement (exact, or smoothed in the NLPs)."""
+    return {name: REQUIREMENTS[name].penalty(prm[REQUIREMENTS[name].penalty_key], pos(name, v)) for name, v in viol.items()}
 
 
 def exact_pos(name: str, value):
-    return np.maximum(value, 0.0)
-
-
-def requirement_values(problem: Case, x: dict, metrics: dict, prm: dict) -> dict[str, tuple]:
-    """(value, limit) of each requirement, in its own unit, with the sense value >= limit."""
-    eta = _eta_inv(problem, x)
-    out = {
-        "range": (metrics["range_km"], prm["range_min_km"]),
-        "power": (x["peak_power_kw"], metrics["peak_power_kw"] + prm["delta_power_kw"]),
-        "perf": (x["peak_power_kw"], metrics["perf_power_kw"] + prm["delta_perf_kw"]),
-        "c_rate": (prm["c_rate_max_per_h"] * x["battery_capacity_kwh"], x["peak_power_kw"] / eta + prm["delta_c_rate_kw"]),
-        "soc": (metrics["soc_end"], prm["soc_min"]),
-    }
-    if "accel_time_s" in metrics:  # the allowed time against the design's (value >= limit is met)
-        out["accel"] = (prm["accel_time_s"], metrics["accel_time_s"] + prm["delta_accel_s"])
-    if "top_speed_power_kw" in metrics:
-        out["top_speed"] = (x["peak_power_kw"], metrics["top_speed_power_kw"] + prm["delta_top_speed_kw"])
-    if "top_speed_motor_rpm" in metrics:
-        out["motor_speed"] = (_max_rpm(problem, x), metrics["top_speed_motor_rpm"] + prm["delta_motor_speed_rpm"])
-    return out
-
-
-def nlp_parameter(key: str) -> str | None:
-    """The NLP parameter a problem key (``section.key``) sets, so that a re-solve with another
-    value reuses the built NLP; None for a key that changes the model (a rebuild; so are the
-    bounds of a dotted decision variable)."""
-    section, _, name = key.partition(".")
-    if (section == "variables" and name in VARIABLE_NAMES) or (
-            section in ("costs", "requirements", "penalties") and name in PARAM_NAMES):
-        return name
-    return None
+    """(.)_+ exactly, on numpy arrays and on floats."""
+    if isinstance(value, np.ndarray):
+        return np.maximum(value, 0.0)
+    return 0.0 if value < 0 else value  # as max(value, 0.0): NaN stays NaN

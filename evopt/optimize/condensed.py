@@ -44,7 +44,7 @@ from ..inputs.schema import VARIABLE_NAMES
 from ..model.batch import BatchModel
 from ..model.cycle import cycle_metrics
 from ..model.mix import combine_cycles
-from ..model.requirements import REQUIREMENTS, TABLE, cost_terms, penalty_terms, violations
+from ..model.evaluation import evaluate
 from ..model.vehicle import Vehicle
 
 CONDENSABLE = ("battery_capacity_kwh", "peak_power_kw", "payload_kg")
@@ -233,13 +233,12 @@ def _table_reason(model: BatchModel, parts) -> str:
     return ""
 
 
-def scalar_objective(case: Case, tables: Condensed, formulation: str, prm: dict, violation_eur: float, fallback):
-    """``f(x_dec) -> float``: the sizer's exact objective of one design from the tables (plain
-    floats, a few microseconds), ``fallback(x_dec)`` where the tables are not exact."""
+def scalar_objective(case: Case, tables: Condensed, exact, prm: dict, fallback):
+    """``f(x_dec) -> float``: ``exact(evaluation)`` (a formulation's exact objective) of one
+    design from the tables (plain floats, a few microseconds), ``fallback(x_dec)`` where the
+    tables are not exact."""
     names = case.decision_names
     slots = [(names.index(n), 0.0) if n in names else (None, prm[n]) for n in VARIABLE_NAMES]
-    scales = [(r, violation_eur / TABLE[r].scale) for r in REQUIREMENTS]
-    constrained = formulation == "constrained"
 
     def f(x) -> float:
         xs = x.tolist()
@@ -247,16 +246,6 @@ def scalar_objective(case: Case, tables: Condensed, formulation: str, prm: dict,
         metrics = tables.scalar_metrics(*v)
         if metrics is None:
             return fallback(x)
-        design = dict(zip(VARIABLE_NAMES, v))
-        viol = violations(case, design, metrics, prm)
-        costs = cost_terms(design, metrics, prm)
-        if constrained:
-            extra = 0.0
-            for r, eur in scales:
-                if viol.get(r, 0.0) > 0:
-                    extra += eur * viol[r]
-        else:
-            extra = sum(penalty_terms(viol, prm, lambda name, a: max(a, 0.0)).values())
-        return costs["capex_eur"] + costs["opex_eur"] + extra
+        return exact(evaluate(case, dict(zip(VARIABLE_NAMES, v)), metrics, prm))
 
     return f

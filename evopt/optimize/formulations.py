@@ -29,7 +29,14 @@ scaled row each in the constrained formulation, one linear penalty each in the o
 variables by dotted key, and a sensitivity build's parameters, reach the model as symbols
 (:func:`model_values`).
 
-A builder's :meth:`build` returns a :class:`Built` and changes nothing: the NLP
+Each formulation is one object (:class:`Formulation`) in the registry :data:`FORMULATIONS`: its
+name, its build, its exact objective on an :class:`~evopt.model.evaluation.Evaluation` (DIRECT,
+the grid and the reports use it), whether it has a condensed form and multipliers, what it
+refuses, what a study calls its goal, and the formulation whose build gives its sensitivities.
+Nothing else compares a formulation's name. A requirement's rows and slack come from the
+requirement (:mod:`evopt.model.requirements`).
+
+A :meth:`Formulation.build` returns a :class:`Built` and changes nothing: the NLP
 (:mod:`evopt.optimize.nlp`) adds the scaled decision variables and calls IPOPT. Penalty and
 Constrained take the cycle's expressions from ``model``: per step (:func:`mix_expressions`, the
 default) or condensed (:meth:`evopt.optimize.condensed.Condensed.expressions`: the same results from
@@ -43,17 +50,20 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .. import names
 from ..errors import InputError
 from ..inputs.case import Case
 from ..inputs.schema import VARIABLE_NAMES
+from ..model.costs import capex_opex, cost_terms
+from ..model.evaluation import Evaluation, evaluate
 from ..model.mix import mix_expressions, mix_weights
 from ..model.ops import Exact, Smooth, UpperBattery
 from ..model.performance import performance_keys
-from ..model.requirements import TABLE, cost_terms, penalty_terms, violations
+from ..model.requirements import REQUIREMENTS, RowContext, SlackContext, exact_pos, penalty_terms, violations
 from ..model.vehicle import Vehicle
+from ..objective import total_eur
 
 J_SCALE_EUR = 1e4
-P_SCALE_KW = 100.0
 B_SCALE_W = 1e4  # battery power slacks
 SYM = ca.MX  # vector operations keep the graph small: builds in ~0.02 s (SX: ~0.8 s)
 
@@ -74,10 +84,9 @@ class Built:
     smoothed: bool = True  # False: exact; one solve at the last width suffices
 
 
-def _sum_costs(case, x, metrics, prm, pen=None):
-    costs = cost_terms(x, metrics, prm, case)
-    total = costs["capex_eur"] + costs["opex_eur"] + (sum(pen.values()) if pen else 0)
-    return total / J_SCALE_EUR
+def _scaled(case, x, metrics, prm, penalty=0):
+    capex, opex = capex_opex(cost_terms(case, x, metrics, prm))
+    return total_eur(capex, opex, penalty) / J_SCALE_EUR
 
 
 def _energy_scale_wh(case: Case) -> float:
@@ -98,55 +107,87 @@ def _expressions(case: Case, x: dict, ops, model=None) -> dict:
     return mix_expressions(case, *(x[n] for n in VARIABLE_NAMES), ops, model_values(x))
 
 
-def _chem_wh_per_km(metrics: dict):
-    """Chemical Wh/km (range and SoC count it; the terminal Wh/km itself without battery losses)."""
-    chem = metrics["chem_energy_wh"]
-    return metrics["spec_wh_per_km"] if chem is metrics["energy_wh"] else chem / metrics["distance_km"]
+class Formulation:
+    """One formulation of the sizing problem (module docstring)."""
+
+    name = ""
+    condensable = True  # has a condensed NLP (evopt.optimize.condensed) where the tables are exact
+    has_multipliers = False  # its IPOPT multipliers are the requirements' shadow prices
+    enforces_requirements = False  # an optimum that misses a requirement is infeasible, not penalised
+    widen_on_failure = False  # a failed IPOPT solve is retried through a wider smoothing first
+    sensitivity_build = ""  # the formulation whose NLP gives dJ*/dp (evopt.optimize.sensitivity)
+
+    def build(self, case: Case, x: dict, prm: dict, width, model=None) -> Built:
+        """The NLP in ``x`` and ``prm`` (symbols) at smoothing ``width`` [W], the cycle from
+        ``model`` (the condensed tables) or per step."""
+        raise NotImplementedError
+
+    def exact(self, ev: Evaluation, violation_eur: float):
+        """What it minimises, on the exact model (DIRECT, the grid, the stages' objective)."""
+        return ev.total
+
+    def refuses(self, case: Case) -> InputError | None:
+        """Why it cannot solve ``case`` (an error naming the key), or None."""
+        return None
+
+    def goal(self, result) -> float:
+        """What a study calls its goal at a result: J here."""
+        return result.objective_eur
 
 
-class Penalty:
-    name = "penalty"
+class Penalty(Formulation):
+    name = names.PENALTY
+    widen_on_failure = True  # a sharp penalty kink
+    sensitivity_build = names.PENALTY
 
     def build(self, case: Case, x: dict, prm: dict, width, model=None) -> Built:
         metrics = _expressions(case, x, Smooth(width), model)["metrics"]
-        smooth = {name: Smooth(width * req.width_per_w) for name, req in TABLE.items()}
-        pen = penalty_terms(violations(case, x, metrics, prm), prm, lambda n, v: smooth[n].pos(v))
-        return Built(f=_sum_costs(case, x, metrics, prm, pen))
+        smooth = {name: Smooth(width * req.width_per_w) for name, req in REQUIREMENTS.items()}
+        ev = evaluate(case, x, metrics, prm, lambda n, v: smooth[n].pos(v))
+        return Built(f=ev.total / J_SCALE_EUR)
 
 
-class Constrained:
-    name = "constrained"
+class Constrained(Formulation):
+    name = names.CONSTRAINED
+    has_multipliers = True
+    enforces_requirements = True
+    sensitivity_build = names.CONSTRAINED
 
     def build(self, case: Case, x: dict, prm: dict, width, model=None) -> Built:
         value = Vehicle(case, model_values(x)).value
         ex = _expressions(case, x, UpperBattery(width), model)
         metrics, parts = ex["metrics"], ex["parts"]
-        viol = violations(case, x, metrics, prm)
         usable_wh = x["battery_capacity_kwh"] * value("battery.usable_fraction") * 1000
-        u = _energy_scale_wh(case)
-        ranges = [(prm["range_min_km"] * _chem_wh_per_km(parts[i]["metrics"]) - usable_wh) / u  # range >= R_min
-                  for i in case.range_cycles]
-        demands = [pt["traces"]["demand_w"] for pt in parts]
-        peaks = [(d / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW for d in demands]  # every step <= P_max
-        socs = [(pt["metrics"]["chem_energy_wh"] - (value("battery.soc_initial") - prm["soc_min"]) * usable_wh) / u
-                for pt in parts]  # SoC_end >= SoC_min
-        rows = {"range": ranges, "power": peaks, "perf": [viol["perf"] / P_SCALE_KW],
-                "c_rate": [viol["c_rate"] / P_SCALE_KW], "soc": socs}
-        rows.update({n: [viol[n] / TABLE[n].scale] for n in ("accel", "top_speed", "motor_speed") if n in viol})
+        ctx = RowContext(case, x, prm, violations(case, x, metrics, prm), parts, value, usable_wh, _energy_scale_wh(case))
+        rows = {name: REQUIREMENTS[name].constrained_rows(ctx) for name in ctx.violations}
         g_index, start = {}, 0
         for name, block in rows.items():
             size = sum(r.numel() for r in block)
             g_index[name] = list(range(start, start + size))
             start += size
         g = ca.vertcat(*[r for block in rows.values() for r in block])
-        return Built(f=_sum_costs(case, x, metrics, prm), g=g, g_index=g_index)
+        return Built(f=_scaled(case, x, metrics, prm), g=g, g_index=g_index)
+
+    def exact(self, ev: Evaluation, violation_eur: float):
+        """CAPEX + OPEX + ``violation_eur`` per scaled unit of violation (an exact L1 penalty)."""
+        excess = sum(exact_pos(r, v) / REQUIREMENTS[r].scale for r, v in ev.violations.items())
+        return total_eur(ev.capex_eur, ev.opex_eur, violation_eur * excess)
+
+    def goal(self, result) -> float:
+        """CAPEX + OPEX."""
+        return result.cost_eur
 
 
-class Slack:
-    name = "slack"
+class Slack(Formulation):
+    name = names.SLACK
+    condensable = False
+    sensitivity_build = names.PENALTY  # the penalty J reformulated exactly: the same J up to its smoothing
 
-    def build(self, case: Case, x: dict, prm: dict, width) -> Built:
-        refuse_slack(case)
+    def build(self, case: Case, x: dict, prm: dict, width, model=None) -> Built:
+        """The cycle always per step (``model`` is not used)."""
+        refusal = self.refuses(case)
+        if refusal is not None:
+            raise refusal
         value = Vehicle(case, model_values(x)).value
         ex = _expressions(case, x, Exact)
         parts = ex["parts"]
@@ -172,44 +213,55 @@ class Slack:
         spec_mix = sum(w * m["spec_wh_per_km"] for w, m in zip(mix_weights(case, model_values(x)), cycle_metrics))
         metrics = cycle_metrics[0] if single else {**cycle_metrics[0], "spec_wh_per_km": spec_mix}
         viols = [violations(case, x, m, prm) for m in cycle_metrics]
-        names = list(viols[0])  # range, power, perf, c_rate, soc; accel, top_speed, motor_speed where set
-        scale = {n: 1.0 if n == "soc" else TABLE[n].scale for n in names}
-        s_all = SYM.sym("s", len(names))
-        sl = dict(zip(names, ca.vertsplit(s_all)))  # each violation / its scale
-        all_demand = demands[0] if single else ca.vertcat(*demands)
-        peak = [(d / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW for d in demands]
-        cycles = {"range": [viols[i]["range"] / scale["range"] for i in case.range_cycles],
-                  "soc": [v["soc"] for v in viols], "power": peak}
-        need = {"power": [(ca.mmax(all_demand) / 1000 + prm["delta_power_kw"] - x["peak_power_kw"]) / P_SCALE_KW]}
-        blocks = {n: cycles.get(n, [viols[0][n] / scale[n]]) for n in names}
-        rows = [r - sl[n] for n in ["power"] + [m for m in names if m != "power"] for r in blocks[n]]  # peaks first
-        needs = [need.get(n, blocks[n] if len(blocks[n]) == 1 else [ca.mmax(ca.vertcat(*blocks[n]))])[0] for n in names]
+        names_ = list(viols[0])  # the requirements the problem sets, in registry order
+        reqs = [REQUIREMENTS[n] for n in names_]
+        scale = {r.name: r.scale if r.slack_scale is None else r.slack_scale for r in reqs}
+        s_all = SYM.sym("s", len(names_))
+        sl = dict(zip(names_, ca.vertsplit(s_all)))  # each violation / its scale
+        ctx = SlackContext(case, x, prm, viols, demands)
+        blocks, needs = {}, []
+        for r in reqs:
+            blocks[r.name], need = r.slack_rows(ctx, scale[r.name])
+            needs.append(need if need is not None else blocks[r.name][0] if len(blocks[r.name]) == 1
+                         else ca.mmax(ca.vertcat(*blocks[r.name])))
+        first = sorted(names_, key=lambda n: not REQUIREMENTS[n].slack_first)  # the per-step peaks first
+        rows = [row - sl[n] for n in first for row in blocks[n]]
         g = ca.vertcat(*[c - ca.vertcat(0, c[:-1]) - k for c, k in zip(cs, steps_kwh)],  # == 0
                        *[(d / eta) / B_SCALE_W - b for d, b in zip(demands, bs)], *rows)
-        pen = penalty_terms({n: scale[n] * sl[n] for n in names}, prm, lambda name, v: v)
+        pen = penalty_terms({n: scale[n] * sl[n] for n in names_}, prm, lambda name, v: v)
         bc = ca.vertcat(*[v for b, c in zip(bs, cs) for v in (b, c)])
-        n_all, n_s = sum(d.numel() for d in demands), len(names)
+        n_all, n_s = sum(d.numel() for d in demands), len(names_)
         return Built(
-            f=_sum_costs(case, x, metrics, prm, pen), g=g,
+            f=_scaled(case, x, metrics, prm, sum(pen.values())), g=g,
             lbg=np.concatenate([np.zeros(n_all), np.full(g.numel() - n_all, -np.inf)]),
             extra=ca.vertcat(bc, s_all), lbw=np.zeros(2 * n_all + n_s), ubw=np.full(2 * n_all + n_s, np.inf),
             guess=_slack_guess(bc, bs, demands, ca.vertcat(*needs), steps_kwh, eta), smoothed=False,
         )
 
 
-def refuse_slack(case: Case) -> None:
-    """The slack formulation's battery-power slacks stand for max(demand / eta_inv, 0)."""
-    s = case.spec
-    if s.regen.enabled:
-        raise InputError(
-            case.source, "regen.enabled",
-            "the slack formulation needs regen.enabled = false (its battery-power slacks stand for max(P_dc, 0)"
-            " and cannot carry the recuperated power); use the penalty or constrained formulation",
-        )
-    if s.motor_map is not None or s.battery.has_losses:
-        key = "motor_map" if s.motor_map is not None else "battery.efficiency"
-        raise InputError(case.source, key, "the slack formulation's battery-power slacks stand for max(demand / eta_inv, 0):"
-                         " no motor map or battery losses; use the penalty or constrained formulation")
+    def refuses(self, case: Case) -> InputError | None:
+        """Its battery-power slacks stand for max(demand / eta_inv, 0): no regeneration, motor map
+        or battery losses; and each requirement the problem sets must have a slack."""
+        s = case.spec
+        if s.regen.enabled:
+            return InputError(
+                case.source, "regen.enabled",
+                "the slack formulation needs regen.enabled = false (its battery-power slacks stand for max(P_dc, 0)"
+                " and cannot carry the recuperated power); use the penalty or constrained formulation")
+        if s.motor_map is not None or s.battery.has_losses:
+            key = "motor_map" if s.motor_map is not None else "battery.efficiency"
+            return InputError(case.source, key, "the slack formulation's battery-power slacks stand for max(demand / eta_inv,"
+                              " 0): no motor map or battery losses; use the penalty or constrained formulation")
+        for req in REQUIREMENTS.values():
+            if not req.slack_ok and _sets(case, req):
+                return InputError(case.source, f"penalties.{req.penalty_key}", f"the slack formulation has no slack for the"
+                                  f" {req.name} requirement; use the penalty or constrained formulation")
+        return None
+
+
+def _sets(case: Case, req) -> bool:
+    """Whether the problem sets ``req``: none of its [requirements] keys is absent."""
+    return all(getattr(case.spec.requirements, p.name) is not None for p in req.params if p.section == "requirements")
 
 
 def _slack_guess(bc, bs, demands, need, steps_kwh, eta):
@@ -222,14 +274,17 @@ def _slack_guess(bc, bs, demands, need, steps_kwh, eta):
     return ca.vertcat(bc0, ca.fmax(ca.substitute(need, bc, bc0), 0))
 
 
-BUILDERS = {b.name: b for b in (Penalty(), Constrained(), Slack())}
-FORMULATIONS = tuple(BUILDERS)
+FORMULATIONS: dict[str, Formulation] = {f.name: f for f in (Penalty(), Constrained(), Slack())}
+assert tuple(FORMULATIONS) == names.FORMULATIONS
+
+
+def formulation(name: str) -> Formulation:
+    """The registered formulation called ``name``; an InputError naming the choices otherwise."""
+    if name not in FORMULATIONS:
+        raise InputError("formulation", None, f"unknown formulation '{name}' (choose from {', '.join(FORMULATIONS)})")
+    return FORMULATIONS[name]
 
 
 def applicable(case: Case) -> tuple[str, ...]:
     """The formulations that can solve ``case`` (slack refuses some model options)."""
-    try:
-        refuse_slack(case)
-    except InputError:
-        return tuple(f for f in FORMULATIONS if f != "slack")
-    return FORMULATIONS
+    return tuple(name for name, f in FORMULATIONS.items() if f.refuses(case) is None)

@@ -1,7 +1,7 @@
 """One formulation of one problem as a CasADi/IPOPT NLP: built once, re-solved for any parameters.
 
 Decision variables enter IPOPT scaled to [0, 1] over their bounds; the objective is in units of
-``J_SCALE_EUR``; every parameter of :data:`~evopt.model.requirements.PARAM_NAMES` is an NLP
+``J_SCALE_EUR``; every parameter of :func:`~evopt.model.parameters.param_names` is an NLP
 parameter, and so is the smoothing width [W]. A sensitivity build (``model_params``) makes spec
 values NLP parameters too (by dotted key), so that ``lam_p`` holds dJ*/dp for each of them.
 
@@ -28,10 +28,26 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.case import Case
-from ..model.requirements import PARAM_NAMES
-from .formulations import BUILDERS, FORMULATIONS, J_SCALE_EUR, SYM
+from ..model.parameters import param_names
+from .formulations import FORMULATIONS, J_SCALE_EUR, SYM
 
 IPOPT_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+DEFAULT_OPTIONS = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-9,
+                   "ipopt.max_iter": 500, "ipopt.mu_strategy": "adaptive"}
+# measured (module docstring); unrelaxed bounds: an exactly feasible optimum
+CONDENSED_OPTIONS = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3, "ipopt.bound_relax_factor": 0.0}
+
+
+def solver_options(ipopt) -> dict:
+    """The IPOPT options a solver configuration's ``[ipopt]`` section sets (for :class:`NLP`)."""
+    return {"tol": ipopt.tol, "max_iter": ipopt.max_iter, "print_level": ipopt.print_level}
+
+
+def casadi_options(ipopt_options: dict | None, condensed: bool) -> dict:
+    """Every option of the IPOPT solver: the defaults, the condensed NLP's, then ``ipopt_options``."""
+    opts = {**DEFAULT_OPTIONS, **(CONDENSED_OPTIONS if condensed else {})}
+    opts.update({f"ipopt.{key}": value for key, value in (ipopt_options or {}).items()})
+    return opts
 
 
 @dataclass(frozen=True)
@@ -66,7 +82,7 @@ class NLP:
 
     def __init__(self, case: Case, formulation: str, ipopt_options: dict | None = None, condensed=None,
                  model_params: tuple[str, ...] = ()):
-        if formulation not in BUILDERS:
+        if formulation not in FORMULATIONS:
             raise ValueError(f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
         t0 = time.perf_counter()
         self.case, self.formulation = case, formulation
@@ -75,16 +91,17 @@ class NLP:
         self.lb, self.ub = bounds[:, 0], bounds[:, 1]
         k = len(self.names)
         z = SYM.sym("z", k)
-        p = SYM.sym("p", len(PARAM_NAMES) + len(model_params))
+        names = param_names()
+        p = SYM.sym("p", len(names) + len(model_params))
         width = SYM.sym("width_w")
-        self.param_names = PARAM_NAMES + tuple(model_params)
+        self.param_names = names + tuple(model_params)
         symbols = dict(zip(self.param_names, ca.vertsplit(p)))
-        prm = {n: symbols[n] for n in PARAM_NAMES}
+        prm = {n: symbols[n] for n in names}
         design = {**self._design(z, prm), **{k: symbols[k] for k in model_params}}
         self.condensed = condensed
         self.path = "per_step" if condensed is None else "condensed"
-        model = {} if condensed is None else {"model": condensed.expressions}
-        built = BUILDERS[formulation].build(case, design, prm, width, **model)
+        model = None if condensed is None else condensed.expressions
+        built = FORMULATIONS[formulation].build(case, design, prm, width, model)
         self.smoothed = built.smoothed
         self.g_index = built.g_index
         self.n_extra = built.extra.numel()
@@ -92,11 +109,7 @@ class NLP:
         self.ubw = np.concatenate([np.ones(k), built.ubw])
         self.ng = built.g.numel()
         self.lbg = built.lbg if built.lbg is not None else np.full(self.ng, -np.inf)
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-9,
-                "ipopt.max_iter": 500, "ipopt.mu_strategy": "adaptive"}
-        if condensed is not None:  # measured (module docstring); unrelaxed bounds: an exactly feasible optimum
-            opts.update({"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3, "ipopt.bound_relax_factor": 0.0})
-        opts.update({f"ipopt.{key}": value for key, value in (ipopt_options or {}).items()})
+        opts = casadi_options(ipopt_options, condensed is not None)
         nlp = {"x": ca.vertcat(z, built.extra), "p": ca.vertcat(p, width), "f": built.f, "g": built.g}
         self.solver = ca.nlpsol(f"evopt_{formulation}_{self.path}", "ipopt", nlp, opts)
         self.verbose = opts["ipopt.print_level"] > 0

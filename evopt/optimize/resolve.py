@@ -16,6 +16,7 @@ import numpy as np
 from ..inputs.solvers import SolverConfig
 from .result import SizingResult
 from .sizer import Sizer
+from .stages import STRATEGY_STAGES, ipopt
 
 WARM_NAME = "ipopt_warm"
 
@@ -23,10 +24,11 @@ WARM_NAME = "ipopt_warm"
 def warm_config(config: SolverConfig) -> SolverConfig | None:
     """IPOPT alone from a given start at ``config``'s final smoothing width; None for strategies
     without an IPOPT stage (their points are all solved cold)."""
-    if config.strategy not in ("ipopt", "direct_ipopt"):
+    if ipopt not in STRATEGY_STAGES[config.strategy]:
         return None
-    ipopt = config.ipopt.model_copy(update={"starts": 1, "widths_w": config.ipopt.widths_w[-1:]})
-    return config.model_copy(update={"strategy": "ipopt", "ipopt": ipopt, "name": WARM_NAME})
+    one = config.ipopt.model_copy(update={"starts": 1, "widths_w": config.ipopt.widths_w[-1:]})
+    return config.model_copy(update={"strategy": next(s for s, stages in STRATEGY_STAGES.items() if stages == (ipopt,)),
+                                     "ipopt": one, "name": WARM_NAME})
 
 
 def resolve(cold: Sizer, warm: Sizer | None, formulation: str, x0: np.ndarray | None,

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 from ..frames import pandas
+from ..objective import total_eur
 
 # evopt's statuses and what they mean
 STATUSES = {
@@ -123,7 +124,7 @@ class SizingResult:
     @property
     def cost_eur(self) -> float:
         """CAPEX + OPEX: what the constrained formulations minimise."""
-        return self.capex_eur + self.opex_eur
+        return total_eur(self.capex_eur, self.opex_eur)
 
     def to_dict(self, flat: bool = False) -> dict:
         """Every field, nested; ``flat=True``: one row of dotted keys (``x.payload_kg``,

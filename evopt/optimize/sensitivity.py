@@ -3,7 +3,7 @@
 By the envelope theorem dJ*/dp = ∂L/∂p at (x*, λ*): IPOPT's parametric sensitivities
 (``lam_p``, which CasADi's nlpsol returns as -∂L/∂p) of a *sensitivity build* of the
 formulation's NLP, in which every numeric key is an NLP parameter: prices, limits and weights
-(:data:`~evopt.model.requirements.PARAM_NAMES`), the fixed paper variables, and every vehicle,
+(:func:`~evopt.model.parameters.param_names`), the fixed paper variables, and every vehicle,
 powertrain, battery, transmission and requirement value the model reads (as symbols through
 :meth:`~evopt.model.vehicle.Vehicle.value`). The build is solved once more from the optimum x*
 (a few iterations) and its multipliers give the derivatives, in EUR per unit of each key.
@@ -21,19 +21,19 @@ import numpy as np
 
 from ..inputs.schema import PARAMETER_SECTIONS, VARIABLE_NAMES, key_value, numeric_keys
 from ..model.mix import weight_key
-from ..model.requirements import PARAM_NAMES
+from ..model.parameters import PARAM_SECTIONS, param_names
 from .nlp import NLP
 
 
 def parameter_keys(problem) -> dict[str, str]:
     """Every numeric key of the problem that is a parameter at an optimum -> the NLP parameter
-    of a sensitivity build that carries it (a PARAM_NAMES name, or the dotted key itself)."""
-    out = {}
+    of a sensitivity build that carries it (a parameter's name, or the dotted key itself)."""
+    out, names = {}, param_names()
     for key in numeric_keys(PARAMETER_SECTIONS):
         section, _, name = key.partition(".")
         if key in problem.decision_names or key_value(problem.spec, key) is None:
             continue
-        in_prm = section in ("costs", "requirements", "penalties") and name in PARAM_NAMES
+        in_prm = section in PARAM_SECTIONS and name in names
         out[key] = name if in_prm else key
     for name in VARIABLE_NAMES:
         if name not in problem.decision_names:
@@ -49,23 +49,11 @@ def model_parameters(problem) -> tuple[str, ...]:
     return tuple(p for p in parameter_keys(problem).values() if "." in p)
 
 
-def sensitivity_nlp(sizer, formulation: str) -> NLP:
-    """The sensitivity build of a formulation, built once per Sizer."""
-    build = "penalty" if formulation == "slack" else formulation
-    key = f"sensitivity:{build}"
-    if key not in sizer._nlps:
-        opts = {"tol": sizer.config.ipopt.tol, "max_iter": sizer.config.ipopt.max_iter,
-                "print_level": sizer.config.ipopt.print_level}
-        sizer._nlps[key] = NLP(sizer.problem, build, opts, model_params=model_parameters(sizer.problem))
-    return sizer._nlps[key]
-
-
-def sensitivities(sizer, formulation: str, x: dict, prm: dict) -> dict[str, float]:
-    """dJ*/dp [EUR per unit of each key] at the optimum ``x`` (every variable by key)."""
-    problem = sizer.problem
-    nlp = sensitivity_nlp(sizer, formulation)
+def sensitivities(problem, nlp: NLP, x: dict, prm: dict, widths_w) -> dict[str, float]:
+    """dJ*/dp [EUR per unit of each key] at the optimum ``x`` (every variable by key), from the
+    sensitivity build ``nlp`` (``Sizer.sensitivity_nlp``) solved once more from ``x`` at ``widths_w``."""
     x_dec = np.array([x[n] for n in problem.decision_names], dtype=float)
-    out = nlp.solve(x_dec, prm, sizer.config.ipopt.widths_w[-1:])
+    out = nlp.solve(x_dec, prm, widths_w)
     result = {key: -float(out.lam_p[name]) for key, name in parameter_keys(problem).items()}
     for key in problem.spec.variable_costs.rates:
         result[f"variable_costs.{key}"] = float(x[key] - problem.reference(key))

@@ -22,67 +22,99 @@ import numpy as np
 
 from ..errors import InputError
 from ..inputs.solvers import SolverConfig, load_solver
-from ..model.requirements import TABLE, nlp_parameter, param_values, requirement_values
+from ..model.parameters import nlp_parameter, param_values
+from ..model.requirements import REQUIREMENTS, requirement_values
+from ..names import DEFAULT_FORMULATION, active, unmet
 from ..problem import Problem
 from .condensed import Condensed, condensed_reason, scalar_objective
-from .formulations import FORMULATIONS
-from .nlp import NLP
+from .formulations import Formulation, formulation as formulation_named
+from .nlp import NLP, solver_options
 from .result import Requirement, SizingResult, Stage
+from .sensitivity import model_parameters
 from .sensitivity import sensitivities as parameter_sensitivities
-from .stages import STRATEGY_STAGES, StageRun
+from .stages import STRATEGY_STAGES, StageContext, StageRun
 
-FEASIBILITY_TOL = 1e-6  # relative, on each requirement
-ACTIVE_TOL = 1e-4  # relative: a requirement met with less margin than this is active (or unmet)
 INFEASIBLE_IPOPT = ("Infeasible_Problem_Detected", "Restoration_Failed")
 
 
 class Sizer:
-    """Solves one problem with one solver configuration, in any formulation, many times."""
+    """Solves one problem with one solver configuration, in any formulation, many times.
+
+    A cache of built NLPs (by formulation, tables and IPOPT options) and condensed tables, and
+    the loop that runs a strategy's stages.
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem (:func:`evopt.load_problem`).
+    solver : str, path or SolverConfig, optional
+        A shipped configuration's name (``direct_ipopt``, the default; ``direct``, ``ipopt``,
+        ``grid``), a solver file, or a configuration.
+
+    Examples
+    --------
+    >>> sizer = evopt.Sizer(evopt.load_problem("renault_zoe"))
+    >>> [sizer.solve(range_min_km=r).x["battery_capacity_kwh"] for r in (250, 300)]  # doctest: +SKIP
+    """
 
     def __init__(self, problem: Problem, solver: str | SolverConfig | None = None):
         self.problem = problem
         self.config = load_solver(solver)
         self.evaluator = problem.evaluator
-        self._nlps: dict[tuple, NLP] = {}  # built NLPs by (formulation, tables' mass range or None)
+        self._nlps: dict[tuple, NLP] = {}  # built NLPs by _nlp_key (shared with with_config)
         self._tables: dict = {}  # condensed tables by Condensed.range_for (shared with with_config)
-        self.condensed_reason = condensed_reason(problem)  # why not condensed ('' when it applies)
+        self._reason = condensed_reason(problem)  # why never condensed ('' when the tables may apply)
 
     def with_config(self, solver: str | SolverConfig) -> "Sizer":
-        """The same problem with another solver configuration, sharing the built NLPs and the
-        evaluator (so a warm re-solve with an IPOPT-only configuration builds nothing); the NLPs
-        are shared only where the IPOPT options they are built with agree."""
+        """The same problem with another solver configuration, sharing the built NLPs (those
+        built with the same IPOPT options) and the tables: a warm re-solve with an IPOPT-only
+        configuration builds nothing."""
         other = copy.copy(self)
         other.config = load_solver(solver)
-        ipopt = lambda c: (c.ipopt.tol, c.ipopt.max_iter, c.ipopt.print_level, c.ipopt.nlp)  # noqa: E731
-        if ipopt(other.config) != ipopt(self.config):
-            other._nlps = {}
         return other
+
+    def _cached(self, key: tuple, build: Callable[[], NLP]) -> NLP:
+        if key not in self._nlps:
+            self._nlps[key] = build()
+        return self._nlps[key]
 
     def nlp(self, formulation: str, prm: dict | None = None, path: str | None = None) -> NLP:
         """The built NLP of ``formulation``: condensed where exact for ``prm`` (and ``path`` is
         not ``"per_step"``; default: the configuration's ``ipopt.nlp``), else per step."""
-        use = (path or self.config.ipopt.nlp) != "per_step" and formulation != "slack"
+        form = formulation_named(formulation)
+        use = (path or self.config.ipopt.nlp) != "per_step" and form.condensable
         tables = self.tables(prm or param_values(self.problem)) if use else None
-        key = (formulation, None if tables is None else tables.mass_range_kg)
-        if key not in self._nlps:
-            opts = {"tol": self.config.ipopt.tol, "max_iter": self.config.ipopt.max_iter,
-                    "print_level": self.config.ipopt.print_level}
-            self._nlps[key] = NLP(self.problem, formulation, opts, condensed=tables)
-        return self._nlps[key]
+        opts = solver_options(self.config.ipopt)
+        key = (form.name, None if tables is None else tables.mass_range_kg, tuple(opts.items()))
+        return self._cached(key, lambda: NLP(self.problem, form.name, opts, condensed=tables))
+
+    def sensitivity_nlp(self, formulation: str) -> NLP:
+        """The sensitivity build of a formulation (:mod:`evopt.optimize.sensitivity`), built once."""
+        build = formulation_named(formulation).sensitivity_build
+        opts = solver_options(self.config.ipopt)
+        return self._cached(("sensitivity", build, tuple(opts.items())),
+                            lambda: NLP(self.problem, build, opts, model_params=model_parameters(self.problem)))
 
     def tables(self, prm: dict) -> Condensed | None:
         """Condensed tables covering the masses ``prm`` allows; None where they are not exact."""
-        if self.condensed_reason:
+        if self._reason:
             return None
         model = self.evaluator.model
         key = Condensed.range_for(self.problem, prm, model.mass_range_kg)
         if key not in self._tables:
-            t = Condensed(self.problem, key, model if key is None else None)
-            if t.reason:
-                self.condensed_reason = t.reason
-                return None
-            self._tables[key] = t
-        return self._tables[key]
+            self._tables[key] = Condensed(self.problem, key, model if key is None else None)
+        t = self._tables[key]
+        return None if t.reason else t
+
+    def per_step_reason(self, formulation: str, prm: dict) -> str:
+        """Why ``formulation`` is solved per step at ``prm`` ('' where condensed or where the
+        configuration selects per step)."""
+        if not formulation_named(formulation).condensable:
+            return f"the {formulation} formulation has no condensed form"
+        if self._reason or self.config.ipopt.nlp == "per_step":
+            return self._reason
+        self.tables(prm)
+        return self._tables[Condensed.range_for(self.problem, prm, self.evaluator.model.mass_range_kg)].reason
 
     def scalar_exact(self, formulation: str, prm: dict):
         """``f(x_dec) -> float``: :meth:`exact` of one design, from the condensed tables where exact
@@ -91,7 +123,8 @@ class Sizer:
         tables = self.tables(prm) if self.config.ipopt.nlp != "per_step" else None
         if tables is None:
             return slow
-        return scalar_objective(self.problem, tables, formulation, prm, self.config.direct.violation_eur, slow)
+        form, violation_eur = formulation_named(formulation), self.config.direct.violation_eur
+        return scalar_objective(self.problem, tables, lambda ev: form.exact(ev, violation_eur), prm, slow)
 
     def full_x(self, x_dec, prm: dict) -> dict[str, float]:
         """Decision values -> every variable by name, the fixed ones from ``prm``."""
@@ -99,38 +132,64 @@ class Sizer:
         return dict(zip(self.problem.variable_keys, map(float, full)))
 
     def exact(self, X, formulation: str, prm: dict) -> np.ndarray:
-        """J for penalty and slack; CAPEX + OPEX + an L1 violation penalty for constrained."""
-        ev = self.evaluator.evaluate(X, prm)
-        if formulation == "constrained":
-            excess = sum(np.maximum(v, 0) / TABLE[r].scale for r, v in ev["violations"].items())
-            return ev["capex_eur"] + ev["opex_eur"] + self.config.direct.violation_eur * excess
-        return ev["objective_eur"]
+        """The formulation's exact objective of each design (rows of X): J for penalty and
+        slack; CAPEX + OPEX + an L1 violation penalty for constrained."""
+        return formulation_named(formulation).exact(self.evaluator.evaluate(X, prm), self.config.direct.violation_eur)
 
-    def solve(self, formulation: str = "constrained", x0=None, changes: Mapping[str, float] | None = None,
+    def _context(self, form: Formulation, prm: dict) -> StageContext:
+        return StageContext(
+            self.problem, self.config, form, prm, nlp=lambda path=None: self.nlp(form.name, prm, path),
+            exact=lambda X: self.exact(X, form.name, prm), scalar_exact=self.scalar_exact(form.name, prm),
+            full_x=lambda x_dec: self.full_x(x_dec, prm), per_step_reason=self.per_step_reason(form.name, prm))
+
+    def solve(self, formulation: str = DEFAULT_FORMULATION, x0=None, changes: Mapping[str, float] | None = None,
               callback: Callable[[Stage], None] | None = None, sensitivities: bool = False,
               **aliases: float) -> SizingResult:
-        """Solve in ``formulation`` (``constrained``, ``penalty`` or ``slack``).
+        """Solve in one formulation, with the configuration's strategy.
 
-        ``changes``: new values of NLP parameters, by dotted problem key
-        (``{"requirements.range_min_km": 350, "costs.battery_eur_per_kwh": 100}``); ``aliases``:
-        the same by short name as keywords (``range_min_km=350``). ``x0``: a start for IPOPT, one
-        value per decision variable (``problem.decision_names``). ``callback(stage)`` is called
-        after each solver stage. ``sensitivities``: also dJ*/dp for every numeric key
-        (:mod:`evopt.optimize.sensitivity`)."""
-        if formulation not in FORMULATIONS:
-            raise InputError("formulation", None, f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
+        Parameters
+        ----------
+        formulation : str
+            ``constrained`` (the default), ``penalty`` or ``slack``.
+        x0 : array_like, optional
+            A start for IPOPT, one value per decision variable (``problem.decision_names``).
+        changes : mapping, optional
+            New values of NLP parameters by dotted problem key
+            (``{"requirements.range_min_km": 350, "costs.battery_eur_per_kwh": 100}``).
+        callback : callable, optional
+            ``callback(stage)`` after each solver stage.
+        sensitivities : bool
+            Also dJ*/dp for every numeric key (:mod:`evopt.optimize.sensitivity`).
+        **aliases : float
+            The same as ``changes``, by short name (``range_min_km=350``).
+
+        Returns
+        -------
+        SizingResult
+
+        Raises
+        ------
+        InputError
+            An unknown formulation, key or value, a bad ``x0``, or a formulation that refuses
+            the problem (slack with regeneration, say)."""
+        form = formulation_named(formulation)
+        refusal = form.refuses(self.problem)
+        if refusal is not None:
+            raise refusal
         t0 = time.perf_counter()
         prm = param_values(self.problem, changes, **aliases)
+        ctx = self._context(form, prm)
         runs: list[StageRun] = []
         start = None if x0 is None else self._start(x0)
         for stage in STRATEGY_STAGES[self.config.strategy]:
-            runs.append(stage(self, formulation, prm, start))
+            runs.append(stage(ctx, start))
             start = np.array([runs[-1].stage.x[n] for n in self.problem.decision_names])
             if callback is not None:
                 callback(runs[-1].stage)
-        result = self._result(formulation, prm, runs, time.perf_counter() - t0)
+        result = self._result(form, prm, runs, time.perf_counter() - t0)
         if sensitivities:
-            sens = parameter_sensitivities(self, formulation, result.x, prm)
+            sens = parameter_sensitivities(self.problem, self.sensitivity_nlp(form.name), result.x, prm,
+                                           self.config.ipopt.widths_w[-1:])
             result = dataclasses.replace(result, sensitivities=sens, wall_s=time.perf_counter() - t0)
         return result
 
@@ -146,7 +205,7 @@ class Sizer:
             raise InputError("x0", None, f"must be finite, got {start.tolist()}")
         return start
 
-    def _result(self, formulation: str, prm: dict, runs: list[StageRun], wall_s: float) -> SizingResult:
+    def _result(self, form: Formulation, prm: dict, runs: list[StageRun], wall_s: float) -> SizingResult:
         stages = tuple(r.stage for r in runs)
         final = runs[-1]
         solver_status, success, message = final.stage.solver_status, final.stage.success, ""
@@ -158,34 +217,31 @@ class Sizer:
         ev = self.evaluator.evaluate(x_dec[None, :], prm)
         scalar = lambda a: float(np.asarray(a).ravel()[0])  # noqa: E731
         x = self.full_x(x_dec, prm)
-        metrics = {k: scalar(v) for k, v in ev["metrics"].items()}
-        lam = final.lam_p if formulation == "constrained" else None
+        metrics = {k: scalar(v) for k, v in ev.metrics.items()}
+        lam = final.lam_p if form.has_multipliers else None
         constraints = {}
         for name, (value, limit) in requirement_values(self.problem, x, metrics, prm).items():
-            value, limit = scalar(value), scalar(limit)
-            margin = value - limit
-            mult = None if lam is None else -float(lam[TABLE[name].shadow_param])  # IPOPT's lam_p is -dJ*/dp
-            active = margin <= ACTIVE_TOL * max(1.0, abs(limit))
-            constraints[name] = Requirement(value, limit, TABLE[name].unit, margin, bool(active), mult)
-        unmet = [n for n, c in constraints.items() if c.margin < -FEASIBILITY_TOL * max(1.0, abs(c.limit))]
-        if unmet and formulation == "constrained" and (success or solver_status in INFEASIBLE_IPOPT):
+            value, limit, req = scalar(value), scalar(limit), REQUIREMENTS[name]
+            mult = None if lam is None else -float(lam[req.shadow_param])  # IPOPT's lam_p is -dJ*/dp
+            constraints[name] = Requirement(value, limit, req.unit, value - limit, active(limit, value - limit), mult)
+        missed = [n for n, c in constraints.items() if unmet(c.limit, c.margin)]
+        if missed and form.enforces_requirements and (success or solver_status in INFEASIBLE_IPOPT):
             success, status = False, "infeasible"
-            message = "; ".join(filter(None, [message, f"no design within the bounds met: {', '.join(unmet)} "
+            message = "; ".join(filter(None, [message, f"no design within the bounds met: {', '.join(missed)} "
                                               "(x is the least-violating design found)"]))
-        elif unmet:
-            message = "; ".join(filter(None, [message, f"requirements not met (penalised): {', '.join(unmet)}"]))
+        elif missed:
+            message = "; ".join(filter(None, [message, f"requirements not met (penalised): {', '.join(missed)}"]))
         return SizingResult(
-            x=x, objective_eur=scalar(ev["objective_eur"]), capex_eur=scalar(ev["capex_eur"]),
-            opex_eur=scalar(ev["opex_eur"]), penalty_eur=scalar(ev["penalty_eur"]),
-            penalties={k: scalar(v) for k, v in ev["penalties"].items()}, metrics=metrics,
-            constraints=constraints, formulation=formulation, solver=self.config.label,
+            x=x, objective_eur=scalar(ev.total), capex_eur=scalar(ev.capex_eur), opex_eur=scalar(ev.opex_eur),
+            penalty_eur=scalar(ev.penalty_eur), penalties={k: scalar(v) for k, v in ev.penalties.items()},
+            metrics=metrics, constraints=constraints, formulation=form.name, solver=self.config.label,
             success=bool(success), status=status, solver_status=solver_status, message=message, stages=stages,
             evaluations=sum(s.evaluations for s in stages), iterations=sum(s.iterations for s in stages),
             wall_s=wall_s, nlp=next((r.nlp for r in runs if r.nlp), ""),
         )
 
 
-def solve(problem: Problem, solver: str | SolverConfig | None = None, formulation: str = "constrained",
+def solve(problem: Problem, solver: str | SolverConfig | None = None, formulation: str = DEFAULT_FORMULATION,
           x0=None, changes: Mapping[str, float] | None = None, callback: Callable[[Stage], None] | None = None,
           sensitivities: bool = False, **aliases: float) -> SizingResult:
     """Size ``problem``: the one-call form of :class:`Sizer`.

@@ -1,20 +1,25 @@
 """The solver stages a strategy composes: DIRECT, IPOPT and grid, as callables of one signature.
 
-``stage(sizer, formulation, prm, start) -> StageRun``: ``sizer`` gives the problem, the solver
-configuration, the built NLPs and the exact objective of the formulation (``sizer.exact``);
-``prm`` the parameter values; ``start`` the previous stage's point, or the caller's ``x0``, or
-None. A strategy is a sequence of stages (:data:`STRATEGY_STAGES`).
+``stage(ctx, start) -> StageRun``: ``ctx`` (:class:`StageContext`) gives the problem, the
+solver configuration, the formulation, the parameter values, the formulation's built NLPs and
+its exact objective; ``start`` is the previous stage's point, or the caller's ``x0``, or None.
+A strategy is a sequence of stages (:data:`STRATEGY_STAGES`).
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import nlopt
 import numpy as np
 
 from ..errors import InputError
+from ..inputs.solvers import SolverConfig
+from ..names import STRATEGIES
+from ..problem import Problem
+from .formulations import Formulation
 from .result import Stage, status_of
 
 MAX_GRID_POINTS = 10_000_000  # designs per grid level (memory: about 1 kB each)
@@ -26,30 +31,45 @@ NLOPT_CODES = {
 
 
 @dataclass(frozen=True)
+class StageContext:
+    """What a stage sees of one solve (the :class:`~evopt.optimize.sizer.Sizer` makes it)."""
+
+    problem: Problem
+    config: SolverConfig
+    formulation: Formulation
+    prm: dict
+    nlp: Callable  # (path=None) -> the formulation's built NLP: condensed where exact, or path "per_step"
+    exact: Callable  # (n, k) designs -> the formulation's exact objective of each
+    scalar_exact: Callable  # one design -> the same, a float (from the condensed tables where exact)
+    full_x: Callable  # decision values -> every variable by name
+    per_step_reason: str  # why the NLP is not condensed ('' where it is)
+
+
+@dataclass(frozen=True)
 class StageRun:
     stage: Stage
     lam_p: dict[str, float] | None = None  # IPOPT's parametric sensitivities (ipopt stage only)
     nlp: str = ""  # the ipopt stage's NLP: "condensed" or "per_step: <why>" (SizingResult.nlp)
 
 
-def _finish(sizer, name, x_dec, formulation, prm, evaluations, iterations, solver_status, success, t0) -> Stage:
-    value = sizer.scalar_exact(formulation, prm)(np.asarray(x_dec, dtype=float))
-    return Stage(name, sizer.full_x(x_dec, prm), value, int(evaluations), int(iterations), status_of(solver_status),
+def _finish(ctx: StageContext, name, x_dec, evaluations, iterations, solver_status, success, t0) -> Stage:
+    value = ctx.scalar_exact(np.asarray(x_dec, dtype=float))
+    return Stage(name, ctx.full_x(x_dec), value, int(evaluations), int(iterations), status_of(solver_status),
                  solver_status, bool(success), time.perf_counter() - t0)
 
 
-def direct(sizer, formulation: str, prm: dict, start) -> StageRun:
+def direct(ctx: StageContext, start) -> StageRun:
     """NLopt's DIRECT on the exact objective, from the box (``start`` is not used)."""
     t0 = time.perf_counter()
-    cfg = sizer.config.direct
-    bounds = np.array(sizer.problem.bounds, dtype=float)
+    cfg = ctx.config.direct
+    bounds = np.array(ctx.problem.bounds, dtype=float)
     opt = nlopt.opt(getattr(nlopt, cfg.algorithm), len(bounds))
     opt.set_lower_bounds(bounds[:, 0])
     opt.set_upper_bounds(bounds[:, 1])
     opt.set_maxeval(direct_budget(cfg, len(bounds)))
     count = [0]
     best = {"x": bounds.mean(axis=1), "f": np.inf}
-    exact = sizer.scalar_exact(formulation, prm)
+    exact = ctx.scalar_exact
 
     def f(x, grad):
         count[0] += 1
@@ -69,7 +89,7 @@ def direct(sizer, formulation: str, prm: dict, start) -> StageRun:
     solver_status = NLOPT_CODES.get(code, str(code)) if np.isfinite(best["f"]) else "no_finite_objective"
     # DIRECT has no convergence test of its own: an exhausted budget is not a verified optimum
     success = isinstance(code, int) and 0 < code < 5 and np.isfinite(best["f"])
-    return StageRun(_finish(sizer, "direct", best["x"], formulation, prm, count[0], 0, solver_status, success, t0))
+    return StageRun(_finish(ctx, "direct", best["x"], count[0], 0, solver_status, success, t0))
 
 
 def direct_budget(cfg, k: int) -> int:
@@ -78,39 +98,37 @@ def direct_budget(cfg, k: int) -> int:
     return int(round(cfg.max_evaluations * cfg.growth_per_variable ** max(0, k - 3)))
 
 
-def ipopt(sizer, formulation: str, prm: dict, start) -> StageRun:
+def ipopt(ctx: StageContext, start) -> StageRun:
     """IPOPT on the formulation's NLP from ``start`` (else the box centre) and, with
     ``ipopt.starts`` > 1, from Halton points too; the best verified optimum wins. A penalty
     solve that fails is retried once through a wider smoothing first (:data:`RETRY_WIDTHS_W`)."""
     t0 = time.perf_counter()
-    nlp = sizer.nlp(formulation, prm)
-    starts = _starts(sizer, start)
-    out, iterations = _best_of(sizer, nlp, formulation, prm, starts)
+    nlp = ctx.nlp()
+    starts = _starts(ctx, start)
+    out, iterations = _best_of(ctx, nlp, starts)
     note = "condensed"
     if nlp.path != "condensed":
-        why = "the slack formulation has no condensed form" if formulation == "slack" else sizer.condensed_reason
-        note = f"per_step: {why or 'selected (ipopt.nlp = per_step)'}"
-    elif not nlp.condensed.eligible(*sizer.full_x(out.x_dec, prm).values()):
+        note = f"per_step: {ctx.per_step_reason or 'selected (ipopt.nlp = per_step)'}"
+    elif not nlp.condensed.eligible(*ctx.full_x(out.x_dec).values()):
         # the clip acts (or regeneration is motor-limited) at the optimum: per step from there
-        more, extra = _best_of(sizer, sizer.nlp(formulation, prm, "per_step"), formulation, prm, [out.x_dec])
+        more, extra = _best_of(ctx, ctx.nlp("per_step"), [out.x_dec])
         out, iterations = more, iterations + extra
         note = "per_step: the condensed optimum is where the motor clips the demand (or limits regeneration)"
-    stage = _finish(sizer, "ipopt", out.x_dec, formulation, prm, len(starts), iterations, out.solver_status, out.success, t0)
+    stage = _finish(ctx, "ipopt", out.x_dec, len(starts), iterations, out.solver_status, out.success, t0)
     return StageRun(stage, out.lam_p, note)
 
 
-def _best_of(sizer, nlp, formulation, prm, starts):
+def _best_of(ctx: StageContext, nlp, starts):
     """IPOPT from each start; the best verified optimum and the iterations of all."""
     best, iterations = None, 0
-    exact = sizer.scalar_exact(formulation, prm)
-    widths = sizer.config.ipopt.widths_w
+    widths = ctx.config.ipopt.widths_w
     for x0 in starts:
-        out = nlp.solve(x0, prm, widths)
-        if not out.success and nlp.formulation == "penalty" and max(widths) < RETRY_WIDTHS_W[0]:  # a sharp penalty kink
+        out = nlp.solve(x0, ctx.prm, widths)
+        if not out.success and ctx.formulation.widen_on_failure and max(widths) < RETRY_WIDTHS_W[0]:
             iterations += out.iterations
-            out = nlp.solve(x0, prm, RETRY_WIDTHS_W + tuple(w for w in widths if w < RETRY_WIDTHS_W[-1]))
+            out = nlp.solve(x0, ctx.prm, RETRY_WIDTHS_W + tuple(w for w in widths if w < RETRY_WIDTHS_W[-1]))
         iterations += out.iterations
-        value = exact(out.x_dec)
+        value = ctx.scalar_exact(out.x_dec)
         key = (not out.success, value)
         if best is None or key < best[0]:
             best = (key, out)
@@ -122,10 +140,10 @@ def _best_of(sizer, nlp, formulation, prm, starts):
 RETRY_WIDTHS_W = (100.0, 10.0)
 
 
-def _starts(sizer, start) -> list[np.ndarray]:
-    bounds = np.array(sizer.problem.bounds, dtype=float)
+def _starts(ctx: StageContext, start) -> list[np.ndarray]:
+    bounds = np.array(ctx.problem.bounds, dtype=float)
     starts = [bounds.mean(axis=1) if start is None else np.asarray(start, dtype=float)]
-    extra = sizer.config.ipopt.starts - 1
+    extra = ctx.config.ipopt.starts - 1
     if extra > 0:
         from scipy.stats import qmc
 
@@ -134,24 +152,24 @@ def _starts(sizer, start) -> list[np.ndarray]:
     return starts
 
 
-def grid(sizer, formulation: str, prm: dict, start) -> StageRun:
+def grid(ctx: StageContext, start) -> StageRun:
     """Brute force: a full grid over the bounds, zoomed grids around the best point, then
     Nelder-Mead on the same exact objective (independent of IPOPT; ``start`` is not used)."""
     from scipy.optimize import minimize
 
     t0 = time.perf_counter()
-    g = sizer.config.grid
-    bounds = np.array(sizer.problem.bounds, dtype=float)
+    g = ctx.config.grid
+    bounds = np.array(ctx.problem.bounds, dtype=float)
     points, half, levels = g.plan(len(bounds))
     if points ** len(bounds) > MAX_GRID_POINTS:
-        raise InputError(sizer.config.label, "grid.points_per_axis", f"{points} points on each of {len(bounds)} axes"
+        raise InputError(ctx.config.label, "grid.points_per_axis", f"{points} points on each of {len(bounds)} axes"
                          f" is {points ** len(bounds):,} designs per level: at most {MAX_GRID_POINTS:,}")
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
     best_x, best_f, count = None, np.inf, 0
     for _ in range(levels + 1):
         axes = [np.linspace(a, b, points) for a, b in zip(lo, hi)]
         X = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
-        values = sizer.exact(X, formulation, prm)
+        values = ctx.exact(X)
         count += len(X)
         i = int(np.argmin(values))
         if values[i] < best_f:
@@ -160,13 +178,12 @@ def grid(sizer, formulation: str, prm: dict, start) -> StageRun:
         lo = np.maximum(best_x - half * cell, bounds[:, 0])
         hi = np.minimum(best_x + half * cell, bounds[:, 1])
     if not np.isfinite(best_f):
-        return StageRun(_finish(sizer, "grid", best_x, formulation, prm, count, 0, "no_finite_point", False, t0))
-    polish = minimize(lambda x: float(sizer.exact(x[None, :], formulation, prm)[0]), best_x, method="Nelder-Mead",
+        return StageRun(_finish(ctx, "grid", best_x, count, 0, "no_finite_point", False, t0))
+    polish = minimize(lambda x: float(ctx.exact(x[None, :])[0]), best_x, method="Nelder-Mead",
                       bounds=bounds, options={"xatol": 1e-7, "fatol": 1e-7, "maxfev": 4000})
     if polish.fun < best_f:
         best_x = polish.x
-    return StageRun(_finish(sizer, "grid", best_x, formulation, prm, count + polish.nfev, polish.nit, "grid_polished",
-                            True, t0))
+    return StageRun(_finish(ctx, "grid", best_x, count + polish.nfev, polish.nit, "grid_polished", True, t0))
 
 
-STRATEGY_STAGES = {"direct": (direct,), "ipopt": (ipopt,), "direct_ipopt": (direct, ipopt), "grid": (grid,)}
+STRATEGY_STAGES = dict(zip(STRATEGIES, ((direct,), (ipopt,), (direct, ipopt), (grid,))))

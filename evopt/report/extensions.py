@@ -13,6 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..atomic import write_text
+from ..names import CONSTRAINED, PENALTY
 from . import figures_ext
 from .figures import FigureFormat
 from .reading import read_csv
@@ -147,7 +148,7 @@ def _multicycle(multi: list[dict]) -> list[str]:
                                "peak_cycle": "peak on"}))
     add("")
     for car in cars(multi):
-        rows = {r["variant"]: r for r in multi if r["car"] == car and r["formulation"] == "constrained"}
+        rows = {r["variant"]: r for r in multi if r["car"] == car and r["formulation"] == CONSTRAINED}
         a, b, u = rows["WLTC 3b alone"], rows["mix, range on all cycles"], rows["mix, range on UDDS"]
         add(f"- {CAR_NAMES[car]} (constrained): WLTC 3b is the most demanding cycle for range and peak power, so with "
             f"the range on every cycle the mix leaves the battery at {b['x.battery_capacity_kwh']:.1f} kWh "
@@ -241,7 +242,7 @@ def _van(van_rows: list[dict], facts: dict) -> list[str]:
                                   "metrics.spec_wh_per_km": "Wh/km", "metrics.range_km": "range [km]",
                                   "motor_set_by": "motor set by"}))
     add("")
-    vc = [r for r in van_rows if r["formulation"] == "constrained"]
+    vc = [r for r in van_rows if r["formulation"] == CONSTRAINED]
     first, last = vc[0], vc[-1]
     dp = last["payload_kg"] - first["payload_kg"]
     add(f"- With every requirement met, the van's cost rises from {first['cost_eur']:,.0f} to {last['cost_eur']:,.0f} EUR "
@@ -250,7 +251,7 @@ def _van(van_rows: list[dict], facts: dict) -> list[str]:
         f"consumption rises ({first['metrics.spec_wh_per_km']:.0f} -> {last['metrics.spec_wh_per_km']:.0f} Wh/km), and "
         f"the motor from {first['x.peak_power_kw']:.0f} to {last['x.peak_power_kw']:.0f} kW (set by the "
         f"{first['motor_set_by']} when empty, by the {last['motor_set_by']} fully loaded).")
-    vp = [r for r in van_rows if r["formulation"] == "penalty"]
+    vp = [r for r in van_rows if r["formulation"] == PENALTY]
     add(f"- The paper's penalty weights (1 EUR/km^2) let the van fall short of its range "
         f"({vp[0]['metrics.range_km']:.0f} km empty, {vp[-1]['metrics.range_km']:.0f} km loaded): the quadratic range "
         "penalty is too weak for a vehicle whose energy costs this much per km.")

@@ -18,6 +18,8 @@ from matplotlib.lines import Line2D
 
 from ..atomic import atomic_path
 from ..errors import InputError
+from ..names import CONSTRAINED, PENALTY
+from ..objective import total_eur
 
 
 def figure(nrows: int = 1, ncols: int = 1, figsize=(8, 6), **kwargs):
@@ -238,7 +240,7 @@ def objective_profile(curves: dict[str, list[dict]], title: str, path: str | Pat
             if zoom:
                 inside.append(j[(x >= zoom[0]) & (x <= zoom[1])])
             if label == parts:
-                ax.plot(x, [(r["capex_eur"] + r["opex_eur"]) / 1000 for r in rows], color="tab:blue", lw=1, label=f"CAPEX + OPEX: {label}")
+                ax.plot(x, [total_eur(r["capex_eur"], r["opex_eur"]) / 1000 for r in rows], color="tab:blue", lw=1, label=f"CAPEX + OPEX: {label}")
                 ax.plot(x, [r["penalty_eur"] / 1000 for r in rows], color="tab:red", lw=1, label=f"penalties: {label}")
         for label, (xs, ys) in (points or {}).items():
             ax.plot(xs, [y / 1000 for y in ys], ls="none", marker="o", ms=5, mfc="none", color="tab:purple", label=label)
@@ -277,8 +279,8 @@ def soc_distance(sims: dict, title: str, path: str | Path, soc_min: float | None
 
 
 def _sweep_style(problem_index: int, formulation: str) -> dict:
-    return {"color": f"C{problem_index}", "ls": "-" if formulation == "penalty" else "--",
-            "marker": "o" if formulation == "penalty" else "s", "ms": 3}
+    return {"color": f"C{problem_index}", "ls": "-" if formulation == PENALTY else "--",
+            "marker": "o" if formulation == PENALTY else "s", "ms": 3}
 
 
 def payload_sweep(rows: list[dict], path: str | Path, infeasible_from: dict[str, float] | None = None,
@@ -369,7 +371,7 @@ def cost_sensitivity(rows: list[dict], path: str | Path,
     fig, axes = figure(len(problems), 3, figsize=(14, 3.8 * len(problems)), squeeze=False)
     for pi, prob in enumerate(problems):
         for ci, price in enumerate(prices):
-            for form, ls in (("penalty", "-"), ("constrained", "--")):
+            for form, ls in ((PENALTY, "-"), (CONSTRAINED, "--")):
                 sub = sorted((r for r in rows if r["problem"] == prob and r["price"] == price and r["formulation"] == form),
                              key=lambda r: r["factor"])
                 if not sub:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..names import CONSTRAINED, PENALTY
 from .figures import figure, save
 
 CAR_NAMES = {"zoe": "Renault Zoe", "tesla": "Tesla Model 3", "van": "Light van"}
@@ -38,7 +39,7 @@ def regen_comparison(at_paper: list[dict], optima: list[dict], path: str | Path)
     axes[0].set_ylabel("WLTC 3b consumption [Wh/km]")
     axes[0].set_title("(a) at the paper's reported designs", fontsize=10)
     axes[0].legend(fontsize=8, loc="lower right")
-    groups = [(c, f) for c in cars for f in ("penalty", "constrained")]
+    groups = [(c, f) for c in cars for f in (PENALTY, CONSTRAINED)]
     series = {lab: [next(r["x.battery_capacity_kwh"] for r in optima if r["car"] == c and r["formulation"] == f
                          and r["regen"] == lab) for c, f in groups] for lab in ("off", "on")}
     _bars(axes[1], [f"{CAR_NAMES[c]}\n{f}" for c, f in groups], {f"regen {k}": v for k, v in series.items()},
@@ -55,7 +56,7 @@ def multicycle_comparison(rows: list[dict], path: str | Path, cycles=("wltc_clas
     """(a) each cycle's consumption at the WLTC-alone optimum, (b) the optimal battery per variant."""
     fig, axes = figure(1, 2, figsize=(12, 4.6))
     cars = list(dict.fromkeys(r["car"] for r in rows))
-    base = {c: next(r for r in rows if r["car"] == c and r["variant"] == "WLTC 3b alone" and r["formulation"] == "constrained")
+    base = {c: next(r for r in rows if r["car"] == c and r["variant"] == "WLTC 3b alone" and r["formulation"] == CONSTRAINED)
             for c in cars}
     labels = {"wltc_class3b": "WLTC 3b", "udds": "UDDS", "hwfet": "HWFET"}
     series = {labels.get(cy, cy): [base[c][f"spec_wh_per_km.{cy}"] for c in cars] for cy in cycles}
@@ -67,7 +68,7 @@ def multicycle_comparison(rows: list[dict], path: str | Path, cycles=("wltc_clas
     axes[0].legend(fontsize=8, loc="lower right")
     variants = list(dict.fromkeys(r["variant"] for r in rows))
     vcolors = dict(zip(variants, ("tab:blue", "tab:gray", "tab:orange")))
-    groups = [(c, f) for c in cars for f in ("constrained", "penalty")]
+    groups = [(c, f) for c in cars for f in (CONSTRAINED, PENALTY)]
     series = {v: [next(r["x.battery_capacity_kwh"] for r in rows if r["car"] == c and r["formulation"] == f
                        and r["variant"] == v) for c, f in groups] for v in variants}
     _bars(axes[1], [f"{CAR_NAMES[c]}\n{f}" for c, f in groups], series, vcolors)
@@ -149,18 +150,18 @@ def pareto_fronts(range_rows: list[dict], payload_rows: list[dict], checks: list
 def van_payload(rows: list[dict], path: str | Path, range_min_km: float) -> Path:
     """The van's cost, design and range against its payload, constrained and penalty formulations."""
     fig, axes = figure(1, 3, figsize=(15, 4.6))
-    style = {"constrained": dict(color="tab:green", marker="o"), "penalty": dict(color="tab:purple", marker="s")}
+    style = {CONSTRAINED: dict(color="tab:green", marker="o"), PENALTY: dict(color="tab:purple", marker="s")}
     for f, st in style.items():
         rs = [r for r in rows if r["formulation"] == f and r["success"]]
         xs = [r["payload_kg"] for r in rs]
         axes[0].plot(xs, [r["cost_eur"] / 1000 for r in rs], ms=3, label=f"{f}: CAPEX + OPEX", **st)
-        if f == "penalty":
+        if f == PENALTY:
             axes[0].plot(xs, [r["objective_eur"] / 1000 for r in rs], ms=3, ls="--", label="penalty: J (with penalties)",
                          **st)
         axes[1].plot(xs, [r["x.battery_capacity_kwh"] for r in rs], ms=3, label=f"E_bat [kWh], {f}", **st)
         axes[1].plot(xs, [r["x.peak_power_kw"] for r in rs], ms=3, ls=":", label=f"P_max [kW], {f}", **st)
         axes[2].plot(xs, [r["metrics.range_km"] for r in rs], ms=3, label=f"range, {f}", **st)
-    rs = [r for r in rows if r["formulation"] == "constrained" and r["success"]]
+    rs = [r for r in rows if r["formulation"] == CONSTRAINED and r["success"]]
     axes[1].plot([r["payload_kg"] for r in rs], [r["metrics.perf_power_kw"] for r in rs], color="k", lw=0.8, ls="--",
                  label="performance point [kW]")
     axes[1].plot([r["payload_kg"] for r in rs], [r["metrics.peak_power_kw"] for r in rs], color="tab:orange", lw=0.8,

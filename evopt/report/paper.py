@@ -16,6 +16,7 @@ from ..atomic import write_text
 from ..errors import InputError
 from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.shipped import PROBLEM_DIR
+from ..names import CONSTRAINED
 from . import extensions
 from .claims import claims
 from .comparison import comparison_markdown, comparison_sections
@@ -120,7 +121,7 @@ def _cost(vs: dict, ctx: dict) -> list[str]:
            "unchanged, E_bat and P_max move by less than the price does (|elasticity| < 1), and the penalty optimum's "
            "local-sensitivity ranking is unchanged. The paper itself only infers this from local sensitivities; here every "
            "changed problem is re-solved.", ""]
-    con_shift = max(abs(r[f"rel_shift.{n}"]) for v in vs.values() for r in v["cost"]["rows"] if r["formulation"] == "constrained"
+    con_shift = max(abs(r[f"rel_shift.{n}"]) for v in vs.values() for r in v["cost"]["rows"] if r["formulation"] == CONSTRAINED
                     for n in VARIABLE_NAMES)
     if con_shift < 1e-6:
         md += [f"The constrained optimum does not move at all (largest relative shift {con_shift:.1e}): its active set "

@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from ..names import PENALTY
 from . import figures
 from .figures import FigureFormat
 from .paper_data import PAPER
@@ -65,7 +66,7 @@ def _profile(v: dict, profiles: list[dict], path: Path) -> Path:
     pen, point = v["designs"]["penalty"], v["designs"]["paper_point"]
     cap = [r for r in v["capacity"]["rows"] if r["penalty.success"]]
     at_pen = f"P_max, payload at evopt's penalty optimum ({pen['peak_power_kw']:.1f} kW, {pen['payload_kg']:.0f} kg)"
-    curves = {at_pen: [r for r in profiles if r["design"] == "penalty"],
+    curves = {at_pen: [r for r in profiles if r["design"] == PENALTY],
               f"P_max, payload at the paper's point ({point['peak_power_kw']:g} kW, {point['payload_kg']:g} kg)":
                   [r for r in profiles if r["design"] == "paper_point"]}
     e_pen, e_paper = pen["battery_capacity_kwh"], point["battery_capacity_kwh"]

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from ..names import CONSTRAINED, PENALTY
 from .format import num, pct
 
 
@@ -36,7 +37,7 @@ def payload_table(v: dict) -> list[str]:
 
 def payload_trends(v: dict) -> list[str]:
     out = []
-    for form in ("penalty", "constrained"):
+    for form in (PENALTY, CONSTRAINED):
         sub = [r for r in v["payload"]["rows"] if r["formulation"] == form]
         ok = [r for r in sub if r["success"]]
         m = np.array([r["payload_kg"] for r in ok])
@@ -44,7 +45,7 @@ def payload_trends(v: dict) -> list[str]:
         e = np.array([r["battery_capacity_kwh"] for r in ok])
         p = np.array([r["peak_power_kw"] for r in ok])
         mono = bool(np.all(np.diff(g) > 0))
-        text = (f"{form}: the optimal {'J' if form == 'penalty' else 'CAPEX + OPEX'} {'increases' if mono else 'does NOT increase'} "
+        text = (f"{form}: the optimal {'J' if form == PENALTY else 'CAPEX + OPEX'} {'increases' if mono else 'does NOT increase'} "
                 f"monotonically with payload ({np.polyfit(m, g, 1)[0]:.2f} EUR/kg on a linear fit); per 100 kg the optimal battery grows "
                 f"{100 * np.polyfit(m, e, 1)[0]:.2f} kWh and the motor {100 * np.polyfit(m, p, 1)[0]:.2f} kW")
         bad = [r for r in sub if not r["success"]]
@@ -95,8 +96,8 @@ def cost_table(v: dict) -> list[str]:
           "constrained: ΔE_bat | ΔP_max | ΔCAPEX+OPEX | same active set |", "| " + " | ".join("---" for _ in range(12)) + " |"]
     keys = list(dict.fromkeys((r["price"], r["factor"]) for r in rows))
     for price, f in keys:
-        p = next(r for r in rows if r["formulation"] == "penalty" and r["price"] == price and r["factor"] == f)
-        c = next(r for r in rows if r["formulation"] == "constrained" and r["price"] == price and r["factor"] == f)
+        p = next(r for r in rows if r["formulation"] == PENALTY and r["price"] == price and r["factor"] == f)
+        c = next(r for r in rows if r["formulation"] == CONSTRAINED and r["price"] == price and r["factor"] == f)
         md.append("| " + " | ".join([price, f"{100 * f:+.0f} %", pct(p["rel_shift.battery_capacity_kwh"]), pct(p["rel_shift.peak_power_kw"]),
                                      f"{p['shift.payload_kg']:+.2f}", pct(p["rel_shift_goal"]), num(p["same_active_set"]), num(p["same_ranking"]),
                                      pct(c["rel_shift.battery_capacity_kwh"]), pct(c["rel_shift.peak_power_kw"]), pct(c["rel_shift_goal"]),

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from ..inputs.solvers import STRATEGIES
+from ..names import CONSTRAINED, PENALTY, SLACK
 from ..optimize.formulations import applicable
 from ..optimize.result import SizingResult, result_row
 from ..optimize.sizer import Sizer
@@ -29,7 +30,7 @@ def penalty_weight_study(problem: Problem, constrained: SizingResult, weights=RA
     """The penalty optimum (slack-reformulated where slack applies) for each range weight against
     ``constrained``, the constrained optimum of the same problem."""
     sizer = Sizer(problem, solver)
-    formulation = "slack" if "slack" in applicable(problem) else "penalty"
+    formulation = SLACK if SLACK in applicable(problem) else PENALTY
     rows = []
     for w in weights:
         r = sizer.solve(formulation, range_eur_per_km2=w)
@@ -51,6 +52,6 @@ def comparison_rows(problem: Problem, progress: Progress = QUIET) -> list[dict]:
     ``penalty_weight``), measured against the DIRECT -> IPOPT constrained optimum."""
     progress.say(f"{problem.spec.name}: {len(STRATEGIES)} strategies x {len(applicable(problem))} formulations")
     results = compare(problem)
-    constrained = next(r for r in results if r.solver == "direct_ipopt" and r.formulation == "constrained")
+    constrained = next(r for r in results if r.solver == "direct_ipopt" and r.formulation == CONSTRAINED)
     progress.say(f"{problem.spec.name}: penalty-weight study")
     return [result_row(r) for r in results] + penalty_weight_study(problem, constrained)

@@ -29,6 +29,7 @@ from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.shipped import PROBLEM_DIR
 from ..model.mix import cycle_key
 from ..model.simulator import Simulator
+from ..names import CONSTRAINED, PENALTY
 from ..optimize.resolve import WARM_NAME, resolve
 from ..optimize.result import SizingResult, result_row
 from ..optimize.sizer import Sizer
@@ -89,7 +90,7 @@ def regen_study() -> tuple[list[dict], list[dict]]:
                 "recuperated_share": m["regen_wh"] / braking_wh,
             })
         sizers = {"off": Sizer(off, COLD), "on": Sizer(on, COLD)}
-        for formulation in ("penalty", "constrained"):
+        for formulation in (PENALTY, CONSTRAINED):
             base = None
             for label in ("off", "on"):
                 r = sizers[label].solve(formulation)
@@ -120,7 +121,7 @@ def multicycle_study(fast: bool = False) -> tuple[list[dict], list[dict]]:
                     "mix, range on UDDS": mix.with_overrides(["cycle.range_on=udds"])}
         sim = Simulator(mix)
         sizers = {variant: Sizer(problem, COLD) for variant, problem in variants.items()}
-        for formulation in ("constrained", "penalty"):
+        for formulation in (CONSTRAINED, PENALTY):
             for variant, problem in variants.items():
                 r = sizers[variant].solve(formulation)
                 m = sim.metrics(*(r.x[n] for n in VARIABLE_NAMES))
@@ -156,7 +157,7 @@ def _check(study, car, cold_sizer, formulation, point_name, value, warm, changes
     return row
 
 
-def front(problem: Problem, param: str, values, formulation: str = "constrained", check_every: int = 0,
+def front(problem: Problem, param: str, values, formulation: str = CONSTRAINED, check_every: int = 0,
           grid: bool = True, study: str = "", car: str = "", sizer: Sizer | None = None) -> tuple[list[dict], list[dict]]:
     """Re-solve one NLP along ``param`` (a ``model.requirements.PARAM_NAMES`` name), warm-started.
 
@@ -206,11 +207,11 @@ def van_study(fast: bool = False) -> tuple[list[dict], list[dict]]:
     fixed = van.with_overrides([f"variables.payload_kg={payloads[0]:g}"])
     rows, checks = [], []
     cold = Sizer(fixed, COLD)
-    for formulation in ("constrained", "penalty"):
+    for formulation in (CONSTRAINED, PENALTY):
         # grid is for the constrained points: the penalty J's narrow performance valley (P_max
         # tracking P_perf(mass)) can trap its zoomed axis grid a little above the optimum
         r, c = front(fixed, "payload_kg", payloads, formulation=formulation, check_every=100 if fast else 4,
-                     grid=not fast and formulation == "constrained", study="van_payload", car="van", sizer=cold)
+                     grid=not fast and formulation == CONSTRAINED, study="van_payload", car="van", sizer=cold)
         for row in r:
             row["formulation"] = formulation
             row["motor_set_by"] = "performance point" if row["constraints.perf.margin"] <= row["constraints.power.margin"] else "cycle peak"

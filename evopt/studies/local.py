@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..inputs.schema import VARIABLE_NAMES
-from ..model.requirements import param_values
+from ..model.parameters import param_values
 from ..problem import Problem
 from ..rows import sensitivity_ranking
 
@@ -37,9 +37,9 @@ def evaluate_point(problem: Problem, x: dict[str, float], prm: dict | None = Non
     """Metrics, costs, penalties, violations and J of one design, as floats."""
     ev = problem.evaluator.evaluate(design_row(x), prm, full=True)
     flat = lambda d: {k: _first(v) for k, v in d.items()}  # noqa: E731
-    return {"x": dict(x), "metrics": flat(ev["metrics"]), "penalties": flat(ev["penalties"]),
-            "violations": flat(ev["violations"]),
-            **{k: _first(ev[k]) for k in ("capex_eur", "opex_eur", "penalty_eur", "objective_eur")}}
+    return {"x": dict(x), "metrics": flat(ev.metrics), "penalties": flat(ev.penalties), "violations": flat(ev.violations),
+            "capex_eur": _first(ev.capex_eur), "opex_eur": _first(ev.opex_eur), "penalty_eur": _first(ev.penalty_eur),
+            "objective_eur": _first(ev.total)}
 
 
 def reduced_gradient(problem: Problem, x: dict[str, float], h: float = 1e-3) -> dict:
@@ -56,10 +56,10 @@ def reduced_gradient(problem: Problem, x: dict[str, float], h: float = 1e-3) -> 
         parts = []
         for sign in (1.0, -1.0):
             moved = {**x, name: x[name] + sign * h}
-            perf = _first(ev.evaluate(design_row(moved), prm, full=True)["metrics"]["perf_power_kw"])
+            perf = _first(ev.evaluate(design_row(moved), prm, full=True).metrics["perf_power_kw"])
             e = ev.evaluate(design_row({**moved, "peak_power_kw": perf}), prm, full=True)
-            shortfall = max(prm["range_min_km"] - _first(e["metrics"]["range_km"]), 0.0)
-            parts.append((_first(e["capex_eur"] + e["opex_eur"]), shortfall**2))
+            shortfall = max(prm["range_min_km"] - _first(e.metrics["range_km"]), 0.0)
+            parts.append((_first(e.cost_eur), shortfall**2))
         d_cost = (parts[0][0] - parts[1][0]) / (2 * h)
         d_short2 = (parts[0][1] - parts[1][1]) / (2 * h)
         w_star = -d_cost / d_short2 if d_short2 < 0 else float("nan")
@@ -94,7 +94,7 @@ def range_limited_payload(problem: Problem, limit_kg: float = 5000.0) -> float:
     ev = problem.evaluator
 
     def gap(m):
-        return _first(ev.evaluate(design_row({**top, "payload_kg": m}), full=True)["metrics"]["range_km"]) - r_min
+        return _first(ev.evaluate(design_row({**top, "payload_kg": m}), full=True).metrics["range_km"]) - r_min
 
     if gap(0.0) < 0:
         return float("nan")
@@ -112,13 +112,13 @@ def local_sensitivity(problem: Problem, x: dict[str, float], span: float = 0.2, 
     """
     ev = problem.evaluator
     base = design_row(x)[0]
-    j0 = _first(ev.evaluate(base[None, :], prm, full=True)["objective_eur"])
+    j0 = _first(ev.evaluate(base[None, :], prm, full=True).total)
     rel = np.linspace(-span, span, n)
     rows = []
     for i, name in enumerate(VARIABLE_NAMES):
         X = np.repeat(base[None, :], n, axis=0)
         X[:, i] = base[i] * (1 + rel)
-        j = ev.evaluate(X, prm, full=True)["objective_eur"]
+        j = ev.evaluate(X, prm, full=True).total
         lo, hi = getattr(problem.spec.variables, name) if name in problem.decision_names else (x[name], x[name])
         for r, v, jv in zip(rel, X[:, i], j):
             rows.append({"variable": name, "rel_change": float(r), "value": float(v), "objective_eur": float(jv),
@@ -144,9 +144,9 @@ def objective_grid(problem: Problem, payload_kg: float, n_e: int = 200, n_p: int
     ev = problem.evaluator.evaluate(X, prm, full=True)
     shape = E.shape
     return {"e_kwh": e_axis, "p_kw": p_axis, "payload_kg": float(payload_kg),
-            "objective_eur": np.asarray(ev["objective_eur"]).reshape(shape),
-            "range_km": np.asarray(ev["metrics"]["range_km"]).reshape(shape),
-            "perf_power_kw": np.asarray(ev["metrics"]["perf_power_kw"]).reshape(shape)}
+            "objective_eur": np.asarray(ev.total).reshape(shape),
+            "range_km": np.asarray(ev.metrics["range_km"]).reshape(shape),
+            "perf_power_kw": np.asarray(ev.metrics["perf_power_kw"]).reshape(shape)}
 
 
 def objective_profile(problem: Problem, x: dict[str, float], variable: str = "battery_capacity_kwh",
@@ -160,10 +160,10 @@ def objective_profile(problem: Problem, x: dict[str, float], variable: str = "ba
     ev = problem.evaluator.evaluate(X, prm, full=True)
     rows = []
     for i, value in enumerate(values):
-        row = {variable: float(value), "objective_eur": float(ev["objective_eur"][i]), "capex_eur": float(ev["capex_eur"][i]),
-               "opex_eur": float(ev["opex_eur"][i]), "penalty_eur": float(ev["penalty_eur"][i]),
-               "range_km": float(ev["metrics"]["range_km"][i]), "spec_wh_per_km": float(ev["metrics"]["spec_wh_per_km"][i])}
-        row.update({f"penalty.{k}": float(np.asarray(v)[i]) for k, v in ev["penalties"].items()})
+        row = {variable: float(value), "objective_eur": float(ev.total[i]), "capex_eur": float(ev.capex_eur[i]),
+               "opex_eur": float(ev.opex_eur[i]), "penalty_eur": float(ev.penalty_eur[i]),
+               "range_km": float(ev.metrics["range_km"][i]), "spec_wh_per_km": float(ev.metrics["spec_wh_per_km"][i])}
+        row.update({f"penalty.{k}": float(np.asarray(v)[i]) for k, v in ev.penalties.items()})
         rows.append(row)
     return rows
 

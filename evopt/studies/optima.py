@@ -22,7 +22,10 @@ import numpy as np
 
 from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.solvers import load_solver
-from ..model.requirements import TABLE, param_values
+from ..model.parameters import param_values
+from ..model.requirements import REQUIREMENTS
+from ..names import CONSTRAINED, PENALTY
+from ..optimize.formulations import FORMULATIONS
 from ..optimize.resolve import resolve, warm_config
 from ..optimize.result import SizingResult, result_row
 from ..optimize.sizer import Sizer
@@ -62,7 +65,7 @@ def decision(problem: Problem, r: SizingResult) -> np.ndarray:
 
 def goal(r: SizingResult) -> float:
     """What the formulation minimises: J (penalty, slack) or CAPEX + OPEX (constrained)."""
-    return r.cost_eur if r.formulation == "constrained" else r.objective_eur
+    return FORMULATIONS[r.formulation].goal(r)
 
 
 def _check_row(mine: dict, cold: SizingResult, **keys) -> dict:
@@ -95,7 +98,7 @@ def _fixed_sweep(problem: Problem, variable: str, values: Sequence[float], formu
     return StudyRows(rows, check_rows)
 
 
-def payload_sweep(problem: Problem, payloads: Sequence[float], formulations=("penalty", "constrained"),
+def payload_sweep(problem: Problem, payloads: Sequence[float], formulations=(PENALTY, CONSTRAINED),
                   checks: Sequence[float] = (), progress: Progress = QUIET) -> StudyRows:
     """Battery and motor re-optimised with the payload fixed at each value (varying loads)."""
     return _fixed_sweep(problem, "payload_kg", payloads, formulations, checks, "payload", progress)
@@ -107,8 +110,8 @@ def capacity_sweep(problem: Problem, capacities: Sequence[float], checks: Sequen
     feasible motor, i.e. the constrained optimum with the range requirement released
     (range_min_km = 0), so that P_max is the least one meeting the perf, power and C-rate
     requirements (C-rate caps P_max at C_max eta_inv E_bat: above it no motor is feasible)."""
-    penalty = _fixed_sweep(problem, "battery_capacity_kwh", capacities, ("penalty",), checks, "capacity", progress)
-    motor = _fixed_sweep(problem, "battery_capacity_kwh", capacities, ("constrained",), checks, "capacity_motor", progress,
+    penalty = _fixed_sweep(problem, "battery_capacity_kwh", capacities, (PENALTY,), checks, "capacity", progress)
+    motor = _fixed_sweep(problem, "battery_capacity_kwh", capacities, (CONSTRAINED,), checks, "capacity_motor", progress,
                          range_min_km=0.0)
     eta = problem.spec.powertrain.inverter_efficiency
     c_max = problem.spec.requirements.c_rate_max_per_h
@@ -150,7 +153,7 @@ def _shift_row(p: Problem, b: SizingResult, r: SizingResult, base_active: str, b
         row[f"shift.{n}"] = r.x[n] - b.x[n]
         row[f"rel_shift.{n}"] = (r.x[n] - b.x[n]) / b.x[n]
         row[f"elasticity.{n}"] = row[f"rel_shift.{n}"] / keys["factor"]
-    penalty = r.formulation == "penalty"
+    penalty = r.formulation == PENALTY
     row.update(goal_eur=goal(r), rel_shift_goal=goal(r) / goal(b) - 1, range_km=r.metrics["range_km"],
                active_set=active_set(p, r), same_active_set=active_set(p, r) == base_active,
                ranking=ranking_text(p, r.x) if penalty else "", success=r.success, status=r.status)
@@ -187,7 +190,7 @@ def cost_sensitivity(problem: Problem, base: dict[str, SizingResult], prices=PRI
                                "factor": f, "warm_goal_eur": mine["goal_eur"], "cold_goal_eur": goal(r), "rel_diff": rel,
                                "agree": bool(abs(rel) <= CHECK_REL_TOL)})
     base_rows = [{"problem": problem.spec.name, "formulation": f, "active_set": active_set(problem, b),
-                  "ranking": ranking_text(problem, b.x) if f == "penalty" else ""} for f, b in base.items()]
+                  "ranking": ranking_text(problem, b.x) if f == PENALTY else ""} for f, b in base.items()]
     return StudyRows(rows, check_rows, base_rows)
 
 
@@ -217,17 +220,17 @@ def shadow_prices(problem: Problem, base: SizingResult, sizer: Sizer | None = No
                   progress: Progress = QUIET) -> list[dict]:
     """Each requirement's multiplier (EUR per unit of tightening) against the central finite
     difference (C(p + h) - C(p - h)) / 2h of re-solved constrained optima (warm-started); the
-    parameter and the step h of each requirement come from ``model.requirements.TABLE``."""
-    names = [n for n in TABLE if n in base.constraints]  # the requirements the problem sets
+    parameter and the step h of each requirement come from ``model.requirements.REQUIREMENTS``."""
+    names = [n for n in REQUIREMENTS if n in base.constraints]  # the requirements the problem sets
     progress.say(f"{problem.spec.name}: shadow prices, {2 * len(names)} re-solves")
     cold, warm = sizers(problem, sizer)
     prm0 = param_values(problem)
     x0 = decision(problem, base)
     rows = []
     for name in names:
-        param, h = TABLE[name].shadow_param, TABLE[name].fd_step
-        plus, _ = resolve(cold, warm, "constrained", x0, {param: prm0[param] + h})
-        minus, _ = resolve(cold, warm, "constrained", x0, {param: prm0[param] - h})
+        param, h = REQUIREMENTS[name].shadow_param, REQUIREMENTS[name].fd_step
+        plus, _ = resolve(cold, warm, CONSTRAINED, x0, {param: prm0[param] + h})
+        minus, _ = resolve(cold, warm, CONSTRAINED, x0, {param: prm0[param] - h})
         fd = (plus.cost_eur - minus.cost_eur) / (2 * h)
         c = base.constraints[name]
         mult = c.multiplier if c.multiplier is not None else float("nan")
@@ -246,8 +249,8 @@ def penalty_range_envelope(problem: Problem, base: SizingResult, h: float = 1.0,
     cold, warm = sizers(problem, sizer)
     prm0 = param_values(problem)
     x0 = decision(problem, base)
-    plus, _ = resolve(cold, warm, "penalty", x0, {"range_min_km": prm0["range_min_km"] + h})
-    minus, _ = resolve(cold, warm, "penalty", x0, {"range_min_km": prm0["range_min_km"] - h})
+    plus, _ = resolve(cold, warm, PENALTY, x0, {"range_min_km": prm0["range_min_km"] + h})
+    minus, _ = resolve(cold, warm, PENALTY, x0, {"range_min_km": prm0["range_min_km"] - h})
     fd = (plus.objective_eur - minus.objective_eur) / (2 * h)
     shortfall = max(prm0["range_min_km"] - base.metrics["range_km"], 0.0)
     analytic = 2 * prm0["range_eur_per_km2"] * shortfall

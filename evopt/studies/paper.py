@@ -16,7 +16,7 @@ import numpy as np
 
 from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.shipped import PROBLEM_DIR
-from ..model.requirements import param_values
+from ..model.parameters import param_values
 from ..model.simulator import Simulator
 from ..optimize.result import result_row
 from ..optimize.sizer import Sizer

@@ -14,11 +14,10 @@ from ...errors import InputError
 from ...inputs.overrides import apply_overrides, lists
 from ...inputs.schema import VARIABLE_NAMES, ProblemSpec
 from ...inputs.validation import validate
-from ...model.requirements import PARAM_NAMES
+from ...model.parameters import PARAM_SECTIONS, param_names
 from ...problem import Problem
 
 DEFAULT_CHAIN = 10  # points per warm-start chain (the first of each is solved cold)
-PARAM_SECTIONS = ("costs", "requirements", "penalties")  # their keys named in PARAM_NAMES are NLP parameters
 MAX_POINTS = 1_000_000  # points of one sweep (the rows are kept in memory)
 SPEC_EXAMPLE = "e.g. variables.payload_kg=0:600:7"
 
@@ -78,7 +77,7 @@ def axis(problem: Problem, key: str, values, source: str) -> Axis:
         raise InputError(source, key, "needs at least one value")
     if not all(math.isfinite(v) for v in vals):
         raise InputError(source, key, "values must be finite")
-    is_param = section == "variables" or (section in PARAM_SECTIONS and name in PARAM_NAMES)
+    is_param = section == "variables" or (section in PARAM_SECTIONS and name in param_names())
     return Axis(key, vals, name if is_param else None)
 
 

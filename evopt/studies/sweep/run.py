@@ -30,8 +30,10 @@ class _Plan:
         axes = [axis(problem, key, values, "--vary") for key, values in vary.items()]
         self.points = grid_points({a.key: a.values for a in axes})
         self.base = base_problem(problem, axes, self.points)
-        if "slack" in formulations and self.base.spec.regen.enabled:
-            raise InputError("--formulation", "slack", "needs regen.enabled = false; use penalty or constrained")
+        for f in formulations:
+            refusal = FORMULATIONS[f].refuses(self.base)
+            if refusal is not None:
+                raise InputError("--formulation", f, f"{refusal.key}: {refusal.problem}")
         self.token = uuid.uuid4().hex
         self.keys = [a.key for a in axes]
         self.params_of = {a.key: a.param for a in axes if a.param is not None}
@@ -62,7 +64,7 @@ class _Plan:
             c.history = []
 
     def sorted_rows(self) -> list[dict]:
-        order = {f: FORMULATIONS.index(f) for f in FORMULATIONS}
+        order = {f: i for i, f in enumerate(FORMULATIONS)}
         return sorted((self.done[k] for k in self.wanted), key=lambda r: (r["point"], order[r["formulation"]]))
 
 

@@ -1,0 +1,65 @@
+"""The cost terms of the objective, one object each, and the one sum of J.
+
+A :class:`CostTerm` has a name, a kind (CAPEX or OPEX), an expression over the design ``x``,
+the metrics and the parameters ``prm`` (floats, numpy arrays or CasADi symbols alike), and the
+parameters it reads. A new term is one object given to ``COST_TERMS.register``: every
+formulation, DIRECT, the grid and the reports then count it in CAPEX or OPEX.
+:func:`~evopt.objective.total_eur` is the only place where J is summed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from .param import Param, Registry
+
+CAPEX, OPEX = "capex", "opex"
+
+
+@dataclass(frozen=True)
+class CostTerm:
+    """One term of the cost [EUR]: ``expression(case, x, metrics, prm)``."""
+
+    name: str
+    kind: str  # CAPEX or OPEX
+    expression: Callable
+    params: tuple[Param, ...] = ()
+
+
+def _variable_costs(case, x, metrics, prm):
+    """``[variable_costs]``: EUR per unit of change of a dotted variable from the file's value."""
+    rates = case.spec.variable_costs.rates if case is not None else {}
+    parts = [rate * (x[key] - case.reference(key)) for key, rate in rates.items()]
+    return _fold(parts) if parts else 0.0
+
+
+COST_TERMS = Registry((
+    CostTerm("battery", CAPEX, lambda case, x, m, prm: prm["battery_eur_per_kwh"] * x["battery_capacity_kwh"],  # eq. 21
+             (Param("battery_eur_per_kwh", "costs"),)),
+    CostTerm("motor", CAPEX, lambda case, x, m, prm: prm["motor_eur_per_kw"] * x["peak_power_kw"],  # eq. 21
+             (Param("motor_eur_per_kw", "costs"),)),
+    CostTerm("variable", CAPEX, _variable_costs),
+    CostTerm("electricity", OPEX,  # eq. 22
+             lambda case, x, m, prm: prm["electricity_eur_per_kwh"] * m["spec_wh_per_km"] / 1000 * prm["distance_km"],
+             (Param("electricity_eur_per_kwh", "costs"), Param("distance_km", "costs"))),
+))
+
+
+def _fold(values):
+    total = values[0]
+    for v in values[1:]:
+        total = total + v
+    return total
+
+
+def cost_terms(case, x: dict, metrics: dict, prm: dict) -> dict:
+    """Each registered term's value [EUR], by name (``case`` None: no ``[variable_costs]``)."""
+    return {name: term.expression(case, x, metrics, prm) for name, term in COST_TERMS.items()}
+
+
+def capex_opex(terms: dict) -> tuple:
+    """(CAPEX, OPEX) [EUR]: the terms of each kind, summed in registration order."""
+    return tuple(_fold([v for n, v in terms.items() if COST_TERMS[n].kind == kind]) for kind in (CAPEX, OPEX))
+
+
