@@ -240,18 +240,18 @@ class Slack(Formulation):
 
 
     def refuses(self, case: Case) -> InputError | None:
-        """Its battery-power slacks stand for max(demand / eta_inv, 0): no regeneration, motor map
-        or battery losses; and each requirement the problem sets must have a slack."""
+        """Its battery-power slacks stand for max(demand / eta_inv, 0): no regeneration, motor map,
+        battery losses or thermal models; and each requirement the problem sets must have a slack."""
         s = case.spec
         if s.regen.enabled:
             return InputError(
                 case.source, "regen.enabled",
                 "the slack formulation needs regen.enabled = false (its battery-power slacks stand for max(P_dc, 0)"
                 " and cannot carry the recuperated power); use the penalty or constrained formulation")
-        if s.motor_map is not None or s.battery.has_losses:
-            key = "motor_map" if s.motor_map is not None else "battery.efficiency"
+        if s.motor_map is not None or s.battery_has_losses or s.thermal:
+            key = "motor_map" if s.motor_map is not None else "battery.efficiency" if s.battery_has_losses else "cabin"
             return InputError(case.source, key, "the slack formulation's battery-power slacks stand for max(demand / eta_inv,"
-                              " 0): no motor map or battery losses; use the penalty or constrained formulation")
+                              " 0): no motor map, battery losses or thermal models; use the penalty or constrained formulation")
         for req in REQUIREMENTS.values():
             if not req.slack_ok and _sets(case, req):
                 return InputError(case.source, f"penalties.{req.penalty_key}", f"the slack formulation has no slack for the"

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..inputs.solvers import SolverConfig, load_solver
-from ..model.parameters import nlp_parameter, param_values
+from ..model.parameters import param_values, split_changes
 from ..model.requirements import REQUIREMENTS, requirement_values
 from ..names import DEFAULT_FORMULATION, active, unmet
 from ..problem import Problem
@@ -64,6 +64,7 @@ class Sizer:
         self._nlps: dict[tuple, NLP] = {}  # built NLPs by _nlp_key (shared with with_config)
         self._tables: dict = {}  # condensed tables by Condensed.range_for (shared with with_config)
         self._reason = condensed_reason(problem)  # why never condensed ('' when the tables may apply)
+        self._rebuilt: dict[tuple, Sizer] = {}  # Sizers of this problem with model changes, by the changes
 
     def with_config(self, solver: str | SolverConfig) -> "Sizer":
         """The same problem with another solver configuration, sharing the built NLPs (those
@@ -154,14 +155,18 @@ class Sizer:
         x0 : array_like, optional
             A start for IPOPT, one value per decision variable (``problem.decision_names``).
         changes : mapping, optional
-            New values of NLP parameters by dotted problem key
-            (``{"requirements.range_min_km": 350, "costs.battery_eur_per_kwh": 100}``).
+            New values of problem keys, by dotted key or short name
+            (``{"requirements.range_min_km": 350, "variables.payload_kg": 200}``). One rule for
+            every entry point (:func:`~evopt.model.parameters.split_changes`): an NLP parameter
+            re-solves the built NLP; any other key (a physics key, a number that fixes a decision
+            variable) solves the problem rebuilt with it, as ``load_problem(..., overrides)``
+            would (built once per set of such changes).
         callback : callable, optional
             ``callback(stage)`` after each solver stage.
         sensitivities : bool
             Also dJ*/dp for every numeric key (:mod:`evopt.optimize.sensitivity`).
         **aliases : float
-            The same as ``changes``, by short name (``range_min_km=350``).
+            The same as ``changes``, by short name as keywords (``range_min_km=350``).
 
         Returns
         -------
@@ -173,11 +178,15 @@ class Sizer:
             An unknown formulation, key or value, a bad ``x0``, or a formulation that refuses
             the problem (slack with regeneration, say)."""
         form = formulation_named(formulation)
+        rebuild, params = split_changes(self.problem, {**(changes or {}), **aliases})
+        if rebuild:
+            other = self.rebuilt(rebuild)
+            return other.solve(formulation, self._start_for(other, x0), params, callback, sensitivities)
         refusal = form.refuses(self.problem)
         if refusal is not None:
             raise refusal
         t0 = time.perf_counter()
-        prm = param_values(self.problem, changes, **aliases)
+        prm = param_values(self.problem, params)
         ctx = self._context(form, prm)
         runs: list[StageRun] = []
         start = None if x0 is None else self._start(x0)
@@ -192,6 +201,21 @@ class Sizer:
                                            self.config.ipopt.widths_w[-1:])
             result = dataclasses.replace(result, sensitivities=sens, wall_s=time.perf_counter() - t0)
         return result
+
+    def rebuilt(self, changes: dict) -> "Sizer":
+        """A Sizer of this problem with the model ``changes`` (dotted keys), built once."""
+        key = tuple(sorted((k, repr(v)) for k, v in changes.items()))
+        if key not in self._rebuilt:
+            self._rebuilt[key] = Sizer(self.problem.with_overrides(changes, source="changes"), self.config)
+        return self._rebuilt[key]
+
+    def _start_for(self, other: "Sizer", x0):
+        """``x0`` (by this problem's decision variables) for ``other``'s, where they name the same."""
+        if x0 is None:
+            return None
+        given = dict(zip(self.problem.decision_names, self._start(x0)))
+        names = other.problem.decision_names
+        return [given[n] for n in names] if all(n in given for n in names) else None
 
     def _start(self, x0) -> np.ndarray:
         names = self.problem.decision_names
@@ -244,13 +268,10 @@ class Sizer:
 def solve(problem: Problem, solver: str | SolverConfig | None = None, formulation: str = DEFAULT_FORMULATION,
           x0=None, changes: Mapping[str, float] | None = None, callback: Callable[[Stage], None] | None = None,
           sensitivities: bool = False, **aliases: float) -> SizingResult:
-    """Size ``problem``: the one-call form of :class:`Sizer`.
-
-    ``changes`` may also hold keys that change the model (``vehicle.curb_mass_kg``): the problem
-    is then rebuilt with them first (a :class:`Sizer` re-solves parameters only)."""
-    model_keys = {k: v for k, v in (changes or {}).items() if isinstance(k, str) and "." in k and nlp_parameter(k) is None}
-    if model_keys:
-        problem = problem.with_overrides(model_keys)
-    params = {k: v for k, v in (changes or {}).items() if k not in model_keys}
+    """Size ``problem``: the one-call form of :class:`Sizer`; ``changes`` and ``aliases`` as
+    in :meth:`Sizer.solve` (a key that changes the model rebuilds the problem first)."""
+    rebuild, params = split_changes(problem, {**(changes or {}), **aliases})
+    if rebuild:
+        problem = problem.with_overrides(rebuild, source="changes")
     return Sizer(problem, solver).solve(formulation, x0=x0, changes=params, callback=callback,
-                                        sensitivities=sensitivities, **aliases)
+                                        sensitivities=sensitivities)

@@ -159,7 +159,7 @@ def _check(study, car, cold_sizer, formulation, point_name, value, warm, changes
 
 def front(problem: Problem, param: str, values, formulation: str = CONSTRAINED, check_every: int = 0,
           grid: bool = True, study: str = "", car: str = "", sizer: Sizer | None = None) -> tuple[list[dict], list[dict]]:
-    """Re-solve one NLP along ``param`` (a ``model.requirements.PARAM_NAMES`` name), warm-started.
+    """Re-solve one NLP along ``param`` (a name of ``model.parameters.param_names()``), warm-started.
 
     The first point is a cold ``direct_ipopt`` solve; the rest start from the previous optimum
     with IPOPT alone, all through one NLP (:func:`evopt.optimize.resolve.resolve`). Every
