@@ -1,5 +1,5 @@
 """What the ``evopt`` command line prints: strict JSON, the run record of a problem (its
-changes), a result as text, sweep rows as nested objects, tables of rows."""
+changes), a result as text, sweep rows as nested objects, tables of rows, a design's ageing."""
 
 from __future__ import annotations
 
@@ -84,3 +84,29 @@ def nested_row(row: dict, varied: list[str]) -> dict:
             node = node.setdefault(part, {})
         node[parts[-1]] = value
     return out
+
+
+def ageing_output(problem, sim, plot, dpi: int) -> dict:
+    """``{"ageing": summary}`` of a simulated design (``{}`` without an ``[ageing]`` section);
+    with ``plot`` (the cycle figure's path) also its SoH figure beside it."""
+    from .model.ageing import AgeingModel
+
+    model = AgeingModel.from_case(problem)
+    if model is None:
+        return {}
+    summary = model.summary(sim.metrics["range_km"])
+    if plot is not None:
+        import sys
+
+        from .report.ageing import soh_figure
+
+        path = soh_figure(summary, problem.spec.name, sim, plot, dpi, problem.input_files())
+        print(f"evopt: SoH figure {path}", file=sys.stderr)
+    return {"ageing": summary}
+
+
+def print_ageing(ageing: dict) -> None:
+    if ageing:
+        from .report.ageing import ageing_text
+
+        print(ageing_text(ageing["ageing"]))

@@ -16,11 +16,13 @@ from pydantic import ConfigDict, field_validator, model_validator
 from pydantic.fields import FieldInfo
 
 from ..errors import InputError
+from .ageing import Ageing
 from .cycles import shipped_cycles
 from .fields import Fraction, NonNegative, Positive, Text, Unit, _Section, doc
 from .maps import BatteryMap, MotorMap
 from .thermal_schema import Ambient, BatteryThermal, Cabin, Hvac, check_thermal
 from .validation import KeyedError, describe, show, validate
+
 
 class Vehicle(_Section):
     """The vehicle body: masses, road-load coefficients, wheel (the paper's eqs. 1-7)."""
@@ -365,6 +367,7 @@ class ProblemSpec(_Section):
     penalties: Penalties
     variables: Variables
     variable_costs: VariableCosts = VariableCosts()
+    ageing: Ageing | None = doc("-", "battery capacity fade (optional section; absent: no ageing)", None)
     ambient: Ambient = Ambient()
     cabin: Cabin | None = doc("-", "lumped cabin thermal model (optional section; absent: no thermal models)", None)
     hvac: Hvac | None = doc("-", "HVAC of the cabin and optionally the battery (optional section, needs [cabin])", None)
