@@ -104,6 +104,7 @@ class BatchModel:
         self.problem = problem
         self.metric_keys = metric_keys(problem)
         self.parts: tuple[BatchModel, ...] = ()
+        self._thermal = problem.spec.thermal
         if problem.is_mix:
             self._init_mix(chunk_size, fallback_elements, mass_range_kg, method)
             return
@@ -119,7 +120,6 @@ class BatchModel:
         self._distance_km = problem.cycle.distance_km
         self._dt = np.asarray(self.vehicle.steps["dt_s"], dtype=float)
         self._v = np.asarray(self.vehicle.steps["speed_ms"], dtype=float)
-        self._thermal = spec.thermal
         self._model_path = (spec.motor_map is not None or spec.battery_has_losses or spec.transmission.efficiency != 1
                             or self._thermal)
         self.mass_range_kg = self._mass_range(mass_range_kg)
