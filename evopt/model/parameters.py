@@ -53,7 +53,7 @@ def param_values(problem: Case, changes: Mapping[str, float] | None = None, **al
     keyed = {p.name for p in every if p.section is not None}
     for section in PARAM_SECTIONS:
         values.update({k: float(v or 0.0) for k, v in getattr(s, section).model_dump().items() if k in keyed})
-    values.update({p.name: p.default for p in every if p.section is None})
+    values.update({p.name: p.default for p in every if p.name not in values})  # tightenings; keys added since the load
     rebuild, new = split_changes(problem, {**(changes or {}), **aliases})
     if rebuild:
         key = next(iter(rebuild))
