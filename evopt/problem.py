@@ -20,7 +20,27 @@ from .model.evaluator import Evaluator
 
 @dataclass(frozen=True, eq=False)
 class Problem(Case):
-    """A validated sizing problem (see :class:`~evopt.inputs.case.Case`) and its exact objective."""
+    """A validated sizing problem and its exact objective.
+
+    A :class:`~evopt.inputs.case.Case` (``spec``: the validated problem file; ``cycle`` or
+    ``cycles``; ``source``) with the batch evaluator of its exact J. Made by
+    :func:`load_problem`; ``with_overrides`` gives a changed copy.
+
+    Attributes
+    ----------
+    decision_names : tuple of str
+        The decision variables, in the order of ``bounds`` and of an ``x0``.
+    bounds : tuple of (float, float)
+        Their lower and upper bounds.
+    evaluator : Evaluator
+        The exact batch evaluator, built on first use (``objective(X)`` calls it).
+
+    Examples
+    --------
+    >>> problem = evopt.load_problem("renault_zoe")  # doctest: +SKIP
+    >>> problem.objective([[52.0, 110.0, 114.0]])  # doctest: +SKIP
+    array([...])
+    """
 
     def objective(self, X) -> np.ndarray:
         """The exact J (eq. 23) of each row of an (n, k) array of decision values, k the number
@@ -52,5 +72,30 @@ class Problem(Case):
 
 
 def load_problem(path: str | Path, overrides: list[str] | dict | None = None) -> Problem:
-    """Load and validate a problem file; ``overrides`` are ``section.key=value`` strings or a dict."""
+    """Load and validate a problem file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A problem file (TOML) or the name of a shipped problem (``evopt problems`` lists them).
+    overrides : list of str or dict, optional
+        Changes of problem keys: ``["section.key=value", ...]`` (as ``--set``) or
+        ``{"vehicle.drag_coefficient": 0.27}``; a short name stands for the one key of that name.
+
+    Returns
+    -------
+    Problem
+
+    Raises
+    ------
+    InputError
+        A missing or malformed file, an unknown key (with the nearest valid one), or a value
+        out of its range: one line naming the file, line and key.
+
+    Examples
+    --------
+    >>> problem = evopt.load_problem("renault_zoe", {"vehicle.drag_coefficient": 0.27})  # doctest: +SKIP
+    >>> problem.decision_names  # doctest: +SKIP
+    ('battery_capacity_kwh', 'peak_power_kw', 'payload_kg')
+    """
     return Problem.from_file(path, overrides)

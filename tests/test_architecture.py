@@ -27,6 +27,7 @@ LAYERS = (
 )
 # a report reads rows and files: it never reaches the model or a solver
 REPORT_MAY_IMPORT = {"errors", "atomic", "rows", "names", "objective", "inputs", "report"}
+REPORT_MAY_READ_BACK = {"evopt.optimize.result"}  # the result type the studies wrote (SizingResult.from_flat)
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 
@@ -86,7 +87,8 @@ def test_imports_only_downward(name):
         t_level, t_top = _layer(target)
         assert t_level <= level, f"{name} imports {target}, a higher layer"
         if top == "report":
-            assert t_top in REPORT_MAY_IMPORT, f"{name} imports {target}: a report reads rows, it never solves"
+            assert t_top in REPORT_MAY_IMPORT or target in REPORT_MAY_READ_BACK, \
+                f"{name} imports {target}: a report reads rows, it never solves"
 
 
 def test_no_import_cycle():

@@ -73,7 +73,7 @@ def test_random_changes_that_move_the_mass_range(seed):
     sizer.solve("constrained")
     a = sizer.solve("constrained", changes=changes)
     b = Sizer(problem, per_step()).solve("constrained", changes=changes)
-    own, wider = sizer._tables.values()  # the file's range, then the one the fixed payload needs
+    own, wider = sizer.tables(param_values(problem)), sizer.tables(param_values(problem, changes))  # the file's range, the wider one
     assert a.nlp == "condensed" and wider.mass_range_kg[0] < a.metrics["mass_kg"] < wider.mass_range_kg[1]
     assert a.metrics["mass_kg"] > own.mass_range_kg[1]
     assert_same_optimum(a, b, 1e-7)

@@ -115,3 +115,13 @@ def test_typed_values_round_trip():
     assert value("inf") == float("inf") and value("E_bat>P_max") == "E_bat>P_max"
     assert repr(value(repr(0.1 + 0.2))) == repr(0.1 + 0.2)  # floats come back exactly
     assert nested({"a.b": 1, "a.c.d": 2, "e": 3}) == {"a": {"b": 1, "c": {"d": 2}}, "e": 3}
+
+
+def test_a_result_reads_back_from_its_flat_row(zoe):
+    from evopt.optimize.result import SizingResult
+    from evopt.optimize.sizer import Sizer
+
+    r = Sizer(zoe, "ipopt").solve("constrained", sensitivities=True)
+    back = SizingResult.from_flat(r.to_dict(flat=True))  # the inverse of to_dict(flat=True): every field of the row
+    assert back.to_dict(flat=True) == r.to_dict(flat=True)
+    assert back.constraints == r.constraints and back.x == r.x and back.cost_eur == r.cost_eur

@@ -93,7 +93,28 @@ _EXPECTED = "expected the header time_s,speed_kmh (or speed_mps)[,grade or eleva
 
 
 def load_cycle(cycle: str | Path) -> Cycle:
-    """A drive cycle: a shipped name (``evopt cycles`` lists them) or a CSV file's path."""
+    """A drive cycle.
+
+    Parameters
+    ----------
+    cycle : str or Path
+        A shipped cycle's name (``evopt cycles`` lists them) or a CSV file's path (columns
+        ``time_s``, ``speed_kmh`` or ``speed_mps``, optional ``grade`` or ``elevation_m``).
+
+    Returns
+    -------
+    Cycle
+
+    Raises
+    ------
+    InputError
+        An unknown name (with the nearest one), a missing or malformed file: one line.
+
+    Examples
+    --------
+    >>> round(load_cycle("wltc_class3b").distance_km, 2)  # doctest: +SKIP
+    23.27
+    """
     text = str(cycle)
     if text in shipped_cycles():
         return load_shipped(text)

@@ -145,15 +145,36 @@ def production_design(problem: Case) -> dict[str, float | None]:
 
 
 def simulate(problem: Case, design=None, *old, **values) -> Simulation:
-    """Drive one design over the problem's cycle(s) (exact model).
+    """Drive one design over the problem's cycle(s) on the exact model.
 
-    ``design``: a :class:`~evopt.optimize.result.SizingResult` (its ``x``), or a mapping with the
-    keys of ``x`` (``{"battery_capacity_kwh": 60, "peak_power_kw": 120, "payload_kg": 100}``,
-    and the dotted keys of co-design variables, which set those keys of the problem); keyword
-    ``values`` by the same keys (``peak_power_kw=120``; None: not given) override it. Keys not given: the vehicle
-    as built (:func:`production_design`: payload 0 kg unless the problem fixes it). The earlier
-    form ``simulate(problem, e_bat_kwh, p_max_kw, m_load_kg)``, and those names as keywords,
-    still work."""
+    Parameters
+    ----------
+    problem : Problem
+        The problem (:func:`evopt.load_problem`).
+    design : SizingResult or mapping, optional
+        A result (its ``x``) or a mapping by the keys of ``x``
+        (``{"battery_capacity_kwh": 60, "peak_power_kw": 120, "payload_kg": 100}``, and the
+        dotted keys of co-design variables, which set those keys of the problem). Keys not
+        given: the vehicle as built (:func:`production_design`: payload 0 kg unless fixed).
+    **values : float
+        The same keys as keywords (``peak_power_kw=120``; None: not given); they override
+        ``design``. The earlier form ``simulate(problem, e_bat_kwh, p_max_kw, m_load_kg)``,
+        and those names as keywords, still work.
+
+    Returns
+    -------
+    Simulation
+        ``design``, ``metrics`` and per-step ``traces`` (``to_frame()``: one row per step).
+
+    Raises
+    ------
+    InputError
+        An unknown key, a non-positive or non-finite value, no peak power to drive.
+
+    Examples
+    --------
+    >>> evopt.simulate(problem, peak_power_kw=120).metrics["range_km"]  # doctest: +SKIP
+    """
     given = _design_values(problem, design, old, values)
     dotted = {k: v for k, v in given.items() if k not in DESIGN_KEYS}
     if dotted:

@@ -7,9 +7,11 @@ word (IPOPT's return status, NLopt's result code, ``grid_polished``).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
 
 from ..frames import pandas
+from ..model.requirements import REQUIREMENTS
 from ..objective import total_eur
 
 # evopt's statuses and what they mean
@@ -63,6 +65,57 @@ class Stage:
     """One solver stage (direct, ipopt or grid) of a strategy."""
 
     name: str
+    x: dict[str, float]
+    objective_eur: float  # the exact objective of this stage's formulation at its x
+    evaluations: int
+    iterations: int
+    status: str  # evopt's (STATUSES)
+    solver_status: str  # the solver's own
+    success: bool
+    wall_s: float
+
+
+@dataclass(frozen=True, repr=False)
+class SizingResult:
+    """The optimum of one problem in one formulation, evaluated on the exact model.
+
+    Attributes
+    ----------
+    x : dict
+        The design: ``battery_capacity_kwh`` [kWh], ``peak_power_kw`` [kW], ``payload_kg`` [kg]
+        and every dotted decision variable by its key (``transmission.gear_ratio``).
+    objective_eur : float
+        J at x [EUR]: the exact, unsmoothed eq. 23, penalties included.
+    capex_eur, opex_eur, penalty_eur : float
+        Its parts [EUR]; ``cost_eur`` is CAPEX + OPEX.
+    penalties : dict
+        Each requirement's penalty [EUR].
+    metrics : dict
+        The cycle results at x (``range_km``, ``spec_wh_per_km``, ``peak_power_kw``, ...).
+    constraints : dict of Requirement
+        Each requirement: value, limit, unit, margin, active, multiplier [EUR per unit of the
+        requirement; constrained formulation only].
+    formulation, solver : str
+        What solved it.
+    success : bool
+    status, solver_status, message : str
+        evopt's status (:data:`STATUSES`), the solver's own, and what went wrong.
+    stages : tuple of Stage
+        Each solver stage; ``evaluations``, ``iterations`` and ``wall_s`` [s] over all of them.
+    nlp : str
+        The IPOPT stage's NLP: ``"condensed"`` (exact, a few rows for any cycle) or
+        ``"per_step: <why>"``; empty without an IPOPT stage.
+    sensitivities : dict or None
+        dJ*/dp for every numeric key [EUR per unit of the key], by dotted key (with
+        ``solve(..., sensitivities=True)``; :mod:`evopt.optimize.sensitivity`).
+
+    Examples
+    --------
+    >>> r = evopt.solve(evopt.load_problem("renault_zoe"))  # doctest: +SKIP
+    >>> r.constraints["range"].multiplier  # EUR per km of required range  # doctest: +SKIP
+    >>> r.to_dict(flat=True)["x.battery_capacity_kwh"]  # one row of dotted keys  # doctest: +SKIP
+    """
+
     x: dict[str, float]
     objective_eur: float  # the exact objective of this stage's formulation at its x
     evaluations: int
@@ -145,6 +198,33 @@ class SizingResult:
                    evaluations=self.evaluations, iterations=self.iterations)
         return row
 
+
+    @classmethod
+    def from_flat(cls, row: Mapping) -> "SizingResult":
+        """The inverse of :meth:`to_dict` ``(flat=True)``: a result read back from one row (of a
+        CSV a study wrote). A row has no stages, wall time or NLP (empty), nor units (the
+        registered requirements' own); columns of other names are left out.
+
+        Examples
+        --------
+        >>> r = evopt.solve(problem)  # doctest: +SKIP
+        >>> SizingResult.from_flat(r.to_dict(flat=True)).x == r.x  # doctest: +SKIP
+        True
+        """
+        groups: dict[str, dict] = {"x": {}, "penalties": {}, "metrics": {}, "sensitivities": {}, "constraints": {}}
+        for key, v in row.items():
+            head, _, rest = key.partition(".")
+            if head == "constraints":
+                name, _, field = rest.rpartition(".")
+                groups[head].setdefault(name, {})[field] = v
+            elif head in groups and rest:
+                groups[head][rest] = v
+        constraints = {n: Requirement(c["value"], c["limit"], REQUIREMENTS[n].unit if n in REQUIREMENTS else "", c["margin"],
+                                      bool(c["active"]), c["multiplier"]) for n, c in groups["constraints"].items()}
+        scalars = {f.name: row[f.name] for f in fields(cls) if f.name in row}
+        return cls(**{**scalars, "x": groups["x"], "penalties": groups["penalties"], "metrics": groups["metrics"],
+                      "constraints": constraints, "stages": (), "wall_s": 0.0,
+                      "sensitivities": groups["sensitivities"] or None})
 
     def to_frame(self):
         """A one-row ``pandas.DataFrame`` of :meth:`to_dict` ``(flat=True)`` (needs pandas)."""

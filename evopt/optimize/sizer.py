@@ -268,8 +268,35 @@ class Sizer:
 def solve(problem: Problem, solver: str | SolverConfig | None = None, formulation: str = DEFAULT_FORMULATION,
           x0=None, changes: Mapping[str, float] | None = None, callback: Callable[[Stage], None] | None = None,
           sensitivities: bool = False, **aliases: float) -> SizingResult:
-    """Size ``problem``: the one-call form of :class:`Sizer`; ``changes`` and ``aliases`` as
-    in :meth:`Sizer.solve` (a key that changes the model rebuilds the problem first)."""
+    """Size ``problem``: the least-cost design, the one-call form of :class:`Sizer`.
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem (:func:`evopt.load_problem`).
+    solver : str, path or SolverConfig, optional
+        A shipped configuration's name (``direct_ipopt``, the default), a solver file, or one.
+    formulation : str
+        ``constrained`` (the default: every requirement met, with shadow prices), ``penalty``
+        (the paper's J) or ``slack`` (the penalty J reformulated exactly).
+    x0, changes, callback, sensitivities, **aliases
+        As in :meth:`Sizer.solve`; a change of a key that changes the model rebuilds the
+        problem first.
+
+    Returns
+    -------
+    SizingResult
+
+    Raises
+    ------
+    InputError
+        An unknown formulation, key or value, or a formulation that refuses the problem.
+
+    Examples
+    --------
+    >>> result = evopt.solve(problem, changes={"requirements.range_min_km": 350})  # doctest: +SKIP
+    >>> result.constraints["range"].multiplier  # EUR per km of required range  # doctest: +SKIP
+    """
     rebuild, params = split_changes(problem, {**(changes or {}), **aliases})
     if rebuild:
         problem = problem.with_overrides(rebuild, source="changes")

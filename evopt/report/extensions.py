@@ -13,14 +13,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..atomic import write_text
-from ..names import CONSTRAINED, PENALTY
+from ..names import CAR_NAMES, CONSTRAINED, PENALTY
 from . import figures_ext
 from .figures import FigureFormat
 from .format import small
 from .reading import read_csv
 from .tables import markdown_table
 
-CAR_NAMES = {"zoe": "Renault Zoe", "tesla": "Tesla Model 3", "van": "Light van"}
 TABLES = ("ext_regen_at_paper.csv", "ext_regen_optima.csv", "ext_multicycle.csv", "ext_pareto_range.csv",
           "ext_pareto_payload.csv", "ext_van_payload.csv", "ext_checks.csv", "ext_facts.csv")
 TEXT = ("car", "regen", "variant", "formulation", "point", "study", "motor_set_by", "range_binding_cycle", "peak_cycle",

@@ -20,7 +20,7 @@ from matplotlib.lines import Line2D
 
 from ..atomic import atomic_path
 from ..errors import InputError
-from ..names import CONSTRAINED, PENALTY
+from ..names import CONSTRAINED, PENALTY, VARIABLE_LABELS as LABELS
 from ..objective import total_eur
 
 
@@ -107,7 +107,6 @@ def cycle_profile(sim, title: str, path: str | Path) -> Path:
 
 
 # -- the paper's figures and the studies: data in, one PNG out --------------------------
-LABELS = {"battery_capacity_kwh": "E_bat", "peak_power_kw": "P_max", "payload_kg": "payload"}
 UNITS = {"battery_capacity_kwh": "kWh", "peak_power_kw": "kW", "payload_kg": "kg"}
 VAR_COLORS = {"battery_capacity_kwh": "tab:blue", "peak_power_kw": "tab:red", "payload_kg": "tab:green"}
 

@@ -7,10 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..names import CONSTRAINED, PENALTY
+from ..names import CAR_NAMES, CONSTRAINED, PENALTY
 from .figures import figure, save
 
-CAR_NAMES = {"zoe": "Renault Zoe", "tesla": "Tesla Model 3", "van": "Light van"}
 REGEN_COLORS = {"off": "tab:gray", "on": "tab:green"}
 
 

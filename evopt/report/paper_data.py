@@ -7,11 +7,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..inputs.schema import VARIABLE_NAMES
+from ..names import VARIABLE_LABELS as LABELS
 from ..rows import sensitivity_ranking as ranking
 from .reading import nested, read_csv, result_view, value
 
 VEHICLES = ("renault_zoe", "tesla_model3")
-LABELS = {"battery_capacity_kwh": "E_bat", "peak_power_kw": "P_max", "payload_kg": "payload"}
 TEXT_COLUMNS = ("active_set", "ranking", "message", "status", "solver_status")
 KEY_VALUE = ("paper_facts.csv", "run.csv")  # key, value rows: each value typed on its own
 # the files the paper's report reads, in results/ (and data/ for figure-only arrays)

@@ -10,9 +10,9 @@ from __future__ import annotations
 import csv
 import re
 from pathlib import Path
-from types import SimpleNamespace
 
 from ..errors import InputError
+from ..optimize.result import SizingResult
 from ..rows import BELOW_NOISE
 
 _INT = re.compile(r"[+-]?\d+")
@@ -54,11 +54,6 @@ def nested(flat: dict) -> dict:
     return out
 
 
-def result_view(row: dict) -> SimpleNamespace:
-    """A flat result row (``SizingResult.to_dict(flat=True)``) with a result's attributes:
-    ``x``, ``metrics``, ``penalties``, ``constraints[name].multiplier`` and the scalars."""
-    tree = nested({k: v for k, v in row.items()})
-    constraints = {n: SimpleNamespace(**c) for n, c in tree.get("constraints", {}).items()}
-    scalars = {k: v for k, v in tree.items() if not isinstance(v, dict)}
-    return SimpleNamespace(**scalars, x=tree.get("x", {}), metrics=tree.get("metrics", {}),
-                           penalties=tree.get("penalties", {}), constraints=constraints)
+def result_view(row: dict) -> SizingResult:
+    """A flat result row (``SizingResult.to_dict(flat=True)``) read back as the result type."""
+    return SizingResult.from_flat(row)

@@ -18,10 +18,10 @@ import numpy as np
 
 from ..inputs.schema import VARIABLE_NAMES
 from ..model.parameters import param_values
+from ..names import VARIABLE_LABELS as LABELS
 from ..problem import Problem
 from ..rows import sensitivity_ranking
 
-LABELS = {"battery_capacity_kwh": "E_bat", "peak_power_kw": "P_max", "payload_kg": "payload"}
 
 
 def design_row(x: dict[str, float]) -> np.ndarray:

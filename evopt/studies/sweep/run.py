@@ -244,9 +244,35 @@ def sweep(problem: Problem | str | Path, vary: Mapping[str, Sequence[float]], fo
           solver: str | Path | SolverConfig | None = "direct_ipopt", workers: int = 1, scheduler=None,
           out: str | Path | None = None, resume: bool = False, progress: bool = True, chain: int = DEFAULT_CHAIN,
           callback: Callable[[dict], None] | None = None, chunk: int | str | None = None):
-    """:func:`run_sweep` as a ``pandas.DataFrame`` (needs pandas): one row per point and
-    formulation, the same rows and columns as ``evopt sweep --out``. ``problem``: a Problem, a
-    problem file or a shipped name; ``formulation``: one or several."""
+    """Re-solve a problem over a grid of problem keys (:func:`run_sweep`, as a DataFrame).
+
+    Parameters
+    ----------
+    problem : Problem, str or Path
+        A problem, a problem file or a shipped problem's name.
+    vary : mapping
+        ``{dotted key: values}``; several keys give the full grid of their values.
+    formulation : str or sequence of str
+        One or several of ``constrained`` (the default), ``penalty``, ``slack``.
+    solver, workers, scheduler, out, resume, progress, chain, callback, chunk
+        As the options of ``evopt sweep`` (``callback(row)`` after each point).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point and formulation: the same rows and columns as ``evopt sweep --out``.
+
+    Raises
+    ------
+    InputError
+        An unknown key or formulation, a bad value or grid, a formulation that refuses the
+        problem; ImportError without pandas (``pip install evopt[pandas]``).
+
+    Examples
+    --------
+    >>> frame = evopt.sweep("renault_zoe", {"requirements.range_min_km": [250, 300]})  # doctest: +SKIP
+    >>> list(frame["constraints.range.multiplier"].round(1))  # doctest: +SKIP
+    """
     from ...frames import pandas
     from ...problem import load_problem
 
