@@ -19,7 +19,7 @@ most from other processes' load). Parts:
   workers, from the measured solve time, chunk size and parquet bytes per row;
 - penalty (``--penalty``): warm ``direct_ipopt`` penalty solve, condensed against per-step,
   both paper cars (target <= 1/15);
-- big (``--big N``): N points on ``scheduler="local"`` into a parquet store: time, the peak
+- big (``--big N``, N a multiple of 2,500): N points on ``scheduler="local"`` into a parquet store: time, the peak
   RSS of the client and of the whole process tree (target <= 1 GB), parquet bytes per point.
 """
 
@@ -61,17 +61,26 @@ def timed(fn):
 
 
 def pool_part(problem, repeats):
-    serial, w2 = [], []
+    serial, w2, cpu = [], [], {"serial": [], "w2": []}
     rows = {}
     for _ in range(repeats):  # in turns, so that the machine's load slows both alike
-        t, rows["serial"] = timed(lambda: run_sweep(problem, VARY, FORMS))
+        with TreeCPU() as c:
+            t, rows["serial"] = timed(lambda: run_sweep(problem, VARY, FORMS))
         serial.append(t)
-        t, rows["w2"] = timed(lambda: run_sweep(problem, VARY, FORMS, workers=2))
+        cpu["serial"].append(c.total_s)
+        with TreeCPU() as c:
+            t, rows["w2"] = timed(lambda: run_sweep(problem, VARY, FORMS, workers=2))
         w2.append(t)
+        cpu["w2"].append(c.total_s)
     s, w = statistics.median(serial), statistics.median(w2)
-    print(f"pool: serial {s:.1f} s ({1e3 * s / len(rows['serial']):.2f} ms a point), 2 workers {w:.1f} s: "
-          f"{s / w:.2f}x (target >= 1.7); rows equal bit for bit: {rows['w2'] == rows['serial']}; "
-          f"runs {[round(x, 1) for x in serial]} / {[round(x, 1) for x in w2]}; {load()}")
+    cs, cw = statistics.median(cpu["serial"]), statistics.median(cpu["w2"])
+    n = len(rows["serial"])
+    print(f"pool: serial {s:.1f} s ({1e3 * s / n:.2f} ms a point), 2 workers {w:.1f} s: {s / w:.2f}x (target >= 1.7); "
+          f"rows equal bit for bit: {rows['w2'] == rows['serial']}; runs {[round(x, 1) for x in serial]} / "
+          f"{[round(x, 1) for x in w2]}; {load()}")
+    print(f"pool, CPU time (all processes of the run): serial {1e3 * cs / n:.2f} ms a point, 2 workers "
+          f"{1e3 * cw / n:.2f} ms a point (the pool's own cost: {100 * (cw / cs - 1):+.1f} %); cores the runs got: "
+          f"serial {cs / s:.2f}, 2 workers {cw / w:.2f} (of 2: the rest went to other processes)")
     return rows["serial"], s
 
 
@@ -177,6 +186,52 @@ def penalty_part(repeats):
               f" J rel. diff. {abs(rc.objective_eur / rp.objective_eur - 1):.1e}; {load()}")
 
 
+class TreeCPU(threading.Thread):
+    """CPU seconds (user + system) of this process and of every process started under it while
+    the block runs (a pool's workers are grandchildren), sampled so that exited ones count too."""
+
+    def __init__(self, every_s=0.1):
+        super().__init__(daemon=True)
+        self.every_s, self.seen, self.stop = every_s, {}, threading.Event()
+        self.tick = os.sysconf("SC_CLK_TCK")
+
+    def __enter__(self):
+        self.own0 = time.process_time()
+        self.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop.set()
+        self.join()
+        self.total_s = time.process_time() - self.own0 + sum(self.seen.values())
+
+    def run(self):
+        me = os.getpid()
+        while not self.stop.wait(self.every_s):
+            for pid, fields in _tree(me).items():
+                if pid != me:
+                    self.seen[pid] = max(self.seen.get(pid, 0.0), (int(fields[11]) + int(fields[12])) / self.tick)
+
+
+def _tree(root: int) -> dict[int, list[str]]:
+    """Every live process under ``root`` (and root), by pid: its /proc stat fields after the name."""
+    stats = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    stats[int(entry)] = f.read().rsplit(")", 1)[1].split()
+            except (OSError, IndexError):
+                continue
+    tree, todo = {}, [root]
+    while todo:
+        pid = todo.pop()
+        if pid in stats and pid not in tree:
+            tree[pid] = stats[pid]
+            todo += [p for p, fields in stats.items() if int(fields[1]) == pid]
+    return tree
+
+
 class PeakRSS(threading.Thread):
     """The peak resident memory of this process and of its whole process tree, sampled."""
 
@@ -185,32 +240,15 @@ class PeakRSS(threading.Thread):
         self.every_s, self.tree, self.stop = every_s, 0, threading.Event()
 
     def run(self):
+        page = os.sysconf("SC_PAGE_SIZE")
         while not self.stop.wait(self.every_s):
-            self.tree = max(self.tree, _tree_rss(os.getpid()))
-
-
-def _tree_rss(root: int) -> int:
-    parents, rss = {}, {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as f:
-                    fields = f.read().rsplit(")", 1)[1].split()
-                parents[int(entry)], rss[int(entry)] = int(fields[1]), int(fields[21]) * os.sysconf("SC_PAGE_SIZE")
-            except (OSError, ValueError, IndexError):
-                continue
-    tree, todo = set(), [root]
-    while todo:
-        pid = todo.pop()
-        tree.add(pid)
-        todo += [p for p, parent in parents.items() if parent == pid and p not in tree]
-    return sum(rss.get(p, 0) for p in tree)
+            self.tree = max(self.tree, sum(int(f[21]) * page for f in _tree(os.getpid()).values()))
 
 
 def big_part(problem, points: int, tmp: Path):
-    side = round(points ** (1 / 3))
-    vary = {"costs.battery_eur_per_kwh": np.linspace(60, 200, side), "costs.electricity_eur_per_kwh": np.linspace(0.1, 0.5, side),
-            "requirements.range_min_km": np.linspace(200, 400, max(1, points // side ** 2))}
+    vary = {"costs.battery_eur_per_kwh": np.linspace(60, 200, 50),  # 50 x N/2,500 x 50 points
+            "costs.electricity_eur_per_kwh": np.linspace(0.1, 0.5, max(1, points // 2500)),
+            "requirements.range_min_km": np.linspace(200, 400, 50)}
     n = int(np.prod([len(v) for v in vary.values()]))
     out = tmp / "big.parquet"
     peak = PeakRSS()
