@@ -245,7 +245,7 @@ class PeakRSS(threading.Thread):
             self.tree = max(self.tree, sum(int(f[21]) * page for f in _tree(os.getpid()).values()))
 
 
-def big_part(problem, points: int, tmp: Path):
+def big_part(problem, points: int, tmp: Path, limit_min: float):
     vary = {"costs.battery_eur_per_kwh": np.linspace(60, 200, 50),  # 50 x N/2,500 x 50 points
             "costs.electricity_eur_per_kwh": np.linspace(0.1, 0.5, max(1, points // 2500)),
             "requirements.range_min_km": np.linspace(200, 400, 50)}
@@ -253,14 +253,26 @@ def big_part(problem, points: int, tmp: Path):
     out = tmp / "big.parquet"
     peak = PeakRSS()
     peak.start()
-    t, _ = timed(lambda: run_sweep(problem, vary, FORMS, scheduler="local", workers=2, out=out, keep_rows=False))
+    t0 = time.perf_counter()
+
+    def stop_at_limit(row):  # a time limit: the store's partial folder keeps what was done
+        if time.perf_counter() - t0 > 60 * limit_min:
+            raise KeyboardInterrupt
+
+    try:
+        run_sweep(problem, vary, FORMS, scheduler="local", workers=2, out=out, keep_rows=False, callback=stop_at_limit)
+        where = out
+    except KeyboardInterrupt:
+        where = tmp / ".big.parquet.partial"
+    t = time.perf_counter() - t0
     peak.stop.set()
-    size = sum(p.stat().st_size for p in out.glob("*.parquet"))
+    done = len(read_store(where, ["point"]))
+    size = sum(p.stat().st_size for p in where.glob("*.parquet"))
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"big: {n:,} points on scheduler='local' (2 workers) into parquet: {t / 60:.1f} min ({1e3 * t / n:.2f} ms a "
-          f"point); peak RSS: client {own:.0f} MB, whole tree {peak.tree / 2**20:.0f} MB (target <= 1 GB); parquet "
-          f"{size / n:.0f} bytes a point ({size / 2**20:.1f} MB, {len(list(out.glob('*.parquet')))} parts); rows "
-          f"read back: {len(read_store(out, ['point'])):,}; {load()}")
+    print(f"big: {done:,} of {n:,} points on scheduler='local' (2 workers) into parquet in {t / 60:.1f} min "
+          f"({1e3 * t / done:.2f} ms a point{'' if where == out else ', stopped at the time limit'}); peak RSS: client "
+          f"{own:.0f} MB, whole tree {peak.tree / 2**20:.0f} MB (target <= 1 GB); parquet {size / done:.0f} bytes a point "
+          f"({size / 2**20:.1f} MB, {len(list(where.glob('*.parquet')))} parts); {load()}")
 
 
 def main() -> int:
@@ -270,10 +282,15 @@ def main() -> int:
     ap.add_argument("--no-real", action="store_true", help="skip the real dask scheduler + workers")
     ap.add_argument("--penalty", action="store_true", help="time the penalty solve against the per-step one")
     ap.add_argument("--big", type=int, default=0, metavar="N", help="also N points on a LocalCluster (long)")
+    ap.add_argument("--big-minutes", type=float, default=float("inf"), help="stop the big run after this long")
+    ap.add_argument("--only-big", action="store_true", help="the big run alone")
     args = ap.parse_args()
     problem = load_problem(ROOT / "problems" / "renault_zoe.toml")
     tmp = Path(tempfile.mkdtemp(prefix="bench_scale_"))
     print(f"start: {load()}; chunks aim at {TARGET_S} s of solves")
+    if args.only_big:
+        big_part(problem, args.big or 100_000, tmp, args.big_minutes)
+        return 0
     if args.penalty:
         penalty_part(max(5, args.repeats))
     serial_rows, serial_s = pool_part(problem, args.repeats)
@@ -284,7 +301,7 @@ def main() -> int:
             real_part(problem, serial_rows, tmp)
     model(serial_s / len(serial_rows), chunk_s, store_bytes_per_row(problem, tmp))
     if args.big:
-        big_part(problem, args.big, tmp)
+        big_part(problem, args.big, tmp, args.big_minutes)
     print(f"end: {load()}")
     return 0
 
