@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from ...errors import InputError
 from .grid import Chain
 
-TARGET_S = 1.0  # a chunk's solve time aimed at (the tasks run 0.5-2 s)
+TARGET_S = 1.5  # a chunk's solve time aimed at (the tasks run 0.5-2 s; Dask's overhead per chunk is ~30 ms loaded)
 MAX_CHUNK = 100_000  # points per chunk given by hand (far beyond any second of work)
 FIRST_CHUNK = 16  # points of the first chunks, before any solve is timed (at most one chain)
 
