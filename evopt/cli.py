@@ -398,7 +398,7 @@ def _add_studies(sub) -> None:
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and solve the rest")
     p.add_argument("--chain", type=int, default=10, metavar="N",
                    help="warm-start chains of at most N points, each started cold (1: every point cold)")
-    p.add_argument("--chunk", default="auto", metavar="N|auto", help="points per task (auto: about 1 s of solves)")
+    p.add_argument("--chunk", default="auto", metavar="N|auto", help="points per task (auto: about 1.5 s of solves)")
 
     p = _add(sub, "reproduce", "the paper's study for both shipped vehicles, number by number, and its extensions",
              cmd_reproduce, problem=False)

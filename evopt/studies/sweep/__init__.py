@@ -55,7 +55,7 @@ Warm starts, and why the results do not depend on the workers or the chunks
 Chunks, and parallel runs
     The unit of work is a *chunk* (:mod:`.chunks`): neighbouring points of one or more chains,
     solved in order by one worker. Chunks are sized from the solve time the workers measure, so
-    that each runs about a second (one chain per chunk until the first ones are timed; smaller
+    that each runs about 1.5 s (one chain per chunk until the first ones are timed; smaller
     at the end, so that every worker keeps something to do); ``chunk=N`` fixes N points a
     chunk. A chain longer than a chunk is split: its next chunk is handed out when the one
     before it is back, with the chain's last optima, so each point is solved as in a serial

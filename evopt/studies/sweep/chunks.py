@@ -1,5 +1,5 @@
 """Chunks, the sweep's unit of work: neighbouring points of warm-start chains, solved in order by
-one worker, and sized from the measured solve time so that each task runs about a second.
+one worker, and sized from the measured solve time so that each task runs about 1.5 s.
 
 A chunk holds one or more *segments*; a segment is a run of consecutive points of one chain,
 with the chain's warm-start history before it. A chain that does not fit in a chunk is split:

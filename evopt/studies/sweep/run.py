@@ -122,7 +122,7 @@ def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulation
     package docstring for warm starts, chunks, ``resume`` and the parallel runs). ``progress``: a
     tqdm bar (a terminal's or a notebook's); ``callback(row)`` is called with each row as it
     arrives (in completion order); an error in ``vary`` names ``given_by`` (``--vary`` on the
-    command line); ``chunk``: points per task (None: about a second of solves);
+    command line); ``chunk``: points per task (None: about 1.5 s of solves);
     ``keep_rows=False`` (with a parquet ``out`` only) keeps no rows in memory and returns none."""
     formulations = _checked_formulations(vary, formulations, workers, chain, resume, out)
     size = checked_chunk(chunk)
