@@ -8,8 +8,10 @@ Two steps, from the repository root::
 
 The first writes tests/data/blast/profiles.json: for each shipped cell model and each of four
 usage profiles (30 km/day at 10 C charged to 90 %, 60 km/day at 25 C to 100 %, 120 km/day at
-35 C to 90 %, and 45 km/day in a central European climate of 12 monthly means with the pack
-5 C above ambient, charged to 80 %), the hourly SoC of a day and the battery temperature of each month that evopt
+35 C to 90 %, 45 km/day in a central European climate of 12 monthly means with the pack 5 C
+above ambient, charged to 80 %, and 30 km/day at 25 C charged to 90 % whenever a day ends
+below 30 %), the hourly SoC of a day (or of the days between two charges) and the battery temperature of
+each month that evopt
 derives from a design (the production Tesla Model 3 RWD for the LFP cell, the Renault Zoe ZE50
 for the others). The second tiles each into a 365-day year of hourly samples, runs BLAST-Lite's
 ``simulate_battery_life`` on it (its defaults: the energy throughput is conserved as the cell
@@ -42,7 +44,28 @@ USAGE = ({"km_per_day": 30.0, "ambient_c": 10.0, "charge_to_soc": 0.9},
          {"km_per_day": 120.0, "ambient_c": 35.0, "charge_to_soc": 0.9},
          {"km_per_day": 45.0, "ambient_c": [0.0, 1.0, 5.0, 9.0, 14.0, 17.0, 19.0, 19.0, 15.0, 10.0, 5.0, 1.0],
           "battery_offset_c": 5.0, "charge_to_soc": 0.8})
+THRESHOLD = {"km_per_day": 30.0, "ambient_c": 25.0, "charge_to_soc": 0.9, "charging": "threshold", "charge_below_soc": 0.3}
 MONTH_DAYS = (31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31)
+
+
+def threshold_period(model, dod: float) -> np.ndarray:
+    """The hourly SoC of the days between two charges (threshold charging), from a full pack:
+    each day drives the day's DoD (the daily schedule's trips); a day that ends below
+    charge_below_soc ends with a charge back to charge_to_soc over charge_hours. The days run
+    from the end of a charge window, so the period repeats exactly."""
+    spec = model.spec
+    end = spec.charge_start_hour + spec.charge_hours
+    first, second = (spec.depart_hour - end) % 24, (spec.return_hour - end) % 24
+    t, trip, days, soc = np.arange(24.0), model.drive_h / 2, [], spec.charge_to_soc
+    driven = 0.5 * np.clip((t - first) / trip, 0, 1) + 0.5 * np.clip((t - second) / trip, 0, 1)
+    charging = np.clip((t - (24 - spec.charge_hours)) / spec.charge_hours, 0, 1)
+    while True:
+        if soc - dod >= spec.charge_below_soc:
+            days.append(soc - dod * driven)
+            soc -= dod
+            continue
+        days.append(soc - dod * driven + charging * (spec.charge_to_soc - soc + dod))
+        return np.concatenate(days)
 
 
 def write_profiles() -> None:
@@ -52,13 +75,14 @@ def write_profiles() -> None:
 
     runs = []
     for cell, (problem_name, _) in CELLS.items():
-        for usage in USAGE:
+        for usage in USAGE + (THRESHOLD,):
             changes = {"ageing.cell_model": cell, **{f"ageing.{k}": v for k, v in usage.items()}}
             problem = evopt.load_problem(problem_name, changes)
             model = AgeingModel.from_case(problem)
             range_km = evopt.simulate(problem).metrics["range_km"]
             dod = model.stressors(NUMPY, range_km)["dod"]
-            soc = hourly_soc(NUMPY, model.spec.charge_to_soc, dod, model.shape)
+            daily = model.spec.charging == "daily"
+            soc = hourly_soc(NUMPY, model.spec.charge_to_soc, dod, model.shape) if daily else threshold_period(model, dod)
             runs.append({"cell_model": cell, "problem": problem_name, "changes": changes, "range_km": range_km,
                          "soc_hourly": [float(v) for v in soc], "temperature_c": [float(t) - 273.15 for t in model.temperature_k]})
     OUT.mkdir(parents=True, exist_ok=True)
@@ -66,9 +90,10 @@ def write_profiles() -> None:
 
 
 def one_year(run: dict) -> dict:
-    """The run's year of hourly samples (8761: hour 0 of the next year closes it)."""
+    """The run's year of hourly samples (8761: hour 0 of the next year closes it); the hourly
+    SoC is of one day, or of the days between two charges."""
     days = sum(MONTH_DAYS)
-    soc = np.append(np.tile(run["soc_hourly"], days), run["soc_hourly"][0])
+    soc = np.resize(run["soc_hourly"], 24 * days + 1)
     temperature = np.repeat(run["temperature_c"], [24 * d for d in MONTH_DAYS])
     return {"Time_s": np.arange(24 * days + 1) * 3600.0, "SOC": soc,
             "Temperature_C": np.append(temperature, run["temperature_c"][0])}

@@ -181,25 +181,38 @@ class AgeingModel:
         return values, counts / DAY_H
 
     def day_rates(self, lib, t_k: float, dod, faded_dod, st: dict):
-        """The day's mean (k_cal, k_cyc, EFC) at battery temperature ``t_k`` for the faded pack.
+        """The day's calendar and cycling rates at battery temperature ``t_k`` for the faded pack:
+        (mean of k_cal^(1/p_cal) over the days [1/day], EFC-weighted k_cyc^(1/p_cyc) a day).
 
-        Its daily swing ``faded_dod`` (the DoD over the SoH) keeps the day's mean SoC (as
-        BLAST-Lite's rescaling of the SoC does on average) and is clipped to [0, 1], which also
-        cuts the day's equivalent full cycles below the DoD."""
-        cell, k_cal, k_cyc, efc = self.cell, 0.0, 0.0, 0.0
+        The faded pack's daily swing ``faded_dod`` (the DoD over the SoH) keeps the day's mean
+        SoC (as BLAST-Lite's rescaling of the SoC does on average) and is clipped to [0, 1],
+        which also cuts the day's equivalent full cycles below the DoD. With threshold charging a
+        period between two charges has days that only drive (DoD, half a cycle each) and one
+        that also charges (the whole swing), each with its own cycling rate."""
+        cell, cal, soc_mean = self.cell, 0.0, 0.0
         levels, share = self.levels
         mean = float(levels @ share)
-        for top, weight in self._tops(lib, faded_dod, self._swing(lib, faded_dod)):
+        fresh_swing, faded_swing = self._swing(lib, dod), self._swing(lib, faded_dod)
+        for top, weight in self._tops(lib, faded_dod, faded_swing):
             base = top - mean * (dod - faded_dod)
             soc = lib.unit(hourly_soc(lib, base, faded_dod, levels))
-            swing = lib.unit(base) - lib.unit(base - faded_dod)  # the clipped swing
-            if not cell.hourly:
-                soc = weighted(lib, soc, share)
-            kc, ky = cell.rates(lib, t_k, soc, swing, st["c_rate_mean_per_h"], st["c_rate_charge_per_h"])
-            k_cal = k_cal + weight * (weighted(lib, kc, share) if cell.hourly else kc)
-            k_cyc = k_cyc + weight * ky
-            efc = efc + weight * dod * swing / faded_dod
-        return k_cal, k_cyc, efc
+            day_soc = weighted(lib, soc, share)
+            kc = cell.rates(lib, t_k, soc if cell.hourly else day_soc, faded_dod, st["c_rate_mean_per_h"], 0.0)[0]
+            cal = cal + weight * (weighted(lib, kc, share) if cell.hourly else kc) ** (1 / cell.p_cal)
+            soc_mean = soc_mean + weight * day_soc
+        top = self.spec.charge_to_soc - (fresh_swing - dod) / 2  # the charge day's first SoC, about
+        base = top - mean * (dod - faded_dod)
+        swing = lib.unit(base) - lib.unit(base - faded_dod)  # the daily swing, clipped
+        if self.spec.charging == "daily":
+            k = cell.rates(lib, t_k, soc_mean, swing, st["c_rate_mean_per_h"], st["c_rate_charge_per_h"])[1]
+            return cal, dod * swing / faded_dod * k ** (1 / cell.p_cyc)
+        c_drive = dod / DAY_H  # the drive-only days' mean C-rate (no charging: their stress)
+        k_drive = cell.rates(lib, t_k, soc_mean, swing, c_drive, c_drive)[1]
+        k_charge = cell.rates(lib, t_k, soc_mean, lib.unit(faded_swing), (dod + fresh_swing) / DAY_H,
+                              fresh_swing / self.spec.charge_hours)[1]
+        per_day = dod / fresh_swing  # charges a day
+        return cal, per_day * ((fresh_swing - dod) / 2 * k_drive ** (1 / cell.p_cyc)
+                               + (fresh_swing + dod) / 2 * k_charge ** (1 / cell.p_cyc))
 
     def integrals(self, lib, range_km, years: float) -> tuple[list, list]:
         """The cumulative fade integrals (sum k_cal^(1/p) days, sum k_cyc^(1/p) EFC) at the
@@ -219,8 +232,7 @@ class AgeingModel:
             for m in range(start, start + length):
                 t_k = float(self.temperature_k[m % 12])
                 if t_k not in rates:
-                    k_cal, k_cyc, efc = self.day_rates(lib, t_k, dod, faded, st)
-                    rates[t_k] = (k_cal ** (1 / cell.p_cal), k_cyc ** (1 / cell.p_cyc) * efc)
+                    rates[t_k] = self.day_rates(lib, t_k, dod, faded, st)
                 days = MONTH_DAYS[m % 12]
                 s_cal.append(s_cal[-1] + rates[t_k][0] * days)
                 s_cyc.append(s_cyc[-1] + rates[t_k][1] * days)
