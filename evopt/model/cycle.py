@@ -51,7 +51,7 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.schema import key_value
-from .ops import Exact
+from .ops import Exact, NumpyExact
 from .tables import map_efficiency, pack_efficiency
 from .vehicle import Vehicle, is_zero
 
@@ -68,39 +68,49 @@ METRIC_KEYS = (
 
 def expressions(vehicle: Vehicle, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact) -> dict:
     """Per-step traces (column vectors) and cycle results as CasADi expressions of the design
-    (and of the spec values ``vehicle.values`` makes symbols)."""
+    (and of the spec values ``vehicle.values`` makes symbols); with ``ops = NumpyExact`` and a
+    design of numbers, the same equations on numpy arrays (one design, no expression graph)."""
     value = vehicle.value
     st = vehicle.steps
-    v = ca.DM(st["speed_ms"])
-    dt = ca.DM(st["dt_s"])
+    vec, cumsum, dot = _backend(ops)
+    v = vec(st["speed_ms"])
+    dt = vec(st["dt_s"])
     m = vehicle.mass_kg(e_bat_kwh, m_load_kg)
-    forces = road_forces(vehicle, m)
+    forces = road_forces(vehicle, m, ops)
     drive = drive_chain(vehicle, ops, forces["f_trac_n"], v, e_bat_kwh, p_max_kw)
     p_term, p_chem = drive["p_term_w"], drive["p_chem_w"]
     v_nom = value("battery.nominal_voltage_v")
     current = p_chem / v_nom  # eq. 11 (with battery losses: the chemical power, so the SoC counts it)
     q_ah = e_bat_kwh * value("battery.usable_fraction") * 1000 / v_nom  # eq. 13
-    soc = value("battery.soc_initial") - ca.cumsum(current * dt) / (3600 * q_ah)  # eq. 12
-    energy_wh = ca.dot(p_term, dt) / 3600  # eq. 15 (with eq. 14's max inside p_batt): at the terminals
-    chem_wh = ca.dot(p_chem, dt) / 3600 if battery_has_losses(vehicle) else energy_wh
-    traces = {"time_s": ca.DM(st["time_s"]), "speed_ms": v, "accel_ms2": ca.DM(st["accel_ms2"]), **forces,
+    soc = value("battery.soc_initial") - cumsum(current * dt) / (3600 * q_ah)  # eq. 12
+    energy_wh = dot(p_term, dt) / 3600  # eq. 15 (with eq. 14's max inside p_batt): at the terminals
+    chem_wh = dot(p_chem, dt) / 3600 if battery_has_losses(vehicle) else energy_wh
+    traces = {"time_s": vec(st["time_s"]), "speed_ms": v, "accel_ms2": vec(st["accel_ms2"]), **forces,
               **{k: drive[k] for k in TRACE_KEYS if k in drive}, "current_a": current, "soc": soc,
-              "distance_km": ca.DM(_cumulative_km(vehicle.problem.cycle.speed_ms, st["time_s"]))}
-    regen_wh = ca.dot(drive["p_regen_w"], dt) / 3600 if vehicle.problem.spec.regen.enabled else 0 * e_bat_kwh
+              "distance_km": vec(_cumulative_km(vehicle.problem.cycle.speed_ms, st["time_s"]))}
+    regen_wh = dot(drive["p_regen_w"], dt) / 3600 if vehicle.problem.spec.regen.enabled else 0 * e_bat_kwh
     metrics = cycle_metrics(vehicle, e_bat_kwh, m, energy_wh, ops.max_all(drive["demand_w"]),
                             ops.max_all(drive["p_out_w"]), regen_wh, chem_wh)
     return {"traces": traces, "metrics": metrics}
 
 
-def road_forces(vehicle: Vehicle, mass_kg) -> dict:
-    """Eqs. 1-5 at every step [N]: affine in the mass (CasADi column vectors)."""
+def _backend(ops):
+    """(column vector, cumulative sum, dot product) of CasADi, or of numpy for NumpyExact."""
+    if ops is NumpyExact:
+        return np.asarray, np.cumsum, np.dot
+    return ca.DM, ca.cumsum, ca.dot
+
+
+def road_forces(vehicle: Vehicle, mass_kg, ops=Exact) -> dict:
+    """Eqs. 1-5 at every step [N]: affine in the mass (CasADi column vectors; numpy arrays with NumpyExact)."""
     st = vehicle.steps
     g = vehicle.gravity_m_s2
-    a = ca.DM(st["accel_ms2"])
-    f_roll = vehicle.value("vehicle.rolling_resistance") * mass_kg * g * ca.DM.ones(a.numel())  # eq. 1
+    vec = _backend(ops)[0]
+    a = vec(st["accel_ms2"])
+    f_roll = vehicle.value("vehicle.rolling_resistance") * mass_kg * g * vec(np.ones(st["accel_ms2"].size))  # eq. 1
     aero = vehicle.aero_n(st["speed_ms"])
-    f_aero = ca.DM(aero) if isinstance(aero, np.ndarray) else aero  # eq. 2
-    f_grade = mass_kg * g * ca.DM(st["sin_theta"])  # eq. 3
+    f_aero = vec(aero) if isinstance(aero, np.ndarray) else aero  # eq. 2
+    f_grade = mass_kg * g * vec(st["sin_theta"])  # eq. 3
     m_rot = vehicle.rotating_mass_kg
     f_inert = mass_kg * a if is_zero(m_rot) else (mass_kg + m_rot) * a  # eq. 4, wheels and rotor as equivalent mass
     f_trac = f_roll + f_aero + f_grade + f_inert  # eq. 5

@@ -15,7 +15,8 @@ from ..frames import pandas
 from ..inputs.case import Case
 from .cycle import TRACE_KEYS, expressions
 from .mix import metric_keys, mix_expressions
-from .ops import Exact
+from .ops import Exact, NumpyExact
+from .performance import performance_metrics
 from .vehicle import Vehicle
 
 
@@ -53,13 +54,15 @@ class Simulation:
         return f"<table><tr><th>quantity</th><th>value</th></tr>{rows}</table>"
 
 
-LONG_CYCLE_STEPS = 100_000  # from this many steps on, designs are evaluated numerically, not compiled
+LONG_CYCLE_STEPS = 100_000  # from this many steps on, metrics() too is evaluated on numbers, not compiled
 
 
 class Simulator:
-    """Exact numeric evaluation of the model for one problem: a compiled CasADi Function, or for a
-    long cycle (``LONG_CYCLE_STEPS`` and more) the same expressions evaluated on numbers, whose
-    memory grows linearly with the cycle (no expression graph is built)."""
+    """Exact numeric evaluation of the model for one problem. ``simulate`` drives one design
+    through the model's own equations on numpy arrays (no expression graph: as fast as the
+    arithmetic); ``metrics`` of many designs compiles a CasADi Function once, on first use (for
+    a long cycle, ``LONG_CYCLE_STEPS`` and more, it too evaluates on numbers, whose memory grows
+    linearly with the cycle)."""
 
     def __init__(self, problem: Case):
         self.problem = problem
@@ -67,30 +70,28 @@ class Simulator:
         self.parts = tuple(Simulator(sub) for sub in problem.per_cycle()) if problem.is_mix else ()
         self.vehicle = self.parts[0].vehicle if self.parts else Vehicle(problem)  # mass, performance: one per design
         self.numeric = any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
-        if self.numeric:
-            return
-        x = ca.SX.sym("x", 3)
-        if self.parts:
-            me = mix_expressions(problem, x[0], x[1], x[2], Exact)["metrics"]
-        else:
-            ex = expressions(self.vehicle, x[0], x[1], x[2], Exact)
-            self._traces = ca.Function("traces", [x], [ca.vec(ex["traces"][k]) for k in TRACE_KEYS], ["x"], list(TRACE_KEYS))
-            me = ex["metrics"]
-        names = [f"m{i}" for i in range(len(self.metric_keys))]  # CasADi names cannot hold brackets
-        self._metrics = ca.Function("metrics", [x], [ca.vec(me[k]) for k in self.metric_keys], ["x"], names)
+        self._metrics = None  # the compiled Function, built by the first metrics() call
+
+    def _compiled(self) -> ca.Function:
+        if self._metrics is None:
+            x = ca.SX.sym("x", 3)
+            me = mix_expressions(self.problem, x[0], x[1], x[2], Exact)["metrics"]
+            names = [f"m{i}" for i in range(len(self.metric_keys))]  # CasADi names cannot hold brackets
+            self._metrics = ca.Function("metrics", [x], [ca.vec(me[k]) for k in self.metric_keys], ["x"], names)
+        return self._metrics
 
     def metrics(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> dict[str, float]:
         check_design(e_bat_kwh, p_max_kw, m_load_kg)
         if self.numeric:
             me = mix_expressions(self.problem, float(e_bat_kwh), float(p_max_kw), float(m_load_kg), Exact)["metrics"]
             return {k: float(me[k]) for k in self.metric_keys}
-        out = self._metrics.call([ca.DM([e_bat_kwh, p_max_kw, m_load_kg])])
+        out = self._compiled().call([ca.DM([e_bat_kwh, p_max_kw, m_load_kg])])
         return {k: float(v) for k, v in zip(self.metric_keys, out)}
 
     def simulate(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> Simulation:
         check_design(e_bat_kwh, p_max_kw, m_load_kg)
-        x = [e_bat_kwh, p_max_kw, m_load_kg]
-        design = dict(zip(("battery_capacity_kwh", "peak_power_kw", "payload_kg"), map(float, x)))
+        x = [float(e_bat_kwh), float(p_max_kw), float(m_load_kg)]
+        design = dict(zip(("battery_capacity_kwh", "peak_power_kw", "payload_kg"), x))
         if self.parts:
             parts = tuple(p.simulate(*x) for p in self.parts)
             traces = {k: np.concatenate([p.traces[k] for p in parts]) for k in TRACE_KEYS}
@@ -98,14 +99,13 @@ class Simulator:
             offsets = np.cumsum([0.0] + [p.traces["distance_km"][-1] for p in parts[:-1]])
             traces["distance_km"] = np.concatenate([p.traces["distance_km"] + o for p, o in zip(parts, offsets)])
             traces["cycle_index"] = np.concatenate([np.full(p.traces["time_s"].size, i) for i, p in enumerate(parts)])
-            return Simulation(design, traces, self.metrics(*x), parts)
-        if self.numeric:
-            ex = expressions(self.vehicle, *map(float, x), Exact)
-            traces = {k: np.asarray(ex["traces"][k], dtype=float).ravel() for k in TRACE_KEYS}
-            return Simulation(design, traces, {k: float(ex["metrics"][k]) for k in self.metric_keys})
-        out = self._traces(x=x)
-        traces = {k: np.asarray(out[k]).ravel() for k in TRACE_KEYS}
-        return Simulation(design, traces, self.metrics(*x))
+            me = mix_expressions(self.problem, *x, Exact)["metrics"]  # on numbers: no graph
+            return Simulation(design, traces, {k: float(me[k]) for k in self.metric_keys}, parts)
+        ex = expressions(self.vehicle, *x, NumpyExact)
+        n = self.vehicle.steps["time_s"].size
+        traces = {k: np.broadcast_to(np.asarray(ex["traces"][k], dtype=float).ravel(), (n,)).copy() for k in TRACE_KEYS}
+        me = {**ex["metrics"], **performance_metrics(self.vehicle, ex["metrics"]["mass_kg"], x[1])}
+        return Simulation(design, traces, {k: float(me[k]) for k in self.metric_keys})
 
 
 DESIGN_KEYS = ("battery_capacity_kwh", "peak_power_kw", "payload_kg")  # the keys of x, in the model's order
