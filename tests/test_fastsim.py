@@ -16,13 +16,13 @@ from evopt.inputs.solvers import GridOptions, SolverConfig
 from evopt.model.batch import BatchModel
 from evopt.model.requirements import PARAM_NAMES, param_values
 from evopt.optimize.sizer import FEASIBILITY_TOL, Sizer
-from evopt.studies.fastsim_validation import CYCLES, DATA, PRESETS, compare
+from evopt.studies.fastsim_validation import CYCLES, DATA, PRESETS, VEHICLES, compare, exported_rows
 
 from .conftest import ROOT, TESLA, ZOE
 
 ZOE_YAML = DATA / "2022_Renault_Zoe_ZE50_R135.yaml"
 M3_YAML = DATA / "2022_Tesla_Model_3_RWD.yaml"
-CASES = [(v, c, m) for v in PRESETS for c in CYCLES for m in ("regen", "off")]
+CASES = [(v, c, m) for v in VEHICLES for c in CYCLES for m in ("regen", "off")]
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +33,11 @@ def rows():
 @pytest.mark.parametrize("vehicle,cycle,mode", CASES)
 def test_wh_per_km_within_1_percent_of_fastsim(rows, vehicle, cycle, mode):
     r = rows[(vehicle, cycle, mode)]
+    # FASTSim 3.1.0's stored walks (benchmarks/fastsim_reference.py) of the files its to_file wrote
     assert abs(r["evopt_wh_per_km"] / r["fastsim_wh_per_km"] - 1) < 0.01
-    assert abs(r["diff_pct"]) < 1e-4  # in fact the same chain: to rounding of the stored values
+    assert abs(r["diff_pct"]) < 1e-6  # in fact the same chain: to rounding
+    if mode == "regen":
+        assert abs(r["soc_diff_pct"]) < 1e-6  # FASTSim's end SoC (chemical energy over the full capacity)
 
 
 @pytest.mark.parametrize("vehicle,cycle,mode", CASES)
@@ -42,7 +45,13 @@ def test_step_power_correlation(rows, vehicle, cycle, mode):
     assert rows[(vehicle, cycle, mode)]["corr"] >= 0.999
 
 
-@pytest.mark.parametrize("vehicle,cycle", [(v, c) for v in PRESETS for c in CYCLES])
+def test_exported_optima_walk_to_evopts_numbers():
+    # FASTSim 3.1.0's stored walks of the presets' exported optima (tests/data/fastsim/exported)
+    for r in exported_rows():
+        assert abs(r["diff_pct"]) < 1e-6 and abs(r["soc_diff_pct"]) < 1e-6, r
+
+
+@pytest.mark.parametrize("vehicle,cycle", [(v, c) for v in VEHICLES for c in CYCLES])
 def test_chemical_energy_matches_fastsim(rows, vehicle, cycle):
     r = rows[(vehicle, cycle, "regen")]
     assert r["evopt_chem_wh_per_km"] == pytest.approx(r["fastsim_chem_wh_per_km"], rel=1e-6)

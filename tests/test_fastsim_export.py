@@ -1,20 +1,17 @@
-"""``evopt export-fastsim``: import -> export -> import gives the same problem, the exported optima
-of the FASTSim-derived presets walk in FASTSim 3.1.0 to evopt's numbers (stored FASTSim runs of
-the files in tests/data/fastsim/exported/), and what FASTSim cannot express is refused in one line."""
+"""``evopt export-fastsim``: import -> export -> import gives the same problem, the writer gives
+the stored exported optima byte for byte (FASTSim's walks of them: tests/test_fastsim.py), and
+what FASTSim cannot express is refused in one line."""
 
-import csv
 import json
 import math
-import re
 import tomllib
 
-import numpy as np
 import pytest
 
-from evopt import load_problem, simulate
+from evopt import load_problem
 from evopt.cli import main
 from evopt.inputs.fastsim_export import export_text
-from evopt.studies.fastsim_validation import CYCLES, DATA
+from evopt.studies.fastsim_validation import DATA, exported_design
 
 EXPORTED = DATA / "exported"
 
@@ -50,35 +47,11 @@ def test_import_export_import_is_the_same_problem(tmp_path, capsys, short):
     _close(_sections(first.read_text()), _sections(second.read_text()))
 
 
-def _design(path) -> dict[str, float]:
-    line = path.read_text().splitlines()[1]
-    return {k: float(v) for k, v in re.findall(r"(\w+) = ([-0-9.e+]+)", line)}
-
-
-@pytest.mark.parametrize("preset", ["renault_zoe_ze50", "tesla_model3_rwd"])
-def test_exported_optimum_walks_in_fastsim_to_evopts_numbers(preset):
-    # FASTSim 3.1.0's walk of the exported file (benchmarks/fastsim_reference.py), against evopt's
-    # own simulation of the same design: terminal Wh/km and end SoC (FASTSim's: chemical energy
-    # over the full capacity) within 1e-6 %
-    design = _design(EXPORTED / f"{preset}.yaml")
-    with open(EXPORTED / "reference.csv") as fh:
-        ref = {(r["problem"], r["cycle"]): r for r in csv.DictReader(fh)}
-    for cycle in CYCLES:
-        problem = load_problem(preset, {"cycle.name": cycle})
-        sim = simulate(problem, design)
-        tr = sim.traces
-        chem_wh = float(np.sum(tr["p_chem_w"] * np.diff(tr["time_s"], prepend=tr["time_s"][0]))) / 3600
-        soc_end = problem.spec.battery.soc_initial - chem_wh / (1000 * design["battery_capacity_kwh"])
-        r = ref[(preset, cycle)]
-        assert sim.metrics["spec_wh_per_km"] == pytest.approx(float(r["wh_per_km_terminal"]), rel=1e-8)
-        assert soc_end == pytest.approx(float(r["soc_end"]), rel=1e-8)
-
-
 @pytest.mark.parametrize("preset", ["renault_zoe_ze50", "tesla_model3_rwd"])
 def test_export_writes_the_stored_file(preset):
     stored = (EXPORTED / f"{preset}.yaml").read_text()
     command = stored.splitlines()[2].removeprefix("# regenerate: ")
-    assert export_text(load_problem(preset).spec, _design(EXPORTED / f"{preset}.yaml"), command) == stored
+    assert export_text(load_problem(preset).spec, exported_design(EXPORTED / f"{preset}.yaml"), command) == stored
 
 
 def test_export_from_a_result_record(tmp_path, capsys):
@@ -88,7 +61,7 @@ def test_export_from_a_result_record(tmp_path, capsys):
                                               "overrides": {}}, "x": x}))
     out = tmp_path / "v.yaml"
     assert main(["export-fastsim", str(record), "-o", str(out)]) == 0
-    assert _design(out) == x
+    assert exported_design(out) == x
 
 
 @pytest.mark.parametrize("problem,overrides,key", [

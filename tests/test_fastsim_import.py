@@ -2,8 +2,6 @@
 YAML and JSON, every 1-D strategy spelling of its reader), the pack's CRateTemperature map
 against FASTSim's own walk, and the template read through the shipped-file locator."""
 
-import copy
-import json
 import tomllib
 
 import numpy as np
