@@ -31,7 +31,8 @@ Fidelity options (each off by default, and then the paper's model bit for bit), 
   Wh/km are terminal energy, auxiliaries included (FASTSim's terminal energy). The chemical power
   ``p_chem_w``: with ``internal_resistance_ohm`` R (scaled by the production / actual capacity)
   and V_oc, I = 2 P / (V_oc + sqrt(V_oc² - 4 R P)) and P_chem = V_oc I; then with
-  ``battery.efficiency``: / eta discharging, x eta charging. SoC, end SoC and range count the
+  ``battery.efficiency`` (or ``[battery_map]``'s at the C-rate P_term / E and ``battery.temperature_c``,
+  FASTSim's CRateTemperature): / eta discharging, x eta charging. SoC, end SoC and range count the
   chemical energy (``chem_energy_wh`` beside the metrics).
 - Rotating inertia: (I_wheels + I_rotor G²) / r² joins the accelerated mass (eq. 4) only.
 - ``[model] acceleration = "backward"``: step i covers (t[i-1], t[i]] with the interval-mean
