@@ -8,7 +8,8 @@ The vehicle is FASTSim's 2016 Nissan Leaf as its own ``Vehicle.to_file`` wrote i
 (``SimDrive(vehicle, cycle).run()`` on a loaded vehicle and cycle, after one warm-up walk) and
 reports the median. evopt, in this process, after one warm-up: ``simulate(problem, design)`` on a
 problem loaded once (everything simulate builds is timed), for the vehicle as built ("first") and
-for another design ("second"). Targets: first <= 1.5x FASTSim, second <= 0.5x. The ratios are
+for another design ("second"), imported without the thermal models (inert at FASTSim's 22 °C) and
+with them (the cabin, HVAC and pack temperatures stepped as FASTSim does). Targets: first <= 1.5x FASTSim, second <= 0.5x. The ratios are
 medians of this one run (report the load: the machine may be shared), never asserted by a test.
 """
 
@@ -49,13 +50,14 @@ def fastsim_walk_s(python: str, repeats: int) -> float:
     return json.loads(subprocess.run([python, "-c", code], capture_output=True, text=True, env=env, check=True).stdout)
 
 
-def evopt_times_s(repeats: int) -> tuple[float, float]:
+def evopt_times_s(repeats: int, thermal: bool) -> tuple[float, float]:
+    """(vehicle as built, another design) median simulate times, the thermal models in or out."""
     import evopt
     from evopt.inputs.fastsim import import_fastsim
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "leaf.toml"
-        out.write_text(import_fastsim(VEHICLE, out_dir=tmp).text)
+        out.write_text(import_fastsim(VEHICLE, out_dir=tmp, thermal=thermal).text)
         problem = evopt.load_problem(out, {"cycle.name": CYCLE})
     other = {"battery_capacity_kwh": 45.0, "peak_power_kw": 95.0, "payload_kg": 150.0}
     evopt.simulate(problem)  # warm-up
@@ -77,10 +79,13 @@ def main() -> None:
     parser.add_argument("--out", help="also write the rows as CSV here")
     args = parser.parse_args()
     fastsim = fastsim_walk_s(args.fastsim_python, args.repeats)
-    first, second = evopt_times_s(args.repeats)
+    first, second = evopt_times_s(args.repeats, thermal=False)
+    hot_first, hot_second = evopt_times_s(max(3, args.repeats // 5), thermal=True)
     rows = [("FASTSim 3.1.0 walk (SimDrive.run)", fastsim, 1.0, ""),
             ("evopt.simulate, vehicle as built", first, first / fastsim, "<= 1.5"),
-            ("evopt.simulate, another design", second, second / fastsim, "<= 0.5")]
+            ("evopt.simulate, another design", second, second / fastsim, "<= 0.5"),
+            ("  the same with the thermal models", hot_first, hot_first / fastsim, "<= 1.5"),
+            ("  another design, thermal models", hot_second, hot_second / fastsim, "<= 0.5")]
     print(f"Leaf on {CYCLE}; load average {os.getloadavg()[0]:.2f}")
     print(f"{'run':<36} {'median [ms]':>11} {'ratio':>7} {'target':>7}")
     for name, t, ratio, target in rows:

@@ -57,15 +57,14 @@ def cmd_cycles(args) -> int:
 
 
 def cmd_problems(args) -> int:
-    from .inputs.shipped import PROBLEM_DIR, shipped_problems
+    from .inputs.shipped import PROBLEM_DIR, first_sentence, shipped_problems
     from .inputs.toml import read_toml
 
     rows = []
     for name in shipped_problems():
         path = PROBLEM_DIR / f"{name}.toml"
-        first = next((ln.lstrip("# ").strip() for ln in path.read_text().splitlines() if ln.startswith("#")), "")
-        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first})
-    print_rows(rows, args.json)
+        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first_sentence(path.read_text())})
+    print_rows(rows, args.json, wrap="description")
     return EXIT_OK
 
 
@@ -87,7 +86,7 @@ def cmd_keys(args) -> int:
 
         print(markdown(), end="")
     else:
-        print_rows(rows, args.json)
+        print_rows(rows, args.json, wrap="meaning")
     return EXIT_OK
 
 
@@ -113,7 +112,7 @@ def cmd_simulate(args) -> int:
         from tabulate import tabulate
 
         print("\n".join([f"{problem.spec.name} on {problem.cycle.name}", *overrides_line(overrides_of(args))]))
-        rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
+        rows = sim.labelled()
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
     return EXIT_OK
 
@@ -134,8 +133,9 @@ def cmd_import_fastsim(args) -> int:
     from .inputs.shipped import problem_file
 
     command = "evopt import-fastsim " + shlex.join(args.argv)
+    thermal = not args.no_thermal
     if not args.out:
-        imported = import_fastsim(args.vehicle, args.template, command)
+        imported = import_fastsim(args.vehicle, args.template, command, thermal=thermal)
         print(imported.text, end="")
     else:  # checked before any work, locked, written atomically once it loads back
         from .atomic import check_output, output_lock, write_text
@@ -143,7 +143,7 @@ def cmd_import_fastsim(args) -> int:
         template = Case.from_file(problem_file(args.template or TEMPLATE))
         out = check_output(args.out, inputs=[args.vehicle, *template.input_files()], what="-o")
         with output_lock(out, what="-o"):
-            imported = import_fastsim(args.vehicle, args.template, command, out.absolute().parent)
+            imported = import_fastsim(args.vehicle, args.template, command, out.absolute().parent, thermal)
             write_text(out, imported.text)
     for note in imported.notes:
         print(f"evopt: not mapped: {note}", file=sys.stderr)
@@ -302,7 +302,17 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
 
 
-_FORMAT = argparse.ArgumentDefaultsHelpFormatter
+class _Format(argparse.ArgumentDefaultsHelpFormatter):
+    """Help lines with their default, once: none where the help already says it or there is none."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "(default" in text or action.default in (None, False, [], argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
+
+
+_FORMAT = _Format
 
 
 def _add(sub, name: str, help_text: str, run, problem: bool = True) -> argparse.ArgumentParser:
@@ -352,6 +362,8 @@ def _add_solving(sub) -> None:
     p.add_argument("--template", metavar="PROBLEM.toml",
                    help="prices, requirements, penalties, bounds and cycle from this problem (a shipped name or a path;"
                    " default: the paper's renault_zoe)")
+    p.add_argument("--no-thermal", action="store_true",
+                   help="leave the cabin, HVAC and battery thermal models out (they are inert at FASTSim's 22 °C)")
 
     p = _add(sub, "export-fastsim", "a design (default: the optimum) as a FASTSim 3.1.0 vehicle file", cmd_export_fastsim,
              problem=False)

@@ -40,9 +40,9 @@ def _close(a, b, path=""):
 @pytest.mark.parametrize("short", ["zoe", "model3", "leaf", "bolt"])
 def test_import_export_import_is_the_same_problem(tmp_path, capsys, short):
     first, vehicle, second = tmp_path / "first.toml", tmp_path / "v.yaml", tmp_path / "second.toml"
-    assert main(["import-fastsim", str(DATA / f"{short}.to_file.yaml"), "-o", str(first)]) == 0
+    assert main(["import-fastsim", str(DATA / f"{short}.to_file.yaml"), "--no-thermal", "-o", str(first)]) == 0
     assert main(["export-fastsim", str(first), "--as-built", "-o", str(vehicle)]) == 0
-    assert main(["import-fastsim", str(vehicle), "-o", str(second)]) == 0
+    assert main(["import-fastsim", str(vehicle), "--no-thermal", "-o", str(second)]) == 0
     capsys.readouterr()
     _close(_sections(first.read_text()), _sections(second.read_text()))
 
@@ -75,5 +75,14 @@ def test_an_option_fastsim_lacks_is_refused_in_one_line(tmp_path, capsys, proble
     sets = [a for o in overrides for a in ("--set", o)]
     assert main(["export-fastsim", problem, *sets, "--as-built", "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and key in err[0] and "no FASTSim" in err[0]
+    assert len(err) == 1 and key in err[0] and "cannot be written as FASTSim" in err[0]
     assert not out.exists()
+
+
+def test_thermal_models_are_refused_in_one_line(tmp_path, capsys):
+    imported, out = tmp_path / "m3.toml", tmp_path / "v.yaml"
+    assert main(["import-fastsim", str(DATA / "model3.to_file.yaml"), "-o", str(imported)]) == 0  # with its thermal models
+    capsys.readouterr()
+    assert main(["export-fastsim", str(imported), "--as-built", "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cabin" in err[0] and "--no-thermal" in err[0] and not out.exists()

@@ -18,6 +18,7 @@ from ..errors import InputError
 from .cycles import shipped_cycles
 from .fields import Fraction, NonNegative, Positive, Text, Unit, _Section, doc
 from .maps import BatteryMap, MotorMap
+from .thermal_schema import Ambient, BatteryThermal, Cabin, Hvac, check_thermal
 from .validation import KeyedError, describe, show, validate
 
 class Vehicle(_Section):
@@ -100,6 +101,8 @@ class Transmission(_Section):
 
 
 class ModelOptions(_Section):
+    """How the drive cycle is discretised: the paper's central differences, or FASTSim's backward step."""
+
     acceleration: Literal["central", "backward"] = doc(
         "-", "central: a = numpy.gradient at the samples (the paper); backward: step i covers (t[i-1], t[i]] with"
         " a = (v[i] - v[i-1]) / dt and speed (v[i-1] + v[i]) / 2 (FASTSim)", "central")
@@ -361,6 +364,20 @@ class ProblemSpec(_Section):
     penalties: Penalties
     variables: Variables
     variable_costs: VariableCosts = VariableCosts()
+    ambient: Ambient = Ambient()
+    cabin: Cabin | None = doc("-", "lumped cabin thermal model (optional section; absent: no thermal models)", None)
+    hvac: Hvac | None = doc("-", "HVAC of the cabin and optionally the battery (optional section, needs [cabin])", None)
+    battery_thermal: BatteryThermal | None = doc("-", "lumped battery thermal model (optional section, needs [cabin])", None)
+
+    @property
+    def thermal(self) -> bool:
+        """The thermal models are on (a [cabin] section)."""
+        return self.cabin is not None
+
+    @model_validator(mode="after")
+    def _thermal(self):
+        check_thermal(self)
+        return self
 
     @model_validator(mode="after")
     def _codesign(self):

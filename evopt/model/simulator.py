@@ -13,7 +13,7 @@ import numpy as np
 from ..errors import InputError
 from ..frames import pandas
 from ..inputs.case import Case
-from .cycle import TRACE_KEYS, expressions
+from .cycle import expressions, trace_keys
 from .mix import metric_keys, mix_expressions
 from .ops import Exact, NumpyExact
 from .performance import performance_metrics
@@ -46,12 +46,21 @@ class Simulation:
     def __repr__(self) -> str:
         m = self.metrics
         design = ", ".join(f"{k} = {v:.4g}" for k, v in self.design.items())
-        return (f"Simulation({design})\n  {m['spec_wh_per_km']:.2f} Wh/km, range {m['range_km']:.1f} km, peak demand"
+        return (f"Simulation({design})\n  {m['spec_wh_per_km']:.2f} Wh/km, range {m['range_km']:.1f} km, cycle's peak output"
                 f" {m['peak_power_kw']:.2f} kW, end SoC {m['soc_end']:.3f}, {self.traces['time_s'].size} steps")
 
+    def labelled(self) -> list[tuple[str, float]]:
+        """(label, value) rows: the design's keys as ``design ...``, then the metrics, the cycle's
+        peak output labelled so that it is not read as the design's peak_power_kw (P_max)."""
+        rows = [(f"design {k}", v) for k, v in self.design.items()]
+        return rows + [(METRIC_LABELS.get(k, k), v) for k, v in self.metrics.items()]
+
     def _repr_html_(self) -> str:
-        rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in {**self.design, **self.metrics}.items())
+        rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in self.labelled())
         return f"<table><tr><th>quantity</th><th>value</th></tr>{rows}</table>"
+
+
+METRIC_LABELS = {"peak_power_kw": "peak_power_kw: the cycle's peak output, not P_max"}  # how a metric is shown
 
 
 LONG_CYCLE_STEPS = 100_000  # from this many steps on, metrics() too is evaluated on numbers, not compiled
@@ -60,16 +69,18 @@ LONG_CYCLE_STEPS = 100_000  # from this many steps on, metrics() too is evaluate
 class Simulator:
     """Exact numeric evaluation of the model for one problem. ``simulate`` drives one design
     through the model's own equations on numpy arrays (no expression graph: as fast as the
-    arithmetic); ``metrics`` of many designs compiles a CasADi Function once, on first use (for
-    a long cycle, ``LONG_CYCLE_STEPS`` and more, it too evaluates on numbers, whose memory grows
-    linearly with the cycle)."""
+    arithmetic). ``metrics`` of many designs compiles a CasADi Function once, on first use; for
+    a long cycle (``LONG_CYCLE_STEPS`` and more) or thermal models it evaluates the expressions on
+    numbers instead, whose memory grows linearly with the cycle (the thermal models' step-by-step
+    graph takes far longer to build than to evaluate on numbers)."""
 
     def __init__(self, problem: Case):
         self.problem = problem
         self.metric_keys = metric_keys(problem)
         self.parts = tuple(Simulator(sub) for sub in problem.per_cycle()) if problem.is_mix else ()
         self.vehicle = self.parts[0].vehicle if self.parts else Vehicle(problem)  # mass, performance: one per design
-        self.numeric = any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
+        self.trace_keys = trace_keys(problem)
+        self.numeric = problem.spec.thermal or any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
         self._metrics = None  # the compiled Function, built by the first metrics() call
 
     def _compiled(self) -> ca.Function:
@@ -94,16 +105,17 @@ class Simulator:
         design = dict(zip(("battery_capacity_kwh", "peak_power_kw", "payload_kg"), x))
         if self.parts:
             parts = tuple(p.simulate(*x) for p in self.parts)
-            traces = {k: np.concatenate([p.traces[k] for p in parts]) for k in TRACE_KEYS}
+            traces = {k: np.concatenate([p.traces[k] for p in parts]) for k in self.trace_keys}
             traces["time_s"] = self.problem.cycle.time_s.copy()
             offsets = np.cumsum([0.0] + [p.traces["distance_km"][-1] for p in parts[:-1]])
             traces["distance_km"] = np.concatenate([p.traces["distance_km"] + o for p, o in zip(parts, offsets)])
             traces["cycle_index"] = np.concatenate([np.full(p.traces["time_s"].size, i) for i, p in enumerate(parts)])
             me = mix_expressions(self.problem, *x, Exact)["metrics"]  # on numbers: no graph
             return Simulation(design, traces, {k: float(me[k]) for k in self.metric_keys}, parts)
-        ex = expressions(self.vehicle, *x, NumpyExact)
+        ops = Exact if self.problem.spec.thermal else NumpyExact  # the thermal models step on numbers either way
+        ex = expressions(self.vehicle, *x, ops)
         n = self.vehicle.steps["time_s"].size
-        traces = {k: np.broadcast_to(np.asarray(ex["traces"][k], dtype=float).ravel(), (n,)).copy() for k in TRACE_KEYS}
+        traces = {k: np.broadcast_to(np.asarray(ex["traces"][k], dtype=float).ravel(), (n,)).copy() for k in self.trace_keys}
         me = {**ex["metrics"], **performance_metrics(self.vehicle, ex["metrics"]["mass_kg"], x[1])}
         return Simulation(design, traces, {k: float(me[k]) for k in self.metric_keys})
 

@@ -79,11 +79,11 @@ def fastsim_powers(tr: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
 
 @cache
 def imported(vehicle: str) -> Problem:
-    """The vehicle imported from FASTSim's own to_file output, with the default template."""
+    """The vehicle imported from FASTSim's own to_file output, default template, thermal models off."""
     source = DATA / f"{vehicle}.to_file.yaml"
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"{vehicle}.toml"
-        path.write_text(import_fastsim(source, out_dir=tmp).text)
+        path.write_text(import_fastsim(source, out_dir=tmp, thermal=False).text)
         return load_problem(path)
 
 
