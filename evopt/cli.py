@@ -1,8 +1,8 @@
 """The ``evopt`` command line.
 
 Exit codes: 0 success; 2 bad input (one line on stderr; with ``--json`` also an error object on
-stdout); 3 the solver did not succeed (the result is still printed); 130 interrupted (Ctrl-C);
-143 terminated (SIGTERM).
+stdout); 3 the solver did not succeed (the result is still printed); 4 a sweep's Dask scheduler
+went away (one line; the rows so far kept); 130 interrupted (Ctrl-C); 143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ import math
 import shlex
 import sys
 
-from .cli_output import dumps, format_result, nested_row, overrides_line, print_rows, problem_header
+from .cli_output import ageing_output, dumps, format_result, nested_row, overrides_line, print_ageing, print_rows, problem_header
+from .cli_signals import Terminated, install_signals, restore_signals
 from .errors import InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
@@ -97,23 +98,27 @@ def cmd_simulate(args) -> int:
     plot = _plot_path(args.plot, problem) if args.plot else None
     given = {"--battery-capacity-kwh": args.battery_capacity_kwh, "--peak-power-kw": args.peak_power_kw,
              "--payload-kg": args.payload_kg}
+    earlier = {"--battery-capacity-kwh": "--e-bat-kwh", "--peak-power-kw": "--p-max-kw", "--payload-kg": "--m-load-kg"}
     for flag, value in given.items():
         least = None if flag == "--payload-kg" else 0.0
         if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
-            raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
+            used = earlier[flag] if any(a.split("=")[0] == earlier[flag] for a in args.argv) else flag  # as typed
+            raise InputError("command line", used, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
     sim = simulate(problem, **{k.removeprefix("--").replace("-", "_"): v for k, v in given.items()})  # None: as built
     if args.plot:
         from .report.figures import FigureFormat, cycle_profile
 
         cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
+    ageing = ageing_output(problem, sim, plot, args.dpi)  # {} without an [ageing] section
     if args.json:
-        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics}))
+        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics, **ageing}))
     else:
         from tabulate import tabulate
 
         print("\n".join([f"{problem.spec.name} on {problem.cycle.name}", *overrides_line(overrides_of(args))]))
-        rows = sim.labelled()
+        rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
+        print_ageing(ageing)
     return EXIT_OK
 
 
@@ -275,7 +280,7 @@ def cmd_reproduce(args) -> int:
 def cmd_sweep(args) -> int:
     """Re-solve over a grid of problem keys: one CSV row per point and formulation."""
     from .inputs.overrides import parse_override
-    from .studies.sweep import parse_vary, run_sweep
+    from .studies.sweep import parse_vary, row_counts, run_sweep
 
     vary = {}
     for spec in args.vary:
@@ -288,8 +293,9 @@ def cmd_sweep(args) -> int:
         if key in vary:
             raise InputError("--set", key, "is also varied with --vary: give it once")
     problem = _load(args)
-    rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers,
-                     args.scheduler, args.out, args.resume, progress=True, chain=args.chain, given_by="--vary")
+    rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers, args.scheduler,
+                     args.out, args.resume, progress=True, chain=args.chain, given_by="--vary", chunk=args.chunk, keep_rows=args.json)
+    total, failed = row_counts(rows, args.out)  # (a parquet store's rows stay in the store)
     if args.json:
         print(dumps({**problem_header(problem, overrides_of(args)), "rows": [nested_row(r, list(vary)) for r in rows]}))
     elif args.out is None:
@@ -297,9 +303,8 @@ def cmd_sweep(args) -> int:
 
         print(to_csv(rows), end="")
     else:
-        failed = sum(not r["success"] for r in rows)
-        print(f"{len(rows)} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
-    return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
+        print(f"{total} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
+    return EXIT_SOLVER if failed else EXIT_OK
 
 
 class _Format(argparse.ArgumentDefaultsHelpFormatter):
@@ -390,7 +395,7 @@ def _add_studies(sub) -> None:
                    help="a problem key and numpy.linspace(START, STOP, COUNT) values (repeatable: the full grid)")
     p.add_argument("--formulation", action="append", choices=FORMULATION_CHOICES,
                    help=f"repeatable (default: {DEFAULT_FORMULATION})")
-    p.add_argument("--out", metavar="FILE.csv", help="the CSV, appended point by point (default: CSV on stdout)")
+    p.add_argument("--out", metavar="FILE.csv|DIR.parquet", help="the CSV (default: on stdout), or a parquet store")
     p.add_argument("--workers", type=int, default=1,
                    help="worker processes on this machine (with --scheduler local: the cluster's workers)")
     p.add_argument("--scheduler", metavar="ADDRESS|local",
@@ -398,6 +403,7 @@ def _add_studies(sub) -> None:
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and solve the rest")
     p.add_argument("--chain", type=int, default=10, metavar="N",
                    help="warm-start chains of at most N points, each started cold (1: every point cold)")
+    p.add_argument("--chunk", default="auto", metavar="N|auto", help="points per task (auto: about 1 s of solves)")
 
     p = _add(sub, "reproduce", "the paper's study for both shipped vehicles, number by number, and its extensions",
              cmd_reproduce, problem=False)
@@ -424,23 +430,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the program is (so that the same clean-up as for Ctrl-C runs)."""
-
-    def __eq__(self, other) -> bool:
-        return type(other) is type(self) and other.args == self.args
-
-    def __hash__(self) -> int:
-        return hash((type(self), self.args))
-
-
-def _terminate(signum, frame):
-    raise Terminated
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    handlers = _install_signals()
+    handlers = install_signals()
     try:
         args = build_parser().parse_args(argv)
         args.argv = argv[1:]
@@ -455,7 +447,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(dumps({"error": str(err), "key": err.key, "source": err.source}))
             except BrokenPipeError:
                 sys.stderr.close()
-        return EXIT_INPUT
+        return getattr(err, "exit_code", EXIT_INPUT)  # (4: a sweep's scheduler went away)
     except BrokenPipeError:  # e.g. piped into head
         sys.stderr.close()
         return EXIT_OK
@@ -466,32 +458,7 @@ def main(argv: list[str] | None = None) -> int:
         print("evopt: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
-        _restore_signals(handlers)
-
-
-def _install_signals() -> dict:
-    """SIGTERM raises Terminated; Ctrl-C is noted as well as raised (CasADi may swallow it)."""
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return {}
-    state: dict = {}
-
-    def interrupt(signum, frame):
-        state["interrupted"] = True
-        raise KeyboardInterrupt
-
-    state["previous"] = (signal.signal(signal.SIGINT, interrupt), signal.signal(signal.SIGTERM, _terminate))
-    return state
-
-
-def _restore_signals(state: dict) -> None:
-    import signal
-
-    if "previous" in state:
-        signal.signal(signal.SIGINT, state["previous"][0])
-        signal.signal(signal.SIGTERM, state["previous"][1])
+        restore_signals(handlers)
 
 
 if __name__ == "__main__":
