@@ -96,13 +96,13 @@ def cmd_simulate(args) -> int:
 
     problem = _load(args)
     plot = _plot_path(args.plot, problem) if args.plot else None
-    given = {"--battery-capacity-kwh": args.battery_capacity_kwh, "--peak-power-kw": args.peak_power_kw,
-             "--payload-kg": args.payload_kg}
-    for flag, value in given.items():
-        least = None if flag == "--payload-kg" else 0.0
+    design = {"battery_capacity_kwh": ("--e-bat-kwh", 0.0), "peak_power_kw": ("--p-max-kw", 0.0), "payload_kg": ("--m-load-kg", None)}
+    for key, (old, least) in design.items():
+        value = getattr(args, key)
+        flag = old if any(a.split("=")[0] == old for a in args.argv) else "--" + key.replace("_", "-")  # as typed
         if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
-    sim = simulate(problem, **{k.removeprefix("--").replace("-", "_"): v for k, v in given.items()})  # None: as built
+    sim = simulate(problem, **{key: getattr(args, key) for key in design})  # None: as built
     if args.plot:
         from .report.figures import FigureFormat, cycle_profile
 

@@ -376,10 +376,10 @@ def test_mix_overrides():
     assert load_problem(ZOE_MIX, ["variables.payload_kg=300"]).with_overrides(["cycle.range_on=udds"]).range_cycles == (1,)
     with pytest.raises(InputError) as err:
         load_problem(ZOE_MIX, ["cycle.range_on=nedc"])
-    assert err.value.source == "--set" and err.value.key == "cycle.range_on"
+    assert err.value.source == "overrides" and err.value.key == "cycle.range_on"
     with pytest.raises(InputError) as err:
         load_problem(ZOE_MIX, ['cycle.mix=[{name="udds", weight=0}]'])
-    assert err.value.source == "--set" and err.value.key == "cycle.mix[0].weight"
+    assert err.value.source == "overrides" and err.value.key == "cycle.mix[0].weight"
 
 
 def test_mix_from_files_and_per_cycle(tmp_path):
