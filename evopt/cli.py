@@ -1,8 +1,8 @@
 """The ``evopt`` command line.
 
 Exit codes: 0 success; 2 bad input (one line on stderr; with ``--json`` also an error object on
-stdout); 3 the solver did not succeed (the result is still printed); 130 interrupted (Ctrl-C);
-143 terminated (SIGTERM).
+stdout); 3 the solver did not succeed (the result is still printed); 4 a sweep's Dask scheduler
+went away (one line; the rows so far kept); 130 interrupted (Ctrl-C); 143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import math
 import shlex
 import sys
 
-from .cli_output import dumps, format_result, nested_row, overrides_line, print_rows, problem_header
+from .cli_output import ageing_output, dumps, format_result, nested_row, overrides_line, print_ageing, print_rows, problem_header
 from .errors import InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
@@ -57,15 +57,14 @@ def cmd_cycles(args) -> int:
 
 
 def cmd_problems(args) -> int:
-    from .inputs.shipped import PROBLEM_DIR, shipped_problems
+    from .inputs.shipped import PROBLEM_DIR, first_sentence, shipped_problems
     from .inputs.toml import read_toml
 
     rows = []
     for name in shipped_problems():
         path = PROBLEM_DIR / f"{name}.toml"
-        first = next((ln.lstrip("# ").strip() for ln in path.read_text().splitlines() if ln.startswith("#")), "")
-        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first})
-    print_rows(rows, args.json)
+        rows.append({"problem": name, "name": read_toml(path).get("name", ""), "description": first_sentence(path.read_text())})
+    print_rows(rows, args.json, wrap="description")
     return EXIT_OK
 
 
@@ -87,7 +86,7 @@ def cmd_keys(args) -> int:
 
         print(markdown(), end="")
     else:
-        print_rows(rows, args.json)
+        print_rows(rows, args.json, wrap="meaning")
     return EXIT_OK
 
 
@@ -107,14 +106,16 @@ def cmd_simulate(args) -> int:
         from .report.figures import FigureFormat, cycle_profile
 
         cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
+    ageing = ageing_output(problem, sim, plot, args.dpi)  # {} without an [ageing] section
     if args.json:
-        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics}))
+        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics, **ageing}))
     else:
         from tabulate import tabulate
 
         print("\n".join([f"{problem.spec.name} on {problem.cycle.name}", *overrides_line(overrides_of(args))]))
         rows = [(f"design {k}", v) for k, v in sim.design.items()] + list(sim.metrics.items())
         print(tabulate(rows, headers=("quantity", "value"), floatfmt=".4g"))
+        print_ageing(ageing)
     return EXIT_OK
 
 
@@ -134,8 +135,9 @@ def cmd_import_fastsim(args) -> int:
     from .inputs.shipped import problem_file
 
     command = "evopt import-fastsim " + shlex.join(args.argv)
+    thermal = not args.no_thermal
     if not args.out:
-        imported = import_fastsim(args.vehicle, args.template, command)
+        imported = import_fastsim(args.vehicle, args.template, command, thermal=thermal)
         print(imported.text, end="")
     else:  # checked before any work, locked, written atomically once it loads back
         from .atomic import check_output, output_lock, write_text
@@ -143,11 +145,67 @@ def cmd_import_fastsim(args) -> int:
         template = Case.from_file(problem_file(args.template or TEMPLATE))
         out = check_output(args.out, inputs=[args.vehicle, *template.input_files()], what="-o")
         with output_lock(out, what="-o"):
-            imported = import_fastsim(args.vehicle, args.template, command, out.absolute().parent)
+            imported = import_fastsim(args.vehicle, args.template, command, out.absolute().parent, thermal)
             write_text(out, imported.text)
     for note in imported.notes:
         print(f"evopt: not mapped: {note}", file=sys.stderr)
     return EXIT_OK
+
+
+def cmd_export_fastsim(args) -> int:
+    from pathlib import Path
+
+    from .atomic import check_output, output_lock, write_text
+    from .inputs.fastsim_export import export_text, fastsim_vehicle
+    from .model.simulator import DESIGN_KEYS, production_design
+    from .problem import load_problem
+
+    given = Path(args.problem)
+    if given.suffix.lower() == ".json":  # a result of evopt solve --json: its problem (and --set) at its x
+        record = _result_record(given)
+        problem = load_problem(record["problem"]["source"], record["problem"].get("overrides") or None)
+        extra = list(args.overrides) + ([f"cycle.name={args.cycle}"] if args.cycle else [])
+        problem = problem.with_overrides(extra) if extra else problem
+        design = record["x"]
+    else:
+        problem = _load(args)
+        design = None if args.as_built else {}
+    out = check_output(args.out, inputs=problem.input_files() + [given], what="-o")
+    fastsim_vehicle(problem.spec, {**production_design(problem), "peak_power_kw": 1.0})  # refusals before any work
+    if design == {}:
+        from .optimize.sizer import solve
+
+        design = dict(solve(problem).x)
+    design = production_design(problem) if design is None else design
+    dotted = {k: v for k, v in design.items() if k not in DESIGN_KEYS}
+    if dotted:
+        problem = problem.with_overrides(dotted, source="design")
+    x = {**production_design(problem), **{k: design[k] for k in DESIGN_KEYS if k in design}}
+    if x["peak_power_kw"] is None:
+        raise InputError(problem.source, "vehicle.motor_power_kw", "is not given: the vehicle as built needs its peak motor power")
+    with output_lock(out, what="-o"):
+        write_text(out, export_text(problem.spec, x, "evopt export-fastsim " + shlex.join(args.argv)))
+    print(f"evopt: wrote {out}: {problem.spec.name} at " + ", ".join(f"{k} = {v:.6g}" for k, v in x.items()), file=sys.stderr)
+    return EXIT_OK
+
+
+def _result_record(path) -> dict:
+    """A result JSON (``evopt solve --json``): its problem source, overrides and x."""
+    import json
+
+    from .inputs.toml import MAX_FILE_BYTES
+
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise InputError(str(path), None, f"a result file is at most {MAX_FILE_BYTES:,} bytes")
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
+        raise InputError(str(path), None, f"not a readable result JSON ({type(err).__name__})") from None
+    ok = (isinstance(record, dict) and isinstance(record.get("problem"), dict) and isinstance(record["problem"].get("source"), str)
+          and isinstance(record.get("x"), dict) and isinstance(record["problem"].get("overrides", {}), dict))
+    if not ok:
+        raise InputError(str(path), "x", "not a result of evopt solve --json (needs problem.source and x)")
+    return record
 
 
 def cmd_solve(args) -> int:
@@ -219,7 +277,7 @@ def cmd_reproduce(args) -> int:
 def cmd_sweep(args) -> int:
     """Re-solve over a grid of problem keys: one CSV row per point and formulation."""
     from .inputs.overrides import parse_override
-    from .studies.sweep import parse_vary, run_sweep
+    from .studies.sweep import parse_vary, row_counts, run_sweep
 
     vary = {}
     for spec in args.vary:
@@ -232,8 +290,9 @@ def cmd_sweep(args) -> int:
         if key in vary:
             raise InputError("--set", key, "is also varied with --vary: give it once")
     problem = _load(args)
-    rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers,
-                     args.scheduler, args.out, args.resume, progress=True, chain=args.chain, given_by="--vary")
+    rows = run_sweep(problem, vary, args.formulation or [DEFAULT_FORMULATION], args.solver, args.workers, args.scheduler,
+                     args.out, args.resume, progress=True, chain=args.chain, given_by="--vary", chunk=args.chunk, keep_rows=args.json)
+    total, failed = row_counts(rows, args.out)  # (a parquet store's rows stay in the store)
     if args.json:
         print(dumps({**problem_header(problem, overrides_of(args)), "rows": [nested_row(r, list(vary)) for r in rows]}))
     elif args.out is None:
@@ -241,12 +300,21 @@ def cmd_sweep(args) -> int:
 
         print(to_csv(rows), end="")
     else:
-        failed = sum(not r["success"] for r in rows)
-        print(f"{len(rows)} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
-    return EXIT_OK if all(r["success"] for r in rows) else EXIT_SOLVER
+        print(f"{total} rows written to {args.out}" + (f"; {failed} did not succeed" if failed else ""))
+    return EXIT_SOLVER if failed else EXIT_OK
 
 
-_FORMAT = argparse.ArgumentDefaultsHelpFormatter
+class _Format(argparse.ArgumentDefaultsHelpFormatter):
+    """Help lines with their default, once: none where the help already says it or there is none."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "(default" in text or action.default in (None, False, [], argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
+
+
+_FORMAT = _Format
 
 
 def _add(sub, name: str, help_text: str, run, problem: bool = True) -> argparse.ArgumentParser:
@@ -296,6 +364,14 @@ def _add_solving(sub) -> None:
     p.add_argument("--template", metavar="PROBLEM.toml",
                    help="prices, requirements, penalties, bounds and cycle from this problem (a shipped name or a path;"
                    " default: the paper's renault_zoe)")
+    p.add_argument("--no-thermal", action="store_true",
+                   help="leave the cabin, HVAC and battery thermal models out (they are inert at FASTSim's 22 °C)")
+
+    p = _add(sub, "export-fastsim", "a design (default: the optimum) as a FASTSim 3.1.0 vehicle file", cmd_export_fastsim,
+             problem=False)
+    _problem_args(p)
+    p.add_argument("-o", "--out", metavar="VEHICLE.yaml", required=True, help="write the FASTSim vehicle file here")
+    p.add_argument("--as-built", action="store_true", help="the vehicle as built (vehicle.battery_capacity_kwh, motor_power_kw), not the optimum")
 
     p = _add(sub, "solve", "find the least-cost design", cmd_solve)
     _solver_arg(p)
@@ -316,7 +392,7 @@ def _add_studies(sub) -> None:
                    help="a problem key and numpy.linspace(START, STOP, COUNT) values (repeatable: the full grid)")
     p.add_argument("--formulation", action="append", choices=FORMULATION_CHOICES,
                    help=f"repeatable (default: {DEFAULT_FORMULATION})")
-    p.add_argument("--out", metavar="FILE.csv", help="the CSV, appended point by point (default: CSV on stdout)")
+    p.add_argument("--out", metavar="FILE.csv|DIR.parquet", help="the CSV (default: on stdout), or a parquet store")
     p.add_argument("--workers", type=int, default=1,
                    help="worker processes on this machine (with --scheduler local: the cluster's workers)")
     p.add_argument("--scheduler", metavar="ADDRESS|local",
@@ -324,6 +400,7 @@ def _add_studies(sub) -> None:
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and solve the rest")
     p.add_argument("--chain", type=int, default=10, metavar="N",
                    help="warm-start chains of at most N points, each started cold (1: every point cold)")
+    p.add_argument("--chunk", default="auto", metavar="N|auto", help="points per task (auto: about 1 s of solves)")
 
     p = _add(sub, "reproduce", "the paper's study for both shipped vehicles, number by number, and its extensions",
              cmd_reproduce, problem=False)
@@ -381,7 +458,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(dumps({"error": str(err), "key": err.key, "source": err.source}))
             except BrokenPipeError:
                 sys.stderr.close()
-        return EXIT_INPUT
+        return getattr(err, "exit_code", EXIT_INPUT)  # (4: a sweep's scheduler went away)
     except BrokenPipeError:  # e.g. piped into head
         sys.stderr.close()
         return EXIT_OK

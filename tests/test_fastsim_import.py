@@ -85,7 +85,8 @@ def test_map_tables_follow_fastsims_rules(kind):
 @pytest.fixture(scope="module")
 def bolt(tmp_path_factory):
     out = tmp_path_factory.mktemp("bolt") / "bolt.toml"
-    assert main(["import-fastsim", str(DATA / "bolt.to_file.yaml"), "-o", str(out)]) == 0
+    # the reference holds the pack at 22 C (its thermal model off): imported without the thermal models
+    assert main(["import-fastsim", str(DATA / "bolt.to_file.yaml"), "-o", str(out), "--no-thermal"]) == 0
     return out
 
 
