@@ -242,11 +242,7 @@ def cmd_compare(args) -> int:
         table = write_rows(rows, out / f"comparison_{stem}.csv")
         text = comparison_markdown(read_csv(table, ("message", "status", "solver_status")))  # the report reads the CSV
         paths = [write_text(out / f"comparison_{stem}.md", text), table]
-    if args.json:
-        print(dumps({**problem_header(problem, overrides_of(args)), "written": [str(p) for p in paths]}))
-    else:
-        print("\n".join([f"{problem.spec.name}: every formulation and strategy compared", *overrides_line(overrides_of(args)),
-                         *(f"written: {p}" for p in paths)]))
+    print_written(problem, overrides_of(args), paths, args.json, "every formulation and strategy compared")
     return EXIT_OK
 
 
