@@ -145,8 +145,8 @@ def _changed(problem, key: str, info):
         return "renamed" if key == "name" else str(Path(evopt.__file__).parent / "data" / "cycles" / "udds.csv")
     b = field_bounds(info.metadata)
     start = current if isinstance(current, (int, float)) and current else (b.lo or 0.0) + 1.0
-    value = start * 1.1
-    return start * 0.9 if b.hi is not None and value > b.hi else value
+    value = start + 0.1 * abs(start)
+    return start - 0.1 * abs(start) if b.hi is not None and value > b.hi else value
 
 
 def _cases() -> list:
@@ -191,7 +191,7 @@ def _outcome(call):
     try:
         return call()
     except evopt.InputError as err:
-        return ("refused", err.key, err.problem)
+        return ("refused", err.key, err.problem, err.source)
 
 
 def _of_result(r):
@@ -223,7 +223,7 @@ def _five(name: str, key: str, value, solver, capsys) -> dict:
 
 def _same(a, b) -> bool:
     if a[0] != b[0] or a[0] == "refused":
-        return a == b
+        return a[:3] == b[:3]  # the same refusal; its source names the entry point
     return a[1] == b[1] and a[2].keys() == b[2].keys() and all(
         a[2][k] == pytest.approx(b[2][k], rel=1e-9, abs=1e-9) for k in a[2]) and a[3] == pytest.approx(b[3], rel=1e-9)
 
@@ -242,6 +242,7 @@ def test_every_key_changed_in_every_entry_point_gives_the_same_outcome(name, key
     if not numeric:  # a sweep varies numbers: the key itself refused, or its values
         assert out["sweep(vary=)"][0] == "refused"
     if reference[0] == "refused":
+        assert reference[3] == "overrides", reference  # blamed on the change, not on the file
         assert out["--set"] == ("refused line", f"evopt: error: --set: {reference[1]}: {reference[2]}")
     else:
         assert _same(out["--set"], reference), (out["--set"], reference)

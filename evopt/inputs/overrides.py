@@ -167,9 +167,11 @@ def relocate(err: InputError, source: str, text: str | None, overridden: list[st
     if err.source != source or not err.key:
         return err
     plain = _INDEX.sub("", err.key)  # cycle.mix[1].weight -> cycle.mix.weight
-    if any(plain == k or plain.startswith(k + ".") or k.startswith(plain + ".") for k in overridden):
-        return InputError(given_by, err.key, err.problem)
+    section = split_key(plain)[0]
     line = _locate(text, split_key(plain)) if text is not None else None
+    opened = line is None and any(k.startswith(section + ".") for k in overridden)  # a section only the overrides give
+    if opened or any(plain == k or plain.startswith(k + ".") or k.startswith(plain + ".") for k in overridden):
+        return InputError(given_by, err.key, err.problem)
     return InputError(f"{source}:{line}", err.key, err.problem) if line else err
 
 

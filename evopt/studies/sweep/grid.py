@@ -7,13 +7,14 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import get_args
 
 import numpy as np
 
 from ...errors import InputError
 from ...inputs.overrides import apply_overrides, dotted_key, lists, split_key
-from ...inputs.schema import VARIABLE_NAMES, ProblemSpec, numeric_keys
-from ...inputs.validation import validate
+from ...inputs.schema import VARIABLE_NAMES, ProblemSpec
+from ...inputs.validation import field_info, validate
 from ...model.requirements import PARAM_NAMES
 from ...problem import Problem
 
@@ -69,7 +70,8 @@ def axis(problem: Problem, key: str, values, source: str) -> Axis:
     if len(parts) != 2:
         raise InputError(source, key, "expected section.key, " + SPEC_EXAMPLE)
     section, name = parts
-    numeric = key in numeric_keys() or section == "variable_costs" or (section == "variables" and name in VARIABLE_NAMES)
+    numeric = _is_number(field_info(ProblemSpec, parts)) or section == "variable_costs" or (
+        section == "variables" and name in VARIABLE_NAMES)
     if not numeric:  # by the schema (a number the file leaves out is numeric too)
         current = getattr(getattr(problem.spec, section), name, None)
         raise InputError(source, key, f"is not a numeric key (it holds {current!r}); vary a number, {SPEC_EXAMPLE}")
@@ -83,6 +85,13 @@ def axis(problem: Problem, key: str, values, source: str) -> Axis:
         raise InputError(source, key, "values must be finite")
     is_param = section == "variables" or (section in PARAM_SECTIONS and name in PARAM_NAMES)
     return Axis(key, vals, name if is_param else None)
+
+
+def _is_number(info) -> bool:
+    """A schema field that holds a number (also an optional one)."""
+    def number(annotation) -> bool:
+        return annotation is float or any(number(a) for a in get_args(annotation) if a is not type(None))
+    return info is not None and number(info.annotation)
 
 
 def _check_size(vary) -> None:
