@@ -13,11 +13,11 @@ import shlex
 import sys
 
 from .cli_output import ageing_output, dumps, format_result, nested_row, overrides_line, print_ageing, print_rows, problem_header
+from .cli_signals import Terminated, install_signals, restore_signals
 from .errors import InputError
+from .names import DEFAULT_FORMULATION, FORMULATIONS, unmet
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
-FORMULATION_CHOICES = ("penalty", "constrained", "slack")  # evopt.optimize.formulations.FORMULATIONS
-DEFAULT_FORMULATION = "constrained"  # its optimum meets every requirement (or says it cannot)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -70,7 +70,7 @@ def cmd_problems(args) -> int:
 
 def cmd_keys(args) -> int:
     from .inputs.reference import key_rows, value_of
-    from .model.requirements import nlp_parameter
+    from .model.parameters import nlp_parameter
 
     problem = _load(args) if args.problem else None
     rows = []
@@ -95,13 +95,15 @@ def cmd_simulate(args) -> int:
 
     problem = _load(args)
     plot = _plot_path(args.plot, problem) if args.plot else None
-    design = {"battery_capacity_kwh": ("--e-bat-kwh", 0.0), "peak_power_kw": ("--p-max-kw", 0.0), "payload_kg": ("--m-load-kg", None)}
-    for key, (old, least) in design.items():
-        value = getattr(args, key)
-        flag = old if any(a.split("=")[0] == old for a in args.argv) else "--" + key.replace("_", "-")  # as typed
+    given = {"--battery-capacity-kwh": args.battery_capacity_kwh, "--peak-power-kw": args.peak_power_kw,
+             "--payload-kg": args.payload_kg}
+    earlier = {"--battery-capacity-kwh": "--e-bat-kwh", "--peak-power-kw": "--p-max-kw", "--payload-kg": "--m-load-kg"}
+    for flag, value in given.items():
+        least = None if flag == "--payload-kg" else 0.0
         if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
-            raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
-    sim = simulate(problem, **{key: getattr(args, key) for key in design})  # None: as built
+            used = earlier[flag] if any(a.split("=")[0] == earlier[flag] for a in args.argv) else flag  # as typed
+            raise InputError("command line", used, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
+    sim = simulate(problem, **{k.removeprefix("--").replace("-", "_"): v for k, v in given.items()})  # None: as built
     if args.plot:
         from .report.figures import FigureFormat, cycle_profile
 
@@ -217,9 +219,9 @@ def cmd_solve(args) -> int:
         print(dumps({**problem_header(problem, overrides_of(args)), **result.to_dict()}))
     else:
         print(format_result(problem, result, overrides_of(args)))
-    unmet = [n for n, c in result.constraints.items() if c.margin < -1e-6 * max(1.0, abs(c.limit))]
-    if result.success and unmet:
-        print(f"evopt: warning: the {result.formulation} optimum does not meet {', '.join(unmet)} (penalised, not"
+    missed = [n for n, c in result.constraints.items() if unmet(c.limit, c.margin)]
+    if result.success and missed:
+        print(f"evopt: warning: the {result.formulation} optimum does not meet {', '.join(missed)} (penalised, not"
               " required); --formulation constrained meets every requirement", file=sys.stderr)
     return EXIT_OK if result.success else EXIT_SOLVER
 
@@ -242,7 +244,11 @@ def cmd_compare(args) -> int:
         table = write_rows(rows, out / f"comparison_{stem}.csv")
         text = comparison_markdown(read_csv(table, ("message", "status", "solver_status")))  # the report reads the CSV
         paths = [write_text(out / f"comparison_{stem}.md", text), table]
-    print_written(problem, overrides_of(args), paths, args.json, "every formulation and strategy compared")
+    if args.json:
+        print(dumps({**problem_header(problem, overrides_of(args)), "written": [str(p) for p in paths]}))
+    else:
+        print("\n".join([f"{problem.spec.name}: every formulation and strategy compared", *overrides_line(overrides_of(args)),
+                         *(f"written: {p}" for p in paths)]))
     return EXIT_OK
 
 
@@ -371,7 +377,7 @@ def _add_solving(sub) -> None:
 
     p = _add(sub, "solve", "find the least-cost design", cmd_solve)
     _solver_arg(p)
-    p.add_argument("--formulation", default=DEFAULT_FORMULATION, choices=FORMULATION_CHOICES,
+    p.add_argument("--formulation", default=DEFAULT_FORMULATION, choices=FORMULATIONS,
                    help="constrained: every requirement met; penalty: the paper's penalised J; slack: its exact reformulation")
     p.add_argument("--sensitivities", action="store_true",
                    help="also dJ*/dp for every numeric key of the problem [EUR per unit of the key]")
@@ -386,7 +392,7 @@ def _add_studies(sub) -> None:
     _solver_arg(p)
     p.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:COUNT",
                    help="a problem key and numpy.linspace(START, STOP, COUNT) values (repeatable: the full grid)")
-    p.add_argument("--formulation", action="append", choices=FORMULATION_CHOICES,
+    p.add_argument("--formulation", action="append", choices=FORMULATIONS,
                    help=f"repeatable (default: {DEFAULT_FORMULATION})")
     p.add_argument("--out", metavar="FILE.csv|DIR.parquet", help="the CSV (default: on stdout), or a parquet store")
     p.add_argument("--workers", type=int, default=1,
@@ -396,7 +402,7 @@ def _add_studies(sub) -> None:
     p.add_argument("--resume", action="store_true", help="keep the rows already in --out and solve the rest")
     p.add_argument("--chain", type=int, default=10, metavar="N",
                    help="warm-start chains of at most N points, each started cold (1: every point cold)")
-    p.add_argument("--chunk", default="auto", metavar="N|auto", help="points per task (auto: about 1 s of solves)")
+    p.add_argument("--chunk", default="auto", metavar="N|auto", help="points per task (auto: about 1.5 s of solves)")
 
     p = _add(sub, "reproduce", "the paper's study for both shipped vehicles, number by number, and its extensions",
              cmd_reproduce, problem=False)
@@ -423,23 +429,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the program is (so that the same clean-up as for Ctrl-C runs)."""
-
-    def __eq__(self, other) -> bool:
-        return type(other) is type(self) and other.args == self.args
-
-    def __hash__(self) -> int:
-        return hash((type(self), self.args))
-
-
-def _terminate(signum, frame):
-    raise Terminated
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    handlers = _install_signals()
+    handlers = install_signals()
     try:
         args = build_parser().parse_args(argv)
         args.argv = argv[1:]
@@ -465,32 +457,7 @@ def main(argv: list[str] | None = None) -> int:
         print("evopt: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
-        _restore_signals(handlers)
-
-
-def _install_signals() -> dict:
-    """SIGTERM raises Terminated; Ctrl-C is noted as well as raised (CasADi may swallow it)."""
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return {}
-    state: dict = {}
-
-    def interrupt(signum, frame):
-        state["interrupted"] = True
-        raise KeyboardInterrupt
-
-    state["previous"] = (signal.signal(signal.SIGINT, interrupt), signal.signal(signal.SIGTERM, _terminate))
-    return state
-
-
-def _restore_signals(state: dict) -> None:
-    import signal
-
-    if "previous" in state:
-        signal.signal(signal.SIGINT, state["previous"][0])
-        signal.signal(signal.SIGTERM, state["previous"][1])
+        restore_signals(handlers)
 
 
 if __name__ == "__main__":
