@@ -124,7 +124,7 @@ def _changed(problem, key: str, info):
 
     from evopt.inputs.reference import value_of
     from evopt.inputs.schema import VARIABLE_NAMES
-    from evopt.inputs.validation import field_bounds
+    from evopt.inputs.validation import field_bounds, is_string
 
     section, _, name = key.partition(".")
     current = value_of(problem.spec, key)
@@ -141,8 +141,9 @@ def _changed(problem, key: str, info):
         return not current
     if name == "name" and section == "cycle" or name == "range_on":
         return "udds"
-    if isinstance(current, str) or name in ("name", "file"):
-        return "renamed" if key == "name" else str(Path(evopt.__file__).parent / "data" / "cycles" / "udds.csv")
+    if isinstance(current, str) or name in ("name", "file") or is_string(info.annotation):
+        cycle = str(Path(evopt.__file__).parent / "data" / "cycles" / "udds.csv")
+        return cycle if name == "file" else "renamed"
     b = field_bounds(info.metadata)
     start = current if isinstance(current, (int, float)) and current else (b.lo or 0.0) + 1.0
     value = start + 0.1 * abs(start)
