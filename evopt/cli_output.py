@@ -36,14 +36,6 @@ def problem_header(problem, overrides: list[str]) -> dict:
                                                     "overrides": changed_keys(overrides)}}
 
 
-def print_written(problem, overrides: list[str], paths, as_json: bool, what: str) -> None:
-    """What a command wrote: the run record and the paths (JSON), or a header and a line per file."""
-    if as_json:
-        print(dumps({**problem_header(problem, overrides), "written": [str(p) for p in paths]}))
-    else:
-        print("\n".join([f"{problem.spec.name}: {what}", *overrides_line(overrides), *(f"written: {p}" for p in paths)]))
-
-
 def overrides_line(overrides: list[str]) -> list[str]:
     """The text header's line of the changes (none without any): ``with cycle.name=udds, ...``."""
     changed = changed_keys(overrides)
