@@ -165,13 +165,28 @@ def test_ageing_terms_of_a_design():
     assert soh_at(case, metrics, 8.0) == m.soh(NUMPY, 300.0, [8.0])[0]
     t = float(years_to_eol(case, metrics))
     assert t < life  # this cell reaches 70 % before the car's life ends
-    assert float(replacements(case, metrics, True, None)) == pytest.approx(life / t - 1, rel=1e-14)
+    assert float(replacements(case, metrics)) == pytest.approx(life / t - 1, rel=1e-14)
+    assert float(replacements(case, metrics, 2 * 150000.0)) == pytest.approx(2 * life / t - 1, rel=1e-14)
     r = ca.MX.sym("r")
-    n = replacements(case, {"range_km": r}, True, None)
+    n = replacements(case, {"range_km": r})
     f = ca.Function("f", [r], [n, ca.jacobian(n, r)])
     value, slope = (float(v) for v in f(300.0))
     assert value == pytest.approx(life / t - 1, rel=1e-12)
     h = 1e-3  # central difference of the numpy path
-    fd = (float(replacements(case, {"range_km": 300.0 + h}, True, None))
-          - float(replacements(case, {"range_km": 300.0 - h}, True, None))) / (2 * h)
+    fd = (float(replacements(case, {"range_km": 300.0 + h})) - float(replacements(case, {"range_km": 300.0 - h}))) / (2 * h)
     assert slope == pytest.approx(fd, rel=1e-5) and slope < 0  # a longer-range pack lasts longer
+
+
+def test_soh_after_a_symbolic_time():
+    m = model(ambient_c=[-2.0, 0.0, 4.0, 9.0, 14.0, 18.0, 21.0, 20.0, 16.0, 10.0, 5.0, 1.0])
+    for years in (0.0, 0.3, 6.85, 8.0, 39.99):  # the same month selection and interpolation as soh()
+        assert m.soh_after(NUMPY, 300.0, years) == pytest.approx(m.soh(NUMPY, 300.0, [years])[0], rel=1e-14)
+    assert m.soh_after(NUMPY, 300.0, 55.0) == m.soh_after(NUMPY, 300.0, 40.0)  # held at the horizon
+    r, t = ca.MX.sym("r"), ca.MX.sym("t")
+    q = m.soh_after_of(r, t)
+    f = ca.Function("f", [r, t], [q, ca.gradient(q, r), ca.gradient(q, t)])
+    value, d_r, d_t = (float(v) for v in f(300.0, 6.85))
+    assert value == pytest.approx(m.soh_after(NUMPY, 300.0, 6.85), rel=1e-13)
+    h = 1e-4  # central differences of the numpy path, inside one month
+    assert d_r == pytest.approx((m.soh_after(NUMPY, 300.0 + h, 6.85) - m.soh_after(NUMPY, 300.0 - h, 6.85)) / (2 * h), rel=1e-5)
+    assert d_t == pytest.approx((m.soh_after(NUMPY, 300.0, 6.85 + h) - m.soh_after(NUMPY, 300.0, 6.85 - h)) / (2 * h), rel=1e-6)

@@ -294,6 +294,21 @@ class AgeingModel:
                 "life_years": self.life_years, "soh_at_life": float(self.soh(NUMPY, float(range_km), [self.life_years])[0]),
                 "eol_soh": self.spec.eol_soh, "years_to_eol": eol if eol < 40.0 else None, "years": years, "soh": soh}
 
+    def soh_after(self, lib, range_km, years, horizon_years: float = 40.0):
+        """The SoH after ``years`` when the time itself is an expression or an array (a car's
+        life from the NLP's lifetime distance): the month is selected by comparisons, the SoH
+        inside it follows the month's constant rates; ``years`` beyond ``horizon_years`` are
+        taken at the horizon."""
+        s_cal, s_cyc = (stack(lib, v) for v in self.integrals(lib, range_km, horizon_years))
+        starts = np.array(month_start_years(s_cal.shape[0])).reshape((-1,) + (1,) * (len(s_cal.shape) - 1))
+        starts = ca.DM(starts) if lib is CASADI else starts
+        t = horizon_years - lib.pos(horizon_years - years)  # at most the horizon
+        pick = (starts[:-1] <= t) * ((starts[1:] > t) + (starts[1:] >= horizon_years))  # 1 for t's month
+        f = (t - starts[:-1]) / (starts[1:] - starts[:-1])
+        cal = column_sum(lib, pick * (s_cal[:-1] + f * (s_cal[1:] - s_cal[:-1])))
+        cyc = column_sum(lib, pick * (s_cyc[:-1] + f * (s_cyc[1:] - s_cyc[:-1])))
+        return 1 - cal ** self.cell.p_cal - cyc ** self.cell.p_cyc
+
     def soh_of(self, range_km, years: tuple[float, ...]) -> list:
         """:meth:`soh` for numbers and numpy arrays, or for a CasADi range (SX or MX) through one
         compiled function per problem and ``years``: one call node in the NLP, exact derivatives."""
@@ -302,6 +317,13 @@ class AgeingModel:
         f = _compiled(self, ("soh", tuple(years)), lambda r: ca.vertcat(*self.soh(CASADI, r, years)))
         out = f(range_km)
         return [out[i] for i in range(len(years))]
+
+    def soh_after_of(self, range_km, years):
+        """:meth:`soh_after` for numbers and arrays, or through one compiled function of (range,
+        years) when either is a CasADi expression."""
+        if not any(isinstance(v, (ca.SX, ca.MX)) for v in (range_km, years)):
+            return self.soh_after(NUMPY, range_km, years)
+        return _compiled(self, ("soh_after",), lambda r, t: self.soh_after(CASADI, r, t), 2)(range_km, years)
 
     def years_to_of(self, range_km, soh: float, horizon_years: float = 40.0):
         """:meth:`years_to` for numbers, arrays or a CasADi range (as :meth:`soh_of`)."""
@@ -313,9 +335,9 @@ class AgeingModel:
 _FUNCTIONS: dict = {}  # compiled fade functions by (problem's ageing inputs, what)
 
 
-def _compiled(model: AgeingModel, what: tuple, expression) -> ca.Function:
+def _compiled(model: AgeingModel, what: tuple, expression, inputs: int = 1) -> ca.Function:
     key = (model.spec, model.cycle_km, model.cycle_h, model.distance_km, what)
     if key not in _FUNCTIONS:
-        r = ca.SX.sym("range_km")
-        _FUNCTIONS[key] = ca.Function("ageing_" + what[0], [r], [expression(r)])
+        args = [ca.SX.sym("range_km"), ca.SX.sym("years")][:inputs]
+        _FUNCTIONS[key] = ca.Function("ageing_" + what[0], args, [expression(*args)])
     return _FUNCTIONS[key]

@@ -7,16 +7,16 @@ numpy array of designs, or a CasADi expression of the NLP) and returns the same 
 Replacements are counted smoothly: a pack lasts t_eol years (the years to ``ageing.eol_soh``),
 the car L years, so the car uses L / t_eol packs and L / t_eol - 1 replacements, a fraction
 included (the share of a pack's life the car uses up; a replacement pack fades like the first).
-With the residual value counted, the same expression is also the value left in the last pack at
-the car's end of life: where L < t_eol it is negative, a credit of the unused share of the first
-pack. Without it, the count is (L / t_eol - 1)_+.
+The same expression counts the residual value of the last pack at the car's end of life: where
+L < t_eol it is negative, a credit of the unused share of the first pack. It is smooth in the
+design (no count switches at a whole number of packs), which the NLP needs.
 """
 
 from __future__ import annotations
 
 from .ageing import AgeingModel
 
-HORIZON_FACTOR = 4.0  # the years to end of life are looked for up to this many car lives (beyond: no replacement)
+HORIZON_YEARS = 40.0  # the years to end of life are looked for up to this (beyond: the horizon)
 
 
 def model_of(case) -> AgeingModel:
@@ -26,25 +26,32 @@ def model_of(case) -> AgeingModel:
     return model
 
 
-def soh_at(case, metrics: dict, years: float):
-    """The SoH [-] after ``years``."""
-    return model_of(case).soh_of(metrics["range_km"], (float(years),))[0]
-
-
-def eol_range_km(case, metrics: dict):
-    """The range [km] with the capacity left at the end of the car's life."""
+def life_years(case, distance_km=None):
+    """The car's life [years]: ``ageing.life_years``, or the lifetime distance (``distance_km``:
+    the NLP's parameter, default the file's) at km_per_day."""
     model = model_of(case)
-    return model.soh_of(metrics["range_km"], (model.life_years,))[0] * metrics["range_km"]
+    if model.spec.life_years is not None or distance_km is None:
+        return model.life_years
+    return distance_km / (365 * model.spec.km_per_day)
+
+
+def soh_at(case, metrics: dict, years):
+    """The SoH [-] after ``years`` (a number or an expression)."""
+    return model_of(case).soh_after_of(metrics["range_km"], years)
+
+
+def eol_range_km(case, metrics: dict, distance_km=None):
+    """The range [km] with the capacity left at the end of the car's life."""
+    return soh_at(case, metrics, life_years(case, distance_km)) * metrics["range_km"]
 
 
 def years_to_eol(case, metrics: dict):
-    """Years until the SoH reaches ``ageing.eol_soh`` (at most ``HORIZON_FACTOR`` car lives)."""
+    """Years until the SoH reaches ``ageing.eol_soh`` (at most ``HORIZON_YEARS``)."""
     model = model_of(case)
-    return model.years_to_of(metrics["range_km"], model.spec.eol_soh, HORIZON_FACTOR * model.life_years)
+    return model.years_to_of(metrics["range_km"], model.spec.eol_soh, HORIZON_YEARS)
 
 
-def replacements(case, metrics: dict, residual: bool, pos):
-    """Packs bought after the first [-], fractional (module docstring); ``pos`` is (.)_+ (exact,
-    or smooth in an NLP) and is used only without the residual value."""
-    used = model_of(case).life_years / years_to_eol(case, metrics) - 1
-    return used if residual else pos(used)
+def replacements(case, metrics: dict, distance_km=None):
+    """Packs bought after the first [-], fractional, the residual value of the last one counted:
+    negative where the first pack outlives the car (module docstring)."""
+    return life_years(case, distance_km) / years_to_eol(case, metrics) - 1
