@@ -299,6 +299,8 @@ class AgeingModel:
         life from the NLP's lifetime distance): the month is selected by comparisons, the SoH
         inside it follows the month's constant rates; ``years`` beyond ``horizon_years`` are
         taken at the horizon."""
+        if not isinstance(years, (ca.SX, ca.MX)):  # a known time: integrate up to it only
+            horizon_years = min(horizon_years, max(1.0, math.ceil(float(np.max(years)))))
         s_cal, s_cyc = (stack(lib, v) for v in self.integrals(lib, range_km, horizon_years))
         starts = np.array(month_start_years(s_cal.shape[0])).reshape((-1,) + (1,) * (len(s_cal.shape) - 1))
         starts = ca.DM(starts) if lib is CASADI else starts
