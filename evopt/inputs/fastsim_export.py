@@ -15,7 +15,8 @@ from .fastsim import AIR_DENSITY_KG_M3, GRAVITY_M_S2, _comment
 from .fastsim_interp import STEP_DIRECTIONS
 
 NUM_WHEELS = 4
-HELD_HEAT_CAPACITANCE_J_PER_K = 1e300  # a pack map needs FASTSim's thermal model: held at battery.temperature_c
+HELD_HEAT_CAPACITANCE_J_PER_K = 1e10  # a pack map needs FASTSim's thermal model: held at battery.temperature_c
+# (the largest evopt reads back; a cycle's losses warm it by about 1e-5 K, 1e-8 % in the chemical energy)
 # chassis fields FASTSim requires that evopt does not model (its traction limit): the Zoe preset's
 TRACTION = {"cg_height_meters": 0.53, "wheel_fric_coef": 0.8, "drive_type": "FWD", "drive_axle_weight_frac": 0.61,
             "wheel_base_meters": 2.588}
@@ -29,6 +30,8 @@ def _refusals(spec) -> list[tuple[str, str]]:
             " (set it to 0 and give a [motor_map])")
            for k in ("friction_loss_w", "copper_loss_w_per_nm2", "iron_loss_w_s2_per_rad2") if getattr(p, k) != 0]
     checks = [
+        (spec.thermal, "cabin", "the thermal models ([cabin], [hvac], [battery_thermal]) are not exported: import"
+         " with --no-thermal (FASTSim's 22 °C) or leave them out"),
         (p.inverter_efficiency != 1, "powertrain.inverter_efficiency", "FASTSim has no inverter apart from its motor map (set 1)"),
         (not r.enabled, "regen.enabled", "FASTSim always regenerates braking power (set true)"),
         (r.enabled and r.efficiency != 1, "regen.efficiency", "FASTSim regenerates every braking power it can (set 1)"),
@@ -93,7 +96,7 @@ def fastsim_vehicle(spec, design: dict[str, float]) -> dict:
     refused = _refusals(spec)
     if refused:
         key, why = refused[0]
-        raise InputError("export-fastsim", key, f"has no FASTSim 3.1.0 equivalent: {why}")
+        raise InputError("export-fastsim", key, f"cannot be written as FASTSim 3.1.0 (no equivalent): {why}")
     v = spec.vehicle
     e, p, load = (float(design[k]) for k in ("battery_capacity_kwh", "peak_power_kw", "payload_kg"))
     mass_kg = v.curb_mass_kg + v.battery_mass_kg / v.battery_capacity_kwh * (e - v.battery_capacity_kwh) + load  # eq. 1

@@ -34,8 +34,10 @@ class _Plan:
             raise InputError(given_by, None, f"a key is given twice: {', '.join(vary)}")
         self.points = grid_points({a.key: a.values for a in axes})
         self.base = base_problem(problem, axes, self.points, given_by)
-        if "slack" in formulations and self.base.spec.regen.enabled:
-            raise InputError("--formulation", "slack", "needs regen.enabled = false; use penalty or constrained")
+        for f in formulations:
+            refusal = FORMULATIONS[f].refuses(self.base)
+            if refusal is not None:
+                raise InputError("--formulation", f, f"{refusal.key}: {refusal.problem}")
         self.token = uuid.uuid4().hex
         self.keys = [a.key for a in axes]
         self.params_of = {a.key: a.param for a in axes if a.param is not None}
@@ -66,7 +68,7 @@ class _Plan:
     def sorted_rows(self) -> list[dict]:
         if not self.keep:
             return []
-        order = {f: FORMULATIONS.index(f) for f in FORMULATIONS}
+        order = {f: i for i, f in enumerate(FORMULATIONS)}
         return sorted(self.done.values(), key=lambda r: (r["point"], order[r["formulation"]]))
 
 
@@ -122,7 +124,7 @@ def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulation
     package docstring for warm starts, chunks, ``resume`` and the parallel runs). ``progress``: a
     tqdm bar (a terminal's or a notebook's); ``callback(row)`` is called with each row as it
     arrives (in completion order); an error in ``vary`` names ``given_by`` (``--vary`` on the
-    command line); ``chunk``: points per task (None: about a second of solves);
+    command line); ``chunk``: points per task (None: about 1.5 s of solves);
     ``keep_rows=False`` (with a parquet ``out`` only) keeps no rows in memory and returns none."""
     formulations = _checked_formulations(vary, formulations, workers, chain, resume, out)
     size = checked_chunk(chunk)
