@@ -13,6 +13,7 @@ pyarrow (``pip install 'evopt-sizing[parquet]'``).
 
 from __future__ import annotations
 
+import functools
 import os
 import shutil
 import uuid
@@ -38,7 +39,8 @@ def require_pyarrow():
     return pq
 
 
-def _schema(columns: list[str]):
+@functools.lru_cache(maxsize=8)
+def _schema(columns: tuple[str, ...]):
     import pyarrow as pa
 
     kinds = {"int": pa.int64(), "str": pa.string(), "bool": pa.bool_(), "float": pa.float64()}
@@ -117,7 +119,7 @@ class ParquetOutput:
         if any(list(r) != self.columns for r in rows):
             raise InputError(str(self.path), None, "its columns differ from this sweep's rows "
                              "(written by another version or sweep); run without --resume to start over")
-        table = pa.Table.from_pylist(rows, schema=_schema(self.columns))
+        table = pa.Table.from_pylist(rows, schema=_schema(tuple(self.columns)))
         name = f"part-{self.count:07d}-{uuid.uuid4().hex[:8]}.parquet"
         tmp = self.partial / f".{name}.tmp"
         try:
