@@ -205,9 +205,18 @@ def shared_pool(workers: int):
     _Shared.pool, _Shared.workers = _new_pool(workers), workers
     try:
         yield _Shared.pool
+    except BaseException:  # interrupted: the workers go at once, not after their running task
+        _terminate(_Shared.pool)
+        raise
     finally:
         pool, _Shared.pool, _Shared.workers = _Shared.pool, None, 0
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _terminate(pool: cf.ProcessPoolExecutor) -> None:
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.terminate()
 
 
 class Processes:
@@ -231,9 +240,7 @@ class Processes:
 
     def close(self, cancel: bool = False):
         if cancel:  # interrupted: the workers go at once (one still starting would die noisily later)
-            for process in list((getattr(self.pool, "_processes", None) or {}).values()):
-                if process.is_alive():
-                    process.terminate()
+            _terminate(self.pool)
         if self.own or cancel:
             self.pool.shutdown(wait=True, cancel_futures=cancel)
 
