@@ -18,7 +18,8 @@ from evopt.model.cycle import METRIC_KEYS
 from evopt.model.mix import CYCLE_METRIC_KEYS, cycle_key
 from evopt.model.vehicle import Vehicle
 from evopt.optimize.resolve import WARM_NAME
-from evopt.optimize.sizer import FEASIBILITY_TOL, Sizer
+from evopt.names import FEASIBILITY_TOL
+from evopt.optimize.sizer import Sizer
 from evopt.problem import Problem
 from evopt.studies import extensions
 from evopt.studies.extensions import front
@@ -376,10 +377,10 @@ def test_mix_overrides():
     assert load_problem(ZOE_MIX, ["variables.payload_kg=300"]).with_overrides(["cycle.range_on=udds"]).range_cycles == (1,)
     with pytest.raises(InputError) as err:
         load_problem(ZOE_MIX, ["cycle.range_on=nedc"])
-    assert err.value.source == "--set" and err.value.key == "cycle.range_on"
+    assert err.value.source == "overrides" and err.value.key == "cycle.range_on"
     with pytest.raises(InputError) as err:
         load_problem(ZOE_MIX, ['cycle.mix=[{name="udds", weight=0}]'])
-    assert err.value.source == "--set" and err.value.key == "cycle.mix[0].weight"
+    assert err.value.source == "overrides" and err.value.key == "cycle.mix[0].weight"
 
 
 def test_mix_from_files_and_per_cycle(tmp_path):

@@ -173,9 +173,10 @@ def test_simulate_shows_the_thermal_summary(tmp_path, capsys):
 
 def test_ambient_at_its_defaults_leaves_the_paper_model_bit_for_bit():
     # [ambient] spelled out at its defaults, without a [cabin]: the paper's problem, bit for bit
-    # (the value before the thermal models existed, as tests/test_fastsim.py pins it)
     spelled = simulate(load_problem(ZOE, {"ambient.temperature_c": 22.0, "ambient.solar_load_w": 0.0}), 52, 110, 114)
-    assert spelled.metrics["spec_wh_per_km"] == 197.11690240635193
+    plain = simulate(load_problem(ZOE), 52, 110, 114)
+    assert spelled.metrics == plain.metrics
+    assert spelled.traces.keys() == plain.traces.keys() and all(np.array_equal(spelled.traces[k], v) for k, v in plain.traces.items())
     assert "p_hvac_w" not in spelled.traces and spelled.thermal == {}
 
 

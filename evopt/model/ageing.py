@@ -181,25 +181,38 @@ class AgeingModel:
         return values, counts / DAY_H
 
     def day_rates(self, lib, t_k: float, dod, faded_dod, st: dict):
-        """The day's mean (k_cal, k_cyc, EFC) at battery temperature ``t_k`` for the faded pack.
+        """The day's calendar and cycling rates at battery temperature ``t_k`` for the faded pack:
+        (mean of k_cal^(1/p_cal) over the days [1/day], EFC-weighted k_cyc^(1/p_cyc) a day).
 
-        Its daily swing ``faded_dod`` (the DoD over the SoH) keeps the day's mean SoC (as
-        BLAST-Lite's rescaling of the SoC does on average) and is clipped to [0, 1], which also
-        cuts the day's equivalent full cycles below the DoD."""
-        cell, k_cal, k_cyc, efc = self.cell, 0.0, 0.0, 0.0
+        The faded pack's daily swing ``faded_dod`` (the DoD over the SoH) keeps the day's mean
+        SoC (as BLAST-Lite's rescaling of the SoC does on average) and is clipped to [0, 1],
+        which also cuts the day's equivalent full cycles below the DoD. With threshold charging a
+        period between two charges has days that only drive (DoD, half a cycle each) and one
+        that also charges (the whole swing), each with its own cycling rate."""
+        cell, cal, soc_mean = self.cell, 0.0, 0.0
         levels, share = self.levels
         mean = float(levels @ share)
-        for top, weight in self._tops(lib, faded_dod, self._swing(lib, faded_dod)):
+        fresh_swing, faded_swing = self._swing(lib, dod), self._swing(lib, faded_dod)
+        for top, weight in self._tops(lib, faded_dod, faded_swing):
             base = top - mean * (dod - faded_dod)
             soc = lib.unit(hourly_soc(lib, base, faded_dod, levels))
-            swing = lib.unit(base) - lib.unit(base - faded_dod)  # the clipped swing
-            if not cell.hourly:
-                soc = weighted(lib, soc, share)
-            kc, ky = cell.rates(lib, t_k, soc, swing, st["c_rate_mean_per_h"], st["c_rate_charge_per_h"])
-            k_cal = k_cal + weight * (weighted(lib, kc, share) if cell.hourly else kc)
-            k_cyc = k_cyc + weight * ky
-            efc = efc + weight * dod * swing / faded_dod
-        return k_cal, k_cyc, efc
+            day_soc = weighted(lib, soc, share)
+            kc = cell.rates(lib, t_k, soc if cell.hourly else day_soc, faded_dod, st["c_rate_mean_per_h"], 0.0)[0]
+            cal = cal + weight * (weighted(lib, kc, share) if cell.hourly else kc) ** (1 / cell.p_cal)
+            soc_mean = soc_mean + weight * day_soc
+        top = self.spec.charge_to_soc - (fresh_swing - dod) / 2  # the charge day's first SoC, about
+        base = top - mean * (dod - faded_dod)
+        swing = lib.unit(base) - lib.unit(base - faded_dod)  # the daily swing, clipped
+        if self.spec.charging == "daily":
+            k = cell.rates(lib, t_k, soc_mean, swing, st["c_rate_mean_per_h"], st["c_rate_charge_per_h"])[1]
+            return cal, dod * swing / faded_dod * k ** (1 / cell.p_cyc)
+        c_drive = dod / DAY_H  # the drive-only days' mean C-rate (no charging: their stress)
+        k_drive = cell.rates(lib, t_k, soc_mean, swing, c_drive, c_drive)[1]
+        k_charge = cell.rates(lib, t_k, soc_mean, lib.unit(faded_swing), (dod + fresh_swing) / DAY_H,
+                              fresh_swing / self.spec.charge_hours)[1]
+        per_day = dod / fresh_swing  # charges a day
+        return cal, per_day * ((fresh_swing - dod) / 2 * k_drive ** (1 / cell.p_cyc)
+                               + (fresh_swing + dod) / 2 * k_charge ** (1 / cell.p_cyc))
 
     def integrals(self, lib, range_km, years: float) -> tuple[list, list]:
         """The cumulative fade integrals (sum k_cal^(1/p) days, sum k_cyc^(1/p) EFC) at the
@@ -219,8 +232,7 @@ class AgeingModel:
             for m in range(start, start + length):
                 t_k = float(self.temperature_k[m % 12])
                 if t_k not in rates:
-                    k_cal, k_cyc, efc = self.day_rates(lib, t_k, dod, faded, st)
-                    rates[t_k] = (k_cal ** (1 / cell.p_cal), k_cyc ** (1 / cell.p_cyc) * efc)
+                    rates[t_k] = self.day_rates(lib, t_k, dod, faded, st)
                 days = MONTH_DAYS[m % 12]
                 s_cal.append(s_cal[-1] + rates[t_k][0] * days)
                 s_cyc.append(s_cyc[-1] + rates[t_k][1] * days)
@@ -282,6 +294,23 @@ class AgeingModel:
                 "life_years": self.life_years, "soh_at_life": float(self.soh(NUMPY, float(range_km), [self.life_years])[0]),
                 "eol_soh": self.spec.eol_soh, "years_to_eol": eol if eol < 40.0 else None, "years": years, "soh": soh}
 
+    def soh_after(self, lib, range_km, years, horizon_years: float = 40.0):
+        """The SoH after ``years`` when the time itself is an expression or an array (a car's
+        life from the NLP's lifetime distance): the month is selected by comparisons, the SoH
+        inside it follows the month's constant rates; ``years`` beyond ``horizon_years`` are
+        taken at the horizon."""
+        if not isinstance(years, (ca.SX, ca.MX)):  # a known time: integrate up to it only
+            horizon_years = min(horizon_years, max(1.0, math.ceil(float(np.max(years)))))
+        s_cal, s_cyc = (stack(lib, v) for v in self.integrals(lib, range_km, horizon_years))
+        starts = np.array(month_start_years(s_cal.shape[0])).reshape((-1,) + (1,) * (len(s_cal.shape) - 1))
+        starts = ca.DM(starts) if lib is CASADI else starts
+        t = horizon_years - lib.pos(horizon_years - years)  # at most the horizon
+        pick = (starts[:-1] <= t) * ((starts[1:] > t) + (starts[1:] >= horizon_years))  # 1 for t's month
+        f = (t - starts[:-1]) / (starts[1:] - starts[:-1])
+        cal = column_sum(lib, pick * (s_cal[:-1] + f * (s_cal[1:] - s_cal[:-1])))
+        cyc = column_sum(lib, pick * (s_cyc[:-1] + f * (s_cyc[1:] - s_cyc[:-1])))
+        return 1 - cal ** self.cell.p_cal - cyc ** self.cell.p_cyc
+
     def soh_of(self, range_km, years: tuple[float, ...]) -> list:
         """:meth:`soh` for numbers and numpy arrays, or for a CasADi range (SX or MX) through one
         compiled function per problem and ``years``: one call node in the NLP, exact derivatives."""
@@ -290,6 +319,13 @@ class AgeingModel:
         f = _compiled(self, ("soh", tuple(years)), lambda r: ca.vertcat(*self.soh(CASADI, r, years)))
         out = f(range_km)
         return [out[i] for i in range(len(years))]
+
+    def soh_after_of(self, range_km, years):
+        """:meth:`soh_after` for numbers and arrays, or through one compiled function of (range,
+        years) when either is a CasADi expression."""
+        if not any(isinstance(v, (ca.SX, ca.MX)) for v in (range_km, years)):
+            return self.soh_after(NUMPY, range_km, years)
+        return _compiled(self, ("soh_after",), lambda r, t: self.soh_after(CASADI, r, t), 2)(range_km, years)
 
     def years_to_of(self, range_km, soh: float, horizon_years: float = 40.0):
         """:meth:`years_to` for numbers, arrays or a CasADi range (as :meth:`soh_of`)."""
@@ -301,9 +337,9 @@ class AgeingModel:
 _FUNCTIONS: dict = {}  # compiled fade functions by (problem's ageing inputs, what)
 
 
-def _compiled(model: AgeingModel, what: tuple, expression) -> ca.Function:
+def _compiled(model: AgeingModel, what: tuple, expression, inputs: int = 1) -> ca.Function:
     key = (model.spec, model.cycle_km, model.cycle_h, model.distance_km, what)
     if key not in _FUNCTIONS:
-        r = ca.SX.sym("range_km")
-        _FUNCTIONS[key] = ca.Function("ageing_" + what[0], [r], [expression(r)])
+        args = [ca.SX.sym("range_km"), ca.SX.sym("years")][:inputs]
+        _FUNCTIONS[key] = ca.Function("ageing_" + what[0], args, [expression(*args)])
     return _FUNCTIONS[key]
