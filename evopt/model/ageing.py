@@ -37,6 +37,7 @@ from .ageing_cells import CASADI, CELLS, KELVIN, NUMPY, Cell
 MONTH_DAYS = np.array([31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31], dtype=float)
 MONTH_START_DAY = np.concatenate([[0.0], np.cumsum(MONTH_DAYS)])
 DAY_H = 24
+YEARS_SYMBOLIC = 40.0  # the horizon of the SoH after a time that is an expression [years]
 Q_FLOOR = 0.02  # the SoH at which a dead pack stops fading (keeps dod / q finite)
 NEWTON_STEPS = 4  # inside a month the SoH is smooth, convex and falling: Newton converges quadratically
 THRESHOLD_NODES = 5  # SoC levels a threshold-charged pack's days start from (trapezoid rule)
@@ -323,18 +324,29 @@ class AgeingModel:
     def soh_after_of(self, range_km, years):
         """:meth:`soh_after` for numbers and arrays, or through one compiled function of (range,
         years) when either is a CasADi expression."""
-        if not any(isinstance(v, (ca.SX, ca.MX)) for v in (range_km, years)):
+        symbolic = any(isinstance(v, (ca.SX, ca.MX)) for v in (range_km, years))
+        if not symbolic and np.size(range_km) > 1:
             return self.soh_after(NUMPY, range_km, years)
-        return _compiled(self, ("soh_after",), lambda r, t: self.soh_after(CASADI, r, t), 2)(range_km, years)
+        f = _compiled(self, ("soh_after",), lambda r, t: self.soh_after(CASADI, r, t, YEARS_SYMBOLIC), 2)
+        return f(range_km, years) if symbolic else _numeric(f, range_km, years)
 
     def years_to_of(self, range_km, soh: float, horizon_years: float = 40.0):
         """:meth:`years_to` for numbers, arrays or a CasADi range (as :meth:`soh_of`)."""
-        if not isinstance(range_km, (ca.SX, ca.MX)):
+        symbolic = isinstance(range_km, (ca.SX, ca.MX))
+        if not symbolic and np.size(range_km) > 1:
             return self.years_to(NUMPY, range_km, soh, horizon_years)
-        return _compiled(self, ("years_to", soh, horizon_years), lambda r: self.years_to(CASADI, r, soh, horizon_years))(range_km)
+        f = _compiled(self, ("years_to", soh, horizon_years), lambda r: self.years_to(CASADI, r, soh, horizon_years))
+        return f(range_km) if symbolic else _numeric(f, range_km)
 
 
 _FUNCTIONS: dict = {}  # compiled fade functions by (problem's ageing inputs, what)
+
+
+def _numeric(f: ca.Function, *args):
+    """One design through the compiled function (its virtual machine is faster than numpy's
+    loop over the months for a single design), shaped as the range was."""
+    value = float(f(*(float(np.asarray(a).ravel()[0]) for a in args)))
+    return np.full(np.shape(args[0]), value) if np.ndim(args[0]) else value
 
 
 def _compiled(model: AgeingModel, what: tuple, expression, inputs: int = 1) -> ca.Function:
