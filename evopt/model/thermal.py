@@ -327,4 +327,6 @@ def chain(vehicle, ops, p_base_w, e_bat_kwh) -> dict:
     if isinstance(p_base_w, np.ndarray):
         shape = p_base_w.shape
         return {k: np.stack([np.broadcast_to(v, shape[:1]) for v in out[k]], axis=1) for k in TRACE_KEYS}
+    if isinstance(p_base_w, ca.DM):  # one design on numbers: one column, without a vertcat of floats
+        return {k: ca.DM(np.asarray(out[k], dtype=float)) for k in TRACE_KEYS}
     return {k: ca.vertcat(*out[k]) for k in TRACE_KEYS}
