@@ -2,73 +2,162 @@
 
 - :func:`check_output` refuses, in one line, an output that is a directory (or a file where a
   folder is wanted), a device or pipe, a symbolic link (give the target's own path), an input of
-  the run, or one whose folder is missing or read-only;
+  the run, or one whose folder is missing or read-only, or a path the system cannot hold;
 - :func:`atomic_path` / :func:`write_text` write a temporary file in the target's folder and
   rename it over the target only when it is complete, so an interrupted or failed write never
   replaces a good file (and an I/O failure, a full disk included, is one line, not a traceback);
-- :func:`output_lock` holds an advisory lock (``fcntl.flock`` on ``.NAME.lock`` beside the output)
-  so that a second writer of the same output stops with one line naming the first.
+  each write holds the target's lock;
+- :func:`output_lock` holds an advisory lock (``fcntl.flock`` on ``.NAME.lock`` beside the
+  output, opened without following a symbolic link) so that a second writer of the same output
+  stops with one line naming the first; the lock file is removed when the lock is released, and
+  a folder the lock created is removed again if the work failed and left it empty;
+- :func:`hidden_sibling` names the hidden files beside an output (``.NAME.lock``, a sweep's
+  ``.NAME.partial``): a name too long for the file system is shortened with a hash, so any
+  legal output name has legal hidden siblings.
 """
 
 from __future__ import annotations
 
+import errno
 import fcntl
+import hashlib
 import os
 import stat
 import tempfile
+import threading
 from collections.abc import Iterable
 from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import InputError
 
+NAME_MAX = 255  # bytes of one path component on common file systems (ext4, xfs, btrfs, tmpfs, APFS)
+_LOCAL = threading.local()  # .held: lock files this thread holds -> depth (a write inside a held output lock)
+
+
+def short(path: str | Path, keep: int = 80) -> str:
+    """A path for a one-line message: its first and last characters when it is very long."""
+    text = str(path)
+    return text if len(text) <= 2 * keep else f"{text[:keep]}...{text[-keep:]} ({len(text):,} characters)"
+
+
+def hidden_sibling(path: str | Path, suffix: str, reserve: int = 0) -> Path:
+    """``.NAME<suffix>`` beside ``path``; with a hash instead of the name's tail when that name
+    (plus ``reserve`` bytes, e.g. a temporary file's random part) would exceed NAME_MAX."""
+    path = Path(path).absolute()
+    name = f".{path.name}{suffix}"
+    if len(os.fsencode(name)) + reserve <= NAME_MAX:
+        return path.with_name(name)
+    digest = hashlib.sha256(os.fsencode(path.name)).hexdigest()[:16]
+    room = NAME_MAX - reserve - len(os.fsencode(f".~{digest}{suffix}"))
+    head = os.fsencode(path.name)[:max(room, 0)].decode(errors="ignore")
+    return path.with_name(f".{head}~{digest}{suffix}")
+
+
+def _os_error(what: str, path, err: OSError) -> InputError:
+    if err.errno == errno.ENAMETOOLONG:
+        return InputError(what, short(path), "the path is too long for the file system (at most 4,096 characters,"
+                                             " 255 bytes per folder or file name)")
+    return InputError(what, short(path), f"cannot be used ({err.strerror or err})")
+
 
 def check_output(path: str | Path, inputs: Iterable[str | Path] = (), folder: bool = False, what: str = "--out") -> Path:
     """``path`` if evopt may write it (a file, or with ``folder`` a folder it may create)."""
     path = Path(path)
+    try:
+        _check_output(path, list(inputs), folder, what)
+    except OSError as err:
+        raise _os_error(what, path, err) from None
+    return path
+
+
+def _check_output(path: Path, inputs: list, folder: bool, what: str) -> None:
+    if len(os.fsencode(path.name)) > NAME_MAX or len(os.fsencode(str(path.absolute()))) >= 4096:
+        raise OSError(errno.ENAMETOOLONG, "File name too long")
     if path.is_symlink():
-        raise InputError(what, str(path), f"is a symbolic link: give the path it points to ({os.path.realpath(path)})")
+        raise InputError(what, short(path), f"is a symbolic link: give the path it points to ({short(os.path.realpath(path))})")
     if path.exists():
         mode = path.stat().st_mode
         if folder and not stat.S_ISDIR(mode):
-            raise InputError(what, str(path), "is a file, not a folder")
+            raise InputError(what, short(path), "is a file, not a folder")
         if not folder and stat.S_ISDIR(mode):
-            raise InputError(what, str(path), "is a directory: give a file name inside it")
+            raise InputError(what, short(path), "is a directory: give a file name inside it")
         if not folder and not stat.S_ISREG(mode):
-            raise InputError(what, str(path), "is not a regular file (a device or a pipe): give a file name")
+            raise InputError(what, short(path), "is not a regular file (a device or a pipe): give a file name")
         for source in inputs:
             if source and Path(source).exists() and os.path.samefile(path, source):
-                raise InputError(what, str(path), f"is an input of this run ({source}): writing it would destroy it")
+                raise InputError(what, short(path), f"is an input of this run ({short(source)}): writing it would destroy it")
     parent = path.absolute().parent
     if not parent.exists():
-        raise InputError(what, str(path), f"its folder {parent} does not exist")
+        raise InputError(what, short(path), f"its folder {short(parent)} does not exist")
     if not parent.is_dir():
-        raise InputError(what, str(path), f"{parent} is a file, not a folder")
+        raise InputError(what, short(path), f"{short(parent)} is a file, not a folder")
     target = path if folder and path.exists() else parent
     if not os.access(target, os.W_OK | os.X_OK):
-        raise InputError(what, str(path), f"cannot write in {target}: permission denied")
-    return path
+        raise InputError(what, short(path), f"cannot write in {short(target)}: permission denied")
 
 
 @contextmanager
 def atomic_path(path: str | Path):
-    """Yield a temporary path beside ``path``; on success it replaces ``path`` in one rename."""
+    """Yield a temporary path beside ``path``; on success it replaces ``path`` in one rename
+    (holding ``path``'s lock, unless this process already holds it)."""
     path = Path(path)
     tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        os.close(fd)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; results are ordinary files
-        yield tmp
-        os.replace(tmp, path)
+        with output_lock(path, what="output"):
+            prefix = hidden_sibling(path, ".", reserve=len(".tmp") + 8).name  # mkstemp adds 8 random characters
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=prefix, suffix=".tmp")
+            os.close(fd)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; results are ordinary files
+            yield tmp
+            _journal(path.absolute())
+            os.replace(tmp, path)
     except OSError as err:
-        raise InputError(str(path), None, f"cannot write ({err.strerror or err})") from None
+        raise InputError(short(path), None, f"cannot write ({err.strerror or err})") from None
     finally:
         if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
+
+
+_JOURNALS: list[list] = []  # the open all_or_nothing() blocks: (target, its backup or None) per replaced file
+
+
+def _journal(path: Path) -> None:
+    """Before ``path`` is replaced inside an all_or_nothing() block: keep what it held (once)."""
+    if not _JOURNALS or any(t == path for t, _ in _JOURNALS[-1]):
+        return
+    backup = None
+    if path.exists():
+        backup = hidden_sibling(path, ".backup")
+        backup.unlink(missing_ok=True)
+        os.link(path, backup)  # the old file stays whole under a second name
+    _JOURNALS[-1].append((path, backup))
+
+
+@contextmanager
+def all_or_nothing():
+    """The writes inside the block stand together: if the block fails, every file it replaced is
+    put back as it was and every file it created is removed (a failed run rewrites nothing)."""
+    journal: list = []
+    _JOURNALS.append(journal)
+    try:
+        yield
+    except BaseException:
+        for target, backup in reversed(journal):
+            if backup is not None:
+                os.replace(backup, target)
+            else:
+                target.unlink(missing_ok=True)
+        raise
+    else:
+        for _, backup in journal:
+            if backup is not None:
+                backup.unlink(missing_ok=True)
+    finally:
+        _JOURNALS.remove(journal)
 
 
 def write_text(path: str | Path, text: str) -> Path:
@@ -79,31 +168,81 @@ def write_text(path: str | Path, text: str) -> Path:
 
 def lock_path(path: str | Path) -> Path:
     """The lock file of an output (a file or a folder): ``.NAME.lock`` beside it."""
-    path = Path(path)
-    return path.absolute().with_name(f".{path.absolute().name}.lock")
+    return hidden_sibling(path, ".lock")
 
 
 @contextmanager
 def output_lock(path: str | Path, folder: bool = False, what: str = "--out"):
-    """Hold the advisory lock of output ``path`` (a file, or a folder) while the block runs."""
-    if folder:
-        Path(path).mkdir(exist_ok=True)
+    """Hold the advisory lock of output ``path`` (a file, or a folder) while the block runs.
+
+    With ``folder`` the folder is created; if the block fails and the folder it created is
+    still empty, it is removed again (a failed run leaves nothing behind)."""
+    path = Path(path)
+    created = False
     lock = lock_path(path)
-    try:
-        handle = open(lock, "a+")
-    except OSError as err:
-        raise InputError(what, str(path), f"cannot create its lock file {lock} ({err.strerror})") from None
-    try:
+    key = str(lock)
+    held = _LOCAL.__dict__.setdefault("held", {})
+    if key in held:  # this process holds it already: a write inside the run that holds it
+        held[key] += 1
         try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            handle.seek(0)
-            holder = handle.read().strip() or "another process"
-            raise InputError(what, str(path), f"is being written by {holder}: wait for it to finish or choose another output") from None
-        handle.seek(0)
-        handle.truncate()
-        handle.write(f"evopt (pid {os.getpid()})")
-        handle.flush()
+            yield
+        finally:
+            held[key] -= 1
+        return
+    fd = _acquire(lock, path, what)
+    held[key] = 1
+    try:
+        if folder and not path.exists():
+            try:
+                path.mkdir()
+            except OSError as err:
+                raise _os_error(what, path, err) from None
+            created = True
         yield
+    except BaseException:
+        if created and path.is_dir() and not any(path.iterdir()):
+            path.rmdir()
+        raise
     finally:
-        handle.close()
+        del held[key]
+        _release(lock, fd)
+
+
+def _acquire(lock: Path, path: Path, what: str) -> int:
+    """An open, locked descriptor of ``lock`` (never through a symbolic link), whose file is still
+    the one at ``lock`` (a previous holder may have removed it between our open and our lock)."""
+    flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC
+    for _ in range(100):
+        try:
+            fd = os.open(lock, flags, 0o644)
+        except OSError as err:
+            why = "is a symbolic link: remove it" if err.errno == errno.ELOOP else (err.strerror or str(err))
+            raise InputError(what, short(path), f"cannot create its lock file {short(lock)} ({why})") from None
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise InputError(what, short(path), f"its lock file {short(lock)} is not a regular file: remove it")
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "another process"
+            os.close(fd)
+            raise InputError(what, short(path), f"is being written by {holder}: wait for it to finish or choose another output") from None
+        mine = os.fstat(fd)
+        try:
+            there = os.lstat(lock)
+        except FileNotFoundError:
+            there = None
+        if there is not None and (there.st_dev, there.st_ino) == (mine.st_dev, mine.st_ino):
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"evopt (pid {os.getpid()})".encode(), 0)
+            return fd
+        os.close(fd)  # removed or replaced while we waited: lock the current one
+    raise InputError(what, short(path), f"its lock file {short(lock)} keeps changing: another program is using it")
+
+
+def _release(lock: Path, fd: int) -> None:
+    try:
+        os.unlink(lock)  # still ours: nobody else can lock it while we hold it
+    except OSError:
+        pass
+    os.close(fd)

@@ -12,8 +12,9 @@ import json
 import math
 import shlex
 import sys
+import warnings
 
-from .errors import InputError
+from .errors import EvoptWarning, InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
 FORMULATION_CHOICES = ("penalty", "constrained", "slack")  # evopt.optimize.formulations.FORMULATIONS
@@ -310,7 +311,7 @@ _FORMAT = argparse.ArgumentDefaultsHelpFormatter
 
 
 def _add(sub, name: str, help_text: str, run, problem: bool = True) -> argparse.ArgumentParser:
-    p = sub.add_parser(name, help=help_text, description=help_text, formatter_class=_FORMAT)
+    p = sub.add_parser(name, help=help_text, description=help_text, formatter_class=_FORMAT, allow_abbrev=False)
     if problem:
         _problem_args(p)
     p.set_defaults(run=run)
@@ -393,7 +394,7 @@ def _add_studies(sub) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="evopt", description="Size battery-electric vehicles: battery, motor and payload at least cost.",
-                     formatter_class=_FORMAT)
+                     formatter_class=_FORMAT, allow_abbrev=False)  # --jso is not --json
     from . import __version__
 
     parser.add_argument("--version", action="version", version=f"evopt {__version__}")
@@ -421,6 +422,8 @@ def _terminate(signum, frame):
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     handlers = _install_signals()
+    shown = warnings.showwarning
+    warnings.showwarning = _show_warning
     try:
         args = build_parser().parse_args(argv)
         args.argv = argv[1:]
@@ -439,6 +442,12 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. piped into head
         sys.stderr.close()
         return EXIT_OK
+    except OSError as err:  # a file the system refuses (a path too long, a permission): one line
+        from .atomic import short
+
+        where = f"{short(err.filename)}: " if err.filename else ""
+        print(f"evopt: error: {where}{err.strerror or err}", file=sys.stderr)
+        return EXIT_INPUT
     except Terminated:
         print("evopt: terminated", file=sys.stderr)
         return EXIT_TERMINATED
@@ -446,7 +455,16 @@ def main(argv: list[str] | None = None) -> int:
         print("evopt: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
+        warnings.showwarning = shown
         _restore_signals(handlers)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """An EvoptWarning as one ``evopt: warning:`` line; other warnings as Python shows them."""
+    if issubclass(category, EvoptWarning):
+        print("evopt: warning: " + " ".join(str(message).splitlines()), file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
 
 
 def _install_signals() -> dict:

@@ -21,3 +21,9 @@ class InputError(ValueError):
 
     def __hash__(self) -> int:
         return hash((type(self), self.source, self.key, self.problem))
+
+
+class EvoptWarning(UserWarning):
+    """A questionable input or result that is not an error (a huge DIRECT budget, a variable the
+    model never reads, a cycle the battery cannot deliver): the CLI prints it as one
+    ``evopt: warning:`` line on stderr."""

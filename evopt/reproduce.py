@@ -16,6 +16,8 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
+from .atomic import all_or_nothing
+from .errors import InputError
 from .report import paper as report
 from .report.codesign import write_codesign_report
 from .report.figures import FigureFormat
@@ -131,9 +133,16 @@ def report_only(out_dir: str | Path = "results", progress: Progress | None = Non
                 fmt: FigureFormat = FigureFormat()) -> list[Path]:
     """Rebuild every report and figure from the CSVs in ``out_dir``, solving nothing."""
     progress = progress or Progress("evopt reproduce")
-    report.check_inputs(out_dir)
+    report.check_inputs(out_dir)  # every CSV read, before anything is written
     progress.say(f"figures and reports from the CSVs in {out_dir}/")
-    written = _reports(Path(out_dir), fmt)
+    try:
+        with all_or_nothing():  # a failure puts every report back as it was
+            written = _reports(Path(out_dir), fmt)
+    except (KeyError, TypeError, ValueError, IndexError, ZeroDivisionError) as err:
+        if isinstance(err, InputError):
+            raise
+        raise InputError(str(out_dir), None, f"a CSV holds a value the reports cannot use ({type(err).__name__}: {err});"
+                         " nothing was rewritten; run evopt reproduce without --report-only to rebuild the CSVs") from None
     progress.say(f"wrote {len(written)} files to {out_dir}/")
     return written
 

@@ -19,7 +19,6 @@ from hypothesis import strategies as st
 
 import evopt
 from evopt import InputError
-from evopt.atomic import output_lock
 from evopt.cli import main
 
 from .conftest import ZOE
@@ -95,12 +94,25 @@ def test_unreachable_scheduler_keeps_an_earlier_result(tmp_path, capsys):
     assert out.read_text() == before
 
 
+def _hold_lock(path: Path) -> subprocess.Popen:
+    """Another process that holds the output lock of ``path`` until its stdin closes."""
+    code = f"import sys; from evopt.atomic import output_lock\nwith output_lock({str(path)!r}):\n print('held', flush=True); sys.stdin.read()"
+    proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "held"
+    return proc
+
+
 def test_a_second_writer_is_stopped(tmp_path, capsys):
     out = tmp_path / "busy.csv"
-    with output_lock(out):
+    holder = _hold_lock(out)
+    try:
         assert main(SWEEP + ["--out", str(out)]) == 2
+    finally:
+        holder.communicate(timeout=30)
     _one_line_error(capsys, "is being written by evopt (pid")
     assert not out.exists()
+    assert main(SWEEP + ["--out", str(out)]) == 0 and out.exists()  # released: the next writer goes ahead
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".busy.csv.run.json", "busy.csv"]  # the resume record; no lock
 
 
 # -- resume fingerprint ----------------------------------------------------------------------

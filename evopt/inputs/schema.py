@@ -25,6 +25,8 @@ NonNegative = Annotated[float, Field(ge=0, strict=True, allow_inf_nan=False)]
 Fraction = Annotated[float, Field(gt=0, le=1, strict=True, allow_inf_nan=False)]
 Unit = Annotated[float, Field(ge=0, le=1, strict=True, allow_inf_nan=False)]
 Text = Annotated[str, Field(min_length=1, strict=True)]
+VARIABLE_LIMITS = {"battery_capacity_kwh": 1e4, "peak_power_kw": 1e5, "payload_kg": 1e5}  # kWh, kW, kg: beyond any vehicle
+MAX_CAPEX_TERM_EUR = 1e12  # a variable cost's rate x the largest change its bounds allow
 
 
 def doc(unit: str, text: str, default: Any = PydanticUndefined, **limits):
@@ -51,9 +53,10 @@ class Vehicle(_Section):
     air_density_kg_m3: Positive = doc("kg/m³", "air density rho (eq. 2); FASTSim 3.1.0's drag uses a hard-wired 1.1728477", le=20)
     gravity_m_s2: Positive = doc("m/s²", "gravitational acceleration g (eqs. 1, 3; the paper's 9.81, FASTSim's 9.80)", 9.81, le=30)
     wheel_inertia_kg_m2: NonNegative = doc(
-        "kg m²", "rotational inertia of all wheels together: adds I / r² to the accelerated mass (eq. 4), not to the weight", 0.0)
+        "kg m²", "rotational inertia of all wheels together: adds I / r² to the accelerated mass (eq. 4), not to the weight", 0.0, le=1e4)
     motor_power_kw: Positive | None = doc(
-        "kW", "peak motor power of the production vehicle: the design `evopt simulate` drives when none is given", None)
+        "kW", "peak motor power of the production vehicle: the design `evopt simulate` drives when none is given", None,
+        le=VARIABLE_LIMITS["peak_power_kw"])
 
     @model_validator(mode="after")
     def _pack_lighter_than_car(self):
@@ -93,8 +96,8 @@ class Battery(_Section):
         " discharging, terminal x efficiency while charging; SoC and range count chemical energy", 1.0)
     internal_resistance_ohm: NonNegative = doc(
         "ohm", "internal resistance R of the production pack (scales as battery_capacity_kwh / E_bat, cells in"
-        " parallel): terminal P = V_oc I - R I², chemical = V_oc I (P must stay below V_oc² / 4R)", 0.0)
-    open_circuit_voltage_v: Positive | None = doc("V", "open-circuit voltage V_oc with internal_resistance_ohm (default: nominal_voltage_v)", None)
+        " parallel): terminal P = V_oc I - R I², chemical = V_oc I (P must stay below V_oc² / 4R)", 0.0, le=1e4)
+    open_circuit_voltage_v: Positive | None = doc("V", "open-circuit voltage V_oc with internal_resistance_ohm (default: nominal_voltage_v)", None, le=1e5)
 
     @property
     def has_losses(self) -> bool:
@@ -104,11 +107,11 @@ class Battery(_Section):
 class Transmission(_Section):
     """A single-speed gear between motor and wheels (optional; the defaults are the paper's direct drive)."""
 
-    gear_ratio: Positive = doc("-", "motor speed / wheel speed: motor torque = wheel torque / (ratio x efficiency^±1)", 1.0)
+    gear_ratio: Positive = doc("-", "motor speed / wheel speed: motor torque = wheel torque / (ratio x efficiency^±1)", 1.0, le=100)
     efficiency: Fraction = doc(
         "-", "constant gear efficiency, both directions (FASTSim's transmission.eff_interp): shaft power ="
         " wheel power / efficiency driving, x efficiency braking", 1.0)
-    motor_inertia_kg_m2: NonNegative = doc("kg m²", "rotor inertia: adds I ratio² / r² to the accelerated mass", 0.0)
+    motor_inertia_kg_m2: NonNegative = doc("kg m²", "rotor inertia: adds I ratio² / r² to the accelerated mass", 0.0, le=100)
 
     @property
     def active(self) -> bool:
@@ -267,11 +270,11 @@ class Requirements(_Section):
     soc_min: Unit = doc("-", "lowest state of charge allowed at the end of the cycle")
     accel_time_s: Positive | None = doc(
         "s", "longest time allowed from standstill to accel_speed_kmh at full power on a level road (absent: no"
-        " acceleration requirement)", None)
-    accel_speed_kmh: Positive = doc("km/h", "end speed of the acceleration requirement", 100.0)
+        " acceleration requirement)", None, le=1e4)
+    accel_speed_kmh: Positive = doc("km/h", "end speed of the acceleration requirement", 100.0, le=1000)
     top_speed_kmh: Positive | None = doc(
         "km/h", "steady speed on a level road that P_max (through the drivetrain, losses included) must sustain"
-        " (absent: no top-speed requirement)", None)
+        " (absent: no top-speed requirement)", None, le=1000)
 
 
 class Penalties(_Section):
@@ -289,7 +292,6 @@ class Penalties(_Section):
 
 
 Bound = float | tuple[float, float]
-VARIABLE_LIMITS = {"battery_capacity_kwh": 1e4, "peak_power_kw": 1e5, "payload_kg": 1e5}  # kWh, kW, kg: beyond any vehicle
 
 
 class Variables(_Section):
@@ -421,9 +423,18 @@ class ProblemSpec(_Section):
                     validate(type(current), {**current.model_dump(exclude_none=True), name: bound}, "bound")
                 except InputError as err:
                     raise KeyedError(f'variables."{key}"', f"bound {show(bound)} is not a valid {key}: {err.problem}") from None
-        for key in self.variable_costs.rates:
+        for key, rate in self.variable_costs.rates.items():
             if key not in self.variables.dotted:
                 raise KeyedError(f'variable_costs."{key}"', f"is not a decision variable: add \"{key}\" = [lower, upper] to [variables]")
+            section, _, name = key.partition(".")
+            reference = getattr(getattr(self, section), name)
+            if reference is None:
+                continue
+            term = abs(rate) * max(abs(b - reference) for b in self.variables.dotted[key])
+            if term > MAX_CAPEX_TERM_EUR:  # the rate and the bounds together feed one CAPEX term
+                raise KeyedError(f'variable_costs."{key}"', f"{show(rate)} EUR per unit over the bounds"
+                                 f" {list(self.variables.dotted[key])} (from {show(reference)}) makes a CAPEX term of"
+                                 f" {term:.3g} EUR: at most {MAX_CAPEX_TERM_EUR:g}")
         r = self.requirements
         if r.accel_time_s is not None and self.powertrain.base_speed_rpm is None:
             raise KeyedError("powertrain.base_speed_rpm", "is needed with requirements.accel_time_s (the motor's torque"

@@ -73,6 +73,11 @@ class SolverConfig(_Section):
         return self.name or self.strategy
 
 
+def solver_path(solver: str | Path | SolverConfig | None = None) -> Path | None:
+    """The file a configuration is read from (None for a configuration object): an input to protect."""
+    return None if isinstance(solver, SolverConfig) else solver_file(solver or "direct_ipopt")
+
+
 def load_solver(solver: str | Path | SolverConfig | None = None) -> SolverConfig:
     """A configuration: an object, a file path, or a shipped name (default ``direct_ipopt``)."""
     if isinstance(solver, SolverConfig):

@@ -15,34 +15,42 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import threading
 import time
+import warnings
 from collections.abc import Callable, Mapping
+from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import EvoptWarning, InputError
 from ..inputs.solvers import SolverConfig, load_solver
 from ..model.requirements import TABLE, nlp_parameter, param_values, requirement_values
-from ..problem import Problem
+from ..problem import Problem, load_problem
 from .condensed import Condensed, condensed_reason, scalar_objective
 from .formulations import FORMULATIONS
 from .nlp import NLP
 from .result import Requirement, SizingResult, Stage
 from .sensitivity import sensitivities as parameter_sensitivities
-from .stages import STRATEGY_STAGES, StageRun
+from .stages import STRATEGY_STAGES, StageRun, check_plan
 
 FEASIBILITY_TOL = 1e-6  # relative, on each requirement
 ACTIVE_TOL = 1e-4  # relative: a requirement met with less margin than this is active (or unmet)
 INFEASIBLE_IPOPT = ("Infeasible_Problem_Detected", "Restoration_Failed")
+_SOLVING = threading.RLock()  # held by every solve (threads sharing a Sizer, or its problem, take turns)
 
 
 class Sizer:
     """Solves one problem with one solver configuration, in any formulation, many times."""
 
-    def __init__(self, problem: Problem, solver: str | SolverConfig | None = None):
-        self.problem = problem
+    def __init__(self, problem: Problem | str | Path, solver: str | SolverConfig | None = None):
+        self.problem = problem = _as_problem(problem, "Sizer")
         self.config = load_solver(solver)
+        check_plan(self.config, len(problem.decision_names))
         self.evaluator = problem.evaluator
+        for key in unread_variables(problem):
+            warnings.warn(f'variables."{key}" has no effect: the model never reads {key} (every metric and requirement'
+                          " is the same at both bounds); remove it from [variables]", EvoptWarning, stacklevel=2)
         self._nlps: dict[tuple, NLP] = {}  # built NLPs by (formulation, tables' mass range or None)
         self._tables: dict = {}  # condensed tables by Condensed.range_for (shared with with_config)
         self.condensed_reason = condensed_reason(problem)  # why not condensed ('' when it applies)
@@ -53,6 +61,7 @@ class Sizer:
         are shared only where the IPOPT options they are built with agree."""
         other = copy.copy(self)
         other.config = load_solver(solver)
+        check_plan(other.config, len(self.problem.decision_names))
         ipopt = lambda c: (c.ipopt.tol, c.ipopt.max_iter, c.ipopt.print_level, c.ipopt.nlp)  # noqa: E731
         if ipopt(other.config) != ipopt(self.config):
             other._nlps = {}
@@ -119,6 +128,13 @@ class Sizer:
         (:mod:`evopt.optimize.sensitivity`)."""
         if formulation not in FORMULATIONS:
             raise InputError("formulation", None, f"unknown formulation '{formulation}' (choose from {', '.join(FORMULATIONS)})")
+        if changes is not None and not isinstance(changes, Mapping):
+            raise InputError("changes", None, f"must be a mapping of problem keys to values, e.g. {{'requirements.range_min_km':"
+                             f" 350}}, got {type(changes).__name__}")
+        with _SOLVING:  # one solve at a time in a process: CasADi's functions and IPOPT are not thread-safe
+            return self._solve(formulation, x0, changes, callback, sensitivities, aliases)
+
+    def _solve(self, formulation, x0, changes, callback, sensitivities, aliases) -> SizingResult:
         t0 = time.perf_counter()
         prm = param_values(self.problem, changes, **aliases)
         runs: list[StageRun] = []
@@ -129,7 +145,10 @@ class Sizer:
             if callback is not None:
                 callback(runs[-1].stage)
         result = self._result(formulation, prm, runs, time.perf_counter() - t0)
-        if sensitivities:
+        if sensitivities and not result.success:  # dJ*/dp means nothing away from an optimum
+            note = "sensitivities not computed: the result is not a verified optimum"
+            result = dataclasses.replace(result, message="; ".join(filter(None, [result.message, note])))
+        elif sensitivities:
             sens = parameter_sensitivities(self, formulation, result.x, prm)
             result = dataclasses.replace(result, sensitivities=sens, wall_s=time.perf_counter() - t0)
         return result
@@ -185,13 +204,46 @@ class Sizer:
         )
 
 
-def solve(problem: Problem, solver: str | SolverConfig | None = None, formulation: str = "constrained",
+def unread_variables(problem: Problem) -> list[str]:
+    """The dotted decision variables the model does not read: every metric and every requirement's
+    violation is the same at the variable's two bounds (the others at their box centres)."""
+    names = problem.decision_names
+    dotted = [n for n in names if "." in n]
+    if not dotted:
+        return []
+    bounds = np.array(problem.bounds, dtype=float)
+    rows = []
+    for n in dotted:
+        for side in (0, 1):
+            row = bounds.mean(axis=1)
+            row[names.index(n)] = bounds[names.index(n), side]
+            rows.append(row)
+    ev = problem.evaluator.evaluate(np.array(rows))
+    outputs = [np.broadcast_to(np.asarray(v, dtype=float), (len(rows),)) for part in ("metrics", "violations")
+               for v in ev[part].values()]
+    return [n for j, n in enumerate(dotted) if all(np.array_equal(o[2 * j], o[2 * j + 1], equal_nan=True) for o in outputs)]
+
+
+def _as_problem(problem, where: str) -> Problem:
+    """A Problem, or one loaded from a problem file or a shipped name."""
+    if isinstance(problem, (str, Path)):
+        return load_problem(problem)
+    if not isinstance(problem, Problem):
+        raise InputError(where, "problem", f"expected a Problem, a problem file or a shipped name, got {type(problem).__name__}")
+    return problem
+
+
+def solve(problem: Problem | str | Path, solver: str | SolverConfig | None = None, formulation: str = "constrained",
           x0=None, changes: Mapping[str, float] | None = None, callback: Callable[[Stage], None] | None = None,
           sensitivities: bool = False, **aliases: float) -> SizingResult:
     """Size ``problem``: the one-call form of :class:`Sizer`.
 
     ``changes`` may also hold keys that change the model (``vehicle.curb_mass_kg``): the problem
     is then rebuilt with them first (a :class:`Sizer` re-solves parameters only)."""
+    if changes is not None and not isinstance(changes, Mapping):
+        raise InputError("changes", None, f"must be a mapping of problem keys to values, e.g. {{'requirements.range_min_km':"
+                         f" 350}}, got {type(changes).__name__}")
+    problem = _as_problem(problem, "solve")
     model_keys = {k: v for k, v in (changes or {}).items() if isinstance(k, str) and "." in k and nlp_parameter(k) is None}
     if model_keys:
         problem = problem.with_overrides(model_keys)

@@ -9,15 +9,18 @@ None. A strategy is a sequence of stages (:data:`STRATEGY_STAGES`).
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import nlopt
 import numpy as np
 
-from ..errors import InputError
+from ..errors import EvoptWarning, InputError
 from .result import Stage, status_of
 
 MAX_GRID_POINTS = 10_000_000  # designs per grid level (memory: about 1 kB each)
+MAX_DIRECT_EVALUATIONS = 10_000_000  # a DIRECT budget beyond this is refused (days of model evaluations)
+WARN_DIRECT_EVALUATIONS = 1_000_000  # ... and beyond this warned of
 NLOPT_CODES = {
     1: "success", 2: "stopval_reached", 3: "ftol_reached", 4: "xtol_reached",
     5: "maxeval_reached", 6: "maxtime_reached", -1: "failure", -2: "invalid_args",
@@ -54,7 +57,7 @@ def direct(sizer, formulation: str, prm: dict, start) -> StageRun:
     def f(x, grad):
         count[0] += 1
         value = exact(x)
-        if not value < 1e300:  # also NaN
+        if not abs(value) < 1e300:  # also NaN and -inf (an overflow)
             return 1e300
         if value < best["f"]:
             best.update(x=x.copy(), f=value)
@@ -64,12 +67,37 @@ def direct(sizer, formulation: str, prm: dict, start) -> StageRun:
     try:
         opt.optimize(bounds.mean(axis=1))
         code = opt.last_optimize_result()
-    except (RuntimeError, ValueError) as err:
+    except (RuntimeError, ValueError, nlopt.exception) as err:  # nlopt's own exceptions are not RuntimeErrors
         code = f"error: {err}"
     solver_status = NLOPT_CODES.get(code, str(code)) if np.isfinite(best["f"]) else "no_finite_objective"
     # DIRECT has no convergence test of its own: an exhausted budget is not a verified optimum
     success = isinstance(code, int) and 0 < code < 5 and np.isfinite(best["f"])
     return StageRun(_finish(sizer, "direct", best["x"], formulation, prm, count[0], 0, solver_status, success, t0))
+
+
+def check_plan(config, k: int) -> None:
+    """Refuse, before any work, a plan for ``k`` decision variables that keys valid one by one
+    make impossible together: DIRECT's budget (``max_evaluations`` x ``growth_per_variable`` per
+    variable beyond 3) over :data:`MAX_DIRECT_EVALUATIONS`, or a grid level over
+    :data:`MAX_GRID_POINTS`; warn (:class:`~evopt.errors.EvoptWarning`) of a budget over
+    :data:`WARN_DIRECT_EVALUATIONS`."""
+    stages = STRATEGY_STAGES[config.strategy]
+    if direct in stages:
+        d = config.direct
+        budget = d.max_evaluations * d.growth_per_variable ** max(0, k - 3)  # a float: never overflows
+        plan = (f"direct.max_evaluations {d.max_evaluations:,} x direct.growth_per_variable {d.growth_per_variable:g}"
+                f"^{max(0, k - 3)} plans {budget:,.0f} DIRECT evaluations for {k} decision variables")
+        if budget > MAX_DIRECT_EVALUATIONS:
+            raise InputError(config.label, "direct.growth_per_variable", f"{plan}: at most {MAX_DIRECT_EVALUATIONS:,};"
+                             " lower either key, fix some variables, or use the ipopt strategy (--solver ipopt)")
+        if budget > WARN_DIRECT_EVALUATIONS:
+            warnings.warn(f"{plan}: this may take hours; lower direct.growth_per_variable or use --solver ipopt",
+                          EvoptWarning, stacklevel=2)
+    if grid in stages:
+        points = config.grid.plan(k)[0]
+        if points ** k > MAX_GRID_POINTS:
+            raise InputError(config.label, "grid.points_per_axis", f"{points} points on each of {k} axes"
+                             f" is {points ** k:,} designs per level: at most {MAX_GRID_POINTS:,}")
 
 
 def direct_budget(cfg, k: int) -> int:
@@ -142,10 +170,8 @@ def grid(sizer, formulation: str, prm: dict, start) -> StageRun:
     t0 = time.perf_counter()
     g = sizer.config.grid
     bounds = np.array(sizer.problem.bounds, dtype=float)
+    check_plan(sizer.config, len(bounds))
     points, half, levels = g.plan(len(bounds))
-    if points ** len(bounds) > MAX_GRID_POINTS:
-        raise InputError(sizer.config.label, "grid.points_per_axis", f"{points} points on each of {len(bounds)} axes"
-                         f" is {points ** len(bounds):,} designs per level: at most {MAX_GRID_POINTS:,}")
     lo, hi = bounds[:, 0].copy(), bounds[:, 1].copy()
     best_x, best_f, count = None, np.inf, 0
     for _ in range(levels + 1):

@@ -21,7 +21,8 @@ from .claims import claims
 from .comparison import comparison_markdown, comparison_sections
 from .figures import FigureFormat
 from .format import cell, num, pct
-from .paper_data import VEHICLES, load_vehicles, missing_files, run_settings
+from .codesign import TABLES as CODESIGN_TABLES
+from .paper_data import VEHICLES, load_vehicles, missing_files, needed_files, run_settings
 from .paper_figures import study_figures, vehicle_figures
 from .paper_numbers import reproduction_markdown, reproduction_rows
 from .reading import read_csv
@@ -222,6 +223,8 @@ def check_inputs(out: str | Path) -> None:
     if missing:
         raise InputError(str(out / missing[0]), None, "needed to write the reports but missing "
                          "(run evopt reproduce without --report-only to compute it)")
+    for name in needed_files() + list(extensions.TABLES) + [n for n in CODESIGN_TABLES if (out / n).is_file()]:
+        read_csv(out / name)  # a damaged file is one line naming it, before anything is written
 
 
 def write_reports(out: str | Path, fmt: FigureFormat = FigureFormat(),

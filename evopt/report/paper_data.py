@@ -153,9 +153,13 @@ def vehicle_view(tables: dict, name: str) -> dict:
     return v
 
 
+def needed_files() -> list[str]:
+    """The CSVs (relative to the results folder) the paper report is built from."""
+    return list(PAPER_FILES) + [f.format(stem=s) for s in VEHICLES for f in VEHICLE_FILES]
+
+
 def missing_files(out: Path) -> list[str]:
-    names = list(PAPER_FILES) + [f.format(stem=s) for s in VEHICLES for f in VEHICLE_FILES]
-    return [n for n in names if not (out / n).is_file()]
+    return [n for n in needed_files() if not (out / n).is_file()]
 
 
 def load_vehicles(out: Path) -> dict[str, dict]:

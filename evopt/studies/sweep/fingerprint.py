@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...atomic import write_text
+from ...atomic import hidden_sibling, write_text
 from ...errors import InputError
 from ...inputs.solvers import SolverConfig
 from ...problem import Problem
@@ -44,7 +44,7 @@ def _flat(tree, prefix: str = "") -> dict:
 
 
 def sidecar(out: Path) -> Path:
-    return out.with_name(f".{out.name}.run.json")
+    return hidden_sibling(out, ".run.json")
 
 
 def save(out: Path, fp: dict) -> None:
@@ -58,12 +58,9 @@ def check(out: Path, fp: dict) -> None:
     if not path.is_file():
         raise InputError(str(out), None, f"has no record of the run that wrote it ({path.name}): cannot check that it"
                                          f" belongs to this sweep; {start_over}")
-    try:
-        old = json.loads(path.read_text())
-    except (OSError, ValueError) as err:
-        raise InputError(str(path), None, f"unreadable record of the run ({err}); {start_over}") from None
+    old = _read_record(path, start_over)
     for part in ("problem", "solver"):
-        mine, theirs = fp[part], old.get(part, {})
+        mine, theirs = fp[part], old[part]
         for key in sorted(set(mine) | set(theirs)):
             if not _same(mine.get(key), theirs.get(key)):
                 raise InputError(str(out), f"{part} {key}", f"is {theirs.get(key)!r} in the run that wrote the file,"
@@ -74,6 +71,23 @@ def check(out: Path, fp: dict) -> None:
         if not _same(fp[part], old.get(part)):
             raise InputError(str(out), None, f"{label} differ: {old.get(part)!r} in the run that wrote the file,"
                                              f" {fp[part]!r} in this one; {start_over}")
+
+
+def _refuse_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def _read_record(path: Path, start_over: str) -> dict:
+    """The sidecar's fingerprint, its shape checked (strict JSON: no NaN or Infinity)."""
+    try:
+        old = json.loads(path.read_text(encoding="utf-8"), parse_constant=_refuse_constant)
+    except (OSError, ValueError, RecursionError) as err:
+        raise InputError(str(path), None, f"unreadable record of the run ({err}); {start_over}") from None
+    shapes = {"problem": dict, "solver": dict, "cycles_sha256": str, "formulations": list, "grid": dict, "chain": int}
+    bad = next((k for k, t in shapes.items() if not isinstance(old, dict) or not isinstance(old.get(k), t)), None)
+    if bad is not None:
+        raise InputError(str(path), None, f"unreadable record of the run (no valid {bad!r}); {start_over}")
+    return old
 
 
 def _same(a, b) -> bool:

@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ...errors import InputError
-from ...inputs.overrides import apply_overrides, lists
+from ...inputs.overrides import apply_overrides, join_key, lists, split_key
 from ...inputs.schema import VARIABLE_NAMES, ProblemSpec
 from ...inputs.validation import validate
 from ...model.requirements import PARAM_NAMES
@@ -23,9 +24,13 @@ MAX_POINTS = 1_000_000  # points of one sweep (the rows are kept in memory)
 SPEC_EXAMPLE = "e.g. variables.payload_kg=0:600:7"
 
 
+_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")  # plain decimal: no '1_0', 'inf', 'nan', '0x10'
+
+
 def parse_vary(spec: str, source: str = "--vary") -> tuple[str, np.ndarray]:
     """``'KEY=START:STOP:COUNT'`` -> (KEY, numpy.linspace(START, STOP, COUNT)); the key's syntax
-    only (:func:`run_sweep` checks it against the problem)."""
+    only (:func:`run_sweep` checks it against the problem). Numbers are plain decimals: ``1_0``
+    is refused, not read as 10."""
     if "=" not in spec:
         raise InputError(source, spec, f"expected KEY=START:STOP:COUNT, {SPEC_EXAMPLE}")
     key, rng = (s.strip() for s in spec.split("=", 1))
@@ -36,19 +41,17 @@ def parse_vary(spec: str, source: str = "--vary") -> tuple[str, np.ndarray]:
         raise InputError(source, key, f"expected START:STOP:COUNT after '=', got {rng!r} ({SPEC_EXAMPLE})")
     ends = []
     for what, text in zip(("START", "STOP"), parts[:2]):
-        try:
-            value = float(text)
-        except ValueError:
-            raise InputError(source, key, f"{what} must be a number, got {text!r}") from None
-        if not math.isfinite(value):
+        if text.strip("+-").lower() in ("nan", "inf", "infinity"):
+            raise InputError(source, key, f"{what} must be finite, got {text!r}")
+        if not _NUMBER.fullmatch(text):
+            raise InputError(source, key, f"{what} must be a number (a plain decimal), got {text!r}")
+        value = float(text)
+        if not math.isfinite(value):  # 1e999
             raise InputError(source, key, f"{what} must be finite, got {text!r}")
         ends.append(value)
-    try:
-        count = int(parts[2])
-    except ValueError:
-        raise InputError(source, key, f"COUNT must be a positive integer, got {parts[2]!r}") from None
-    if count < 1:
-        raise InputError(source, key, f"COUNT must be a positive integer, got {parts[2]!r}")
+    if not parts[2].isascii() or not parts[2].isdigit() or int(parts[2]) < 1:
+        raise InputError(source, key, f"COUNT must be a positive integer (digits only), got {parts[2]!r}")
+    count = int(parts[2])
     if count > MAX_POINTS:
         raise InputError(source, key, f"COUNT is {count:,}: a sweep has at most {MAX_POINTS:,} points")
     return key, np.linspace(ends[0], ends[1], count)
@@ -62,12 +65,20 @@ class Axis:
 
 
 def axis(problem: Problem, key: str, values, source: str) -> Axis:
+    """A varied key (``section.key``, spaces around the dot allowed, a quoted dotted key in
+    [variables]) in its canonical spelling, with its values checked."""
+    parts = split_key(key) if isinstance(key, str) else []
+    if not parts or not all(parts):
+        raise InputError(source, str(key), "expected section.key, " + SPEC_EXAMPLE)
+    key = join_key(parts)
     apply_overrides({}, {key: 0.0}, source)  # unknown section or key: InputError with the nearest name
-    parts = key.split(".")
     if len(parts) != 2:
         raise InputError(source, key, "expected section.key, " + SPEC_EXAMPLE)
     section, name = parts
-    current = getattr(getattr(problem.spec, section), name)
+    holder = getattr(problem.spec, section)
+    if holder is None:
+        raise InputError(source, key, f"the problem has no [{section}] section: add it to the problem file to vary its keys")
+    current = getattr(holder, name, None)
     if isinstance(current, bool) or not isinstance(current, (int, float, tuple)):
         raise InputError(source, key, f"is not a numeric key (it holds {current!r}); vary a number, {SPEC_EXAMPLE}")
     try:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ...atomic import check_output, output_lock
 from ...errors import InputError
-from ...inputs.solvers import SolverConfig, load_solver
+from ...inputs.solvers import SolverConfig, load_solver, solver_path
 from ...optimize.formulations import FORMULATIONS
 from ...problem import Problem
 from .executors import Task, executor
@@ -28,6 +28,10 @@ class _Plan:
     def __init__(self, problem: Problem, vary: Mapping[str, Sequence[float]], formulations: list[str],
                  config: SolverConfig, chain: int):
         axes = [axis(problem, key, values, "--vary") for key, values in vary.items()]
+        for i, a in enumerate(axes):
+            if a.key in [b.key for b in axes[:i]]:
+                raise InputError("--vary", a.key, "is given twice")
+        self.axes = axes
         self.points = grid_points({a.key: a.values for a in axes})
         self.base = base_problem(problem, axes, self.points)
         if "slack" in formulations and self.base.spec.regen.enabled:
@@ -118,8 +122,8 @@ def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulation
     plan = _Plan(problem, vary, formulations, config, chain)
     if out is None:
         return _run(plan, Output(None, False), config, workers, scheduler, progress, callback)
-    out = check_output(out, inputs=problem.input_files())
-    fp = fingerprint(problem, config, formulations, {k: list(vary[k]) for k in plan.keys}, chain)
+    out = check_output(out, inputs=[*problem.input_files(), solver_path(solver)])
+    fp = fingerprint(problem, config, formulations, {a.key: list(a.values) for a in plan.axes}, chain)
     with output_lock(out):
         if resume and (out.exists() or Output.partial_of(out).exists()):
             check(out, fp)

@@ -9,7 +9,7 @@ import math
 import os
 from pathlib import Path
 
-from ...atomic import write_text
+from ...atomic import hidden_sibling, write_text
 from ...errors import InputError
 from ...rows import to_csv
 
@@ -81,7 +81,7 @@ class Output:
 
     @staticmethod
     def partial_of(path: Path) -> Path:
-        return path.with_name(f".{path.name}.partial")
+        return hidden_sibling(path, ".partial")
 
     def append(self, row: dict) -> None:
         if self.path is None:
