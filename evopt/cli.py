@@ -129,16 +129,18 @@ def cmd_simulate(args) -> int:
 
     problem = _load(args)
     plot = _plot_path(args.plot, problem) if args.plot else None
+    if plot is not None:  # checked before the work
+        from .report.figures import CYCLE_PROFILE_IN, FigureFormat, cycle_profile
+
+        fmt = FigureFormat(plot.suffix[1:].lower(), args.dpi, CYCLE_PROFILE_IN[0] * CYCLE_PROFILE_IN[1])
     given = {"--e-bat-kwh": args.e_bat_kwh, "--p-max-kw": args.p_max_kw, "--m-load-kg": args.m_load_kg}
     for flag, value in given.items():
         least = None if flag == "--m-load-kg" else 0.0
         if value is not None and (not math.isfinite(value) or (value <= least if least is not None else value < 0)):
             raise InputError("command line", flag, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
     sim = simulate(problem, *given.values())  # values not given: the vehicle as built
-    if args.plot:
-        from .report.figures import FigureFormat, cycle_profile
-
-        cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
+    if plot is not None:
+        cycle_profile(sim, problem.spec.name, fmt.target(plot))
     if args.json:
         print(dumps({**problem_header(problem, args.overrides), "design": sim.design, **sim.metrics}))
     else:

@@ -3,16 +3,20 @@
 They live once, in the repository's top-level ``problems/`` and ``solvers/`` folders, which the
 build maps into the package as ``evopt.data.problems`` and ``evopt.data.solvers``; so a wheel
 carries them and a name works wherever evopt is installed: ``evopt solve renault_zoe``,
-``evopt.load_problem("renault_zoe")``, ``--solver direct_ipopt``. A path still works.
+``evopt.load_problem("renault_zoe")``, ``--solver direct_ipopt``. A path still works; a bare
+shipped name always means the shipped file, even where the working directory holds a file or
+folder of that name (a warning says it is not read; ``./NAME`` reads it).
 """
 
 from __future__ import annotations
 
+import warnings
 from difflib import get_close_matches
 from importlib import resources
 from pathlib import Path
 
-from ..errors import InputError
+from ..atomic import short
+from ..errors import EvoptWarning, InputError
 
 PROBLEM_DIR = Path(str(resources.files("evopt.data.problems")))
 SOLVER_DIR = Path(str(resources.files("evopt.data.solvers")))
@@ -33,14 +37,27 @@ def _is_name(text: str) -> bool:
 
 
 def _locate(given: str | Path, folder: Path, names: list[str], what: str) -> Path:
+    """The precedence: a path (with a folder separator, or ending in .toml) is always that path;
+    a bare shipped name is always the shipped file, and a file or folder of that name in the
+    working directory is not read (a warning says so: give ``./NAME`` to read it); any other
+    bare name is a path."""
     path = Path(given)
-    if path.exists() or not _is_name(str(given)):
+    try:
+        exists = path.exists()
+    except OSError as err:  # a name the system cannot hold (too long)
+        raise InputError(short(given), None, f"{what} not found ({err.strerror})") from None
+    if not _is_name(str(given)):
         return path
     if str(given) in names:
+        if exists:
+            warnings.warn(f"'{given}' is the shipped {what} {folder / given}.toml; ./{given} in this folder is not read"
+                          f" (give ./{given} to read it)", EvoptWarning, stacklevel=3)
         return folder / f"{given}.toml"
+    if exists:
+        return path
     near = get_close_matches(str(given), names, n=1)
     hint = f" (did you mean '{near[0]}'?)" if near else ""
-    raise InputError(str(given), None, f"{what} not found: not a file, nor a shipped name ({', '.join(names)}){hint}")
+    raise InputError(short(given), None, f"{what} not found: not a file, nor a shipped name ({', '.join(names)}){hint}")
 
 
 def problem_file(given: str | Path) -> Path:

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
+from ..errors import EvoptWarning, InputError
 from ..frames import pandas
 from ..inputs.case import Case
 from .cycle import TRACE_KEYS, expressions
@@ -133,4 +134,22 @@ def simulate(problem: Case, e_bat_kwh: float | None = None, p_max_kw: float | No
     if x[1] is None:
         raise InputError(problem.source, "vehicle.motor_power_kw",
                          "is not given: pass the peak motor power (p_max_kw, --p-max-kw) or set the key")
-    return Simulator(problem).simulate(*x)
+    sim = Simulator(problem).simulate(*x)
+    _warn_undefined(sim)
+    return sim
+
+
+def _warn_undefined(sim: Simulation) -> None:
+    """An EvoptWarning when some cycle results are undefined (NaN): the design cannot drive the
+    cycle, e.g. a battery whose internal resistance cannot deliver the power asked of it."""
+    bad = [k for k, v in sim.metrics.items() if isinstance(v, float) and not math.isfinite(v)]
+    if not bad:
+        return
+    where = ""
+    for name, trace in sim.traces.items():
+        broken = np.flatnonzero(~np.isfinite(np.asarray(trace, dtype=float)))
+        if broken.size:
+            where = f" ({name} is undefined from t = {float(sim.traces['time_s'][broken[0]]):g} s on)"
+            break
+    warnings.warn(f"the design cannot drive the cycle: {', '.join(bad)} undefined{where}; with battery losses the"
+                  " power asked of the pack must stay below V_oc^2 / 4R", EvoptWarning, stacklevel=3)

@@ -34,22 +34,40 @@ PRICE_NAMES = {"battery_eur_per_kwh": "battery price", "motor_eur_per_kw": "moto
 FORMATS = ("png", "svg", "pdf")
 
 
+MAX_PIXELS = 40_000_000  # one figure's raster (about 160 MB as RGBA; matplotlib needs a few times that)
+REPORT_FIGURE_IN2 = 15 * 8  # the largest figure the reports draw [square inches]
+CYCLE_PROFILE_IN = (9, 7.5)  # the figure of evopt simulate --plot [inches]
+
+
+def max_dpi(area_in2: float) -> int:
+    """The highest resolution that keeps a figure of ``area_in2`` square inches within MAX_PIXELS."""
+    return int((MAX_PIXELS / area_in2) ** 0.5)
+
+
 @dataclass(frozen=True)
 class FigureFormat:
-    """How figures are written: ``ext`` one of FORMATS, ``dpi`` for PNG."""
+    """How figures are written: ``ext`` one of FORMATS, ``dpi`` for PNG, checked against the
+    pixels of the largest figure to be drawn (``area_in2``)."""
 
     ext: str = "png"
     dpi: int = 120
+    area_in2: float = REPORT_FIGURE_IN2
 
     def __post_init__(self):
         if self.ext not in FORMATS:
             raise InputError("--format", None, f"must be one of {', '.join(FORMATS)}, got {self.ext!r}")
-        if not 10 <= self.dpi <= 2400:
-            raise InputError("--dpi", None, f"must be within 10 and 2400, got {self.dpi}")
+        top = max_dpi(self.area_in2)
+        if not 10 <= self.dpi <= top:
+            raise InputError("--dpi", None, f"must be within 10 and {top} (a figure has at most {MAX_PIXELS:,} pixels;"
+                             f" --format svg or pdf for any size), got {self.dpi}")
 
     def target(self, path: str | Path) -> "Target":
-        """``path`` (named with .png in the reports) in this format."""
-        return Target(Path(path).with_suffix(f".{self.ext}"), self.dpi)
+        """``path`` (named with .png in the reports) in this format; a path already named so
+        (in any case: ``F.PNG``) is kept as it is."""
+        path = Path(path)
+        if path.suffix.lower() == f".{self.ext}":
+            return Target(path, self.dpi)
+        return Target(path.with_suffix(f".{self.ext}"), self.dpi)
 
     def links(self, markdown: str) -> str:
         """A report's figure links in this format."""
@@ -72,6 +90,10 @@ def save(fig: Figure, target: "str | Path | Target") -> Path:
     ext = path.suffix.lstrip(".").lower()
     if ext not in FORMATS:
         raise InputError(str(path), None, f"a figure is written as {', '.join('.' + f for f in FORMATS)}; got '{path.suffix}'")
+    width, height = fig.get_size_inches() * dpi
+    if ext == "png" and width * height > MAX_PIXELS:
+        raise InputError("--dpi", None, f"{dpi} dpi makes this figure {width:,.0f} x {height:,.0f} pixels: at most"
+                         f" {MAX_PIXELS:,} (use at most {max_dpi(width * height / dpi ** 2)} dpi, or svg or pdf)")
     with atomic_path(path) as tmp:  # creates the folder
         fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=ext, metadata=_METADATA[ext])
     return path
@@ -81,7 +103,7 @@ def cycle_profile(sim, title: str, path: str | Path) -> Path:
     """Speed, output power and SoC over time (the paper's Figs. 5 and 8); ``sim`` has ``traces``,
     ``design`` and ``metrics`` (a Simulation, or the same read back from CSV)."""
     t = sim.traces["time_s"]
-    fig, axes = figure(3, 1, figsize=(9, 7.5), sharex=True)
+    fig, axes = figure(3, 1, figsize=CYCLE_PROFILE_IN, sharex=True)
     axes[0].plot(t, sim.traces["speed_ms"] * 3.6, color="tab:blue", lw=1)
     axes[0].set_ylabel("speed [km/h]")
     axes[1].plot(t, sim.traces["p_out_w"] / 1000, color="tab:red", lw=0.8, label="P_out")

@@ -126,12 +126,15 @@ class Chain:
         return tuple(float(b + t * (b - a)) for a, b in zip(x0, x1))
 
 
-def base_problem(problem: Problem, axes: list[Axis], points: list[dict]) -> Problem:
-    """Validate every point; fix the varied variables (at their first values) so they are parameters."""
+def base_problem(problem: Problem, axes: list[Axis], points: list[dict], tick=None) -> Problem:
+    """Validate every point (``tick()`` after each: a progress bar); fix the varied variables (at
+    their first values) so they are parameters."""
     data = lists(problem.spec.model_dump(mode="python"))
     keys = [a.key for a in axes]
     for values in points:
         validate(ProblemSpec, apply_overrides(data, values, "--vary"), "--vary", prefer=keys)
+        if tick is not None:
+            tick()
     fixed = {a.key: a.values[0] for a in axes if a.key.startswith("variables.")}
     if fixed and len(set(problem.decision_names) - {k.split(".", 1)[1] for k in fixed}) == 0:
         raise InputError("--vary", None, "varies every decision variable; keep at least one of "

@@ -26,14 +26,18 @@ class _Plan:
     """A sweep's points, chains and finished rows: which task comes next on a chain."""
 
     def __init__(self, problem: Problem, vary: Mapping[str, Sequence[float]], formulations: list[str],
-                 config: SolverConfig, chain: int):
+                 config: SolverConfig, chain: int, progress: bool = False):
         axes = [axis(problem, key, values, "--vary") for key, values in vary.items()]
         for i, a in enumerate(axes):
             if a.key in [b.key for b in axes[:i]]:
                 raise InputError("--vary", a.key, "is given twice")
         self.axes = axes
         self.points = grid_points({a.key: a.values for a in axes})
-        self.base = base_problem(problem, axes, self.points)
+        bar = _checking(progress, len(self.points))
+        try:
+            self.base = base_problem(problem, axes, self.points, bar.update)
+        finally:
+            bar.close()
         if "slack" in formulations and self.base.spec.regen.enabled:
             raise InputError("--formulation", "slack", "needs regen.enabled = false; use penalty or constrained")
         self.token = uuid.uuid4().hex
@@ -119,7 +123,7 @@ def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulation
     is called with each row as it arrives (in completion order)."""
     formulations = _checked_formulations(vary, formulations, workers, chain, resume, out)
     config = load_solver(solver)
-    plan = _Plan(problem, vary, formulations, config, chain)
+    plan = _Plan(problem, vary, formulations, config, chain, progress)
     if out is None:
         return _run(plan, Output(None, False), config, workers, scheduler, progress, callback)
     out = check_output(out, inputs=[*problem.input_files(), solver_path(solver)])
@@ -195,6 +199,21 @@ class _NoBar:
 
     def close(self) -> None:
         pass
+
+
+CHECK_NOTE_POINTS = 100_000  # from this many points on, checking them (seconds) is announced
+
+
+def _checking(progress: bool, n_points: int):
+    """A bar over the checking of every point (a terminal's or a notebook's), or without one, for
+    a large grid, one line saying what the wait is for."""
+    if progress and n_points >= CHECK_NOTE_POINTS // 100:
+        from tqdm.auto import tqdm
+
+        return tqdm(total=n_points, unit="point", desc="evopt sweep: checking", file=sys.stderr, dynamic_ncols=True)
+    if n_points >= CHECK_NOTE_POINTS:
+        print(f"evopt sweep: checking {n_points:,} points before solving", file=sys.stderr, flush=True)
+    return _NoBar()
 
 
 def _progress(progress: bool, total: int, initial: int):
