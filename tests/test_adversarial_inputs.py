@@ -183,7 +183,7 @@ def test_a_vary_key_with_spaces_is_the_same_key():
     assert parse_vary("costs. motor_eur_per_kw = 500:600:2")[0] == "costs. motor_eur_per_kw"
     rows = evopt.run_sweep(evopt.load_problem(ZOE), {" costs . motor_eur_per_kw ": [500.0]}, ["penalty"], "direct")
     assert "costs.motor_eur_per_kw" in rows[0]  # the canonical column name
-    with pytest.raises(InputError, match="is given twice"):
+    with pytest.raises(InputError, match="given twice"):
         evopt.run_sweep(evopt.load_problem(ZOE), {"costs.motor_eur_per_kw": [1.0], "costs. motor_eur_per_kw": [2.0]})
 
 

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
+from difflib import get_close_matches
 
 import casadi as ca
 import numpy as np
@@ -12,7 +14,7 @@ import numpy as np
 from ..errors import EvoptWarning, InputError
 from ..frames import pandas
 from ..inputs.case import Case
-from .cycle import TRACE_KEYS, expressions
+from .cycle import expressions, trace_keys
 from .mix import metric_keys, mix_expressions
 from .ops import Exact
 from .vehicle import Vehicle
@@ -44,12 +46,21 @@ class Simulation:
     def __repr__(self) -> str:
         m = self.metrics
         design = ", ".join(f"{k} = {v:.4g}" for k, v in self.design.items())
-        return (f"Simulation({design})\n  {m['spec_wh_per_km']:.2f} Wh/km, range {m['range_km']:.1f} km, peak demand"
+        return (f"Simulation({design})\n  {m['spec_wh_per_km']:.2f} Wh/km, range {m['range_km']:.1f} km, cycle's peak output"
                 f" {m['peak_power_kw']:.2f} kW, end SoC {m['soc_end']:.3f}, {self.traces['time_s'].size} steps")
 
+    def labelled(self) -> list[tuple[str, float]]:
+        """(label, value) rows: the design's keys as ``design ...``, then the metrics, the cycle's
+        peak output labelled so that it is not read as the design's peak_power_kw (P_max)."""
+        rows = [(f"design {k}", v) for k, v in self.design.items()]
+        return rows + [(METRIC_LABELS.get(k, k), v) for k, v in self.metrics.items()]
+
     def _repr_html_(self) -> str:
-        rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in {**self.design, **self.metrics}.items())
+        rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in self.labelled())
         return f"<table><tr><th>quantity</th><th>value</th></tr>{rows}</table>"
+
+
+METRIC_LABELS = {"peak_power_kw": "peak_power_kw: the cycle's peak output, not P_max"}  # how a metric is shown
 
 
 LONG_CYCLE_STEPS = 100_000  # from this many steps on, designs are evaluated numerically, not compiled
@@ -57,15 +68,17 @@ LONG_CYCLE_STEPS = 100_000  # from this many steps on, designs are evaluated num
 
 class Simulator:
     """Exact numeric evaluation of the model for one problem: a compiled CasADi Function, or for a
-    long cycle (``LONG_CYCLE_STEPS`` and more) the same expressions evaluated on numbers, whose
-    memory grows linearly with the cycle (no expression graph is built)."""
+    long cycle (``LONG_CYCLE_STEPS`` and more) or thermal models the same expressions evaluated on
+    numbers, whose memory grows linearly with the cycle (no expression graph is built; the
+    thermal models' step-by-step graph takes far longer to build than to evaluate on numbers)."""
 
     def __init__(self, problem: Case):
         self.problem = problem
         self.metric_keys = metric_keys(problem)
         self.parts = tuple(Simulator(sub) for sub in problem.per_cycle()) if problem.is_mix else ()
         self.vehicle = self.parts[0].vehicle if self.parts else Vehicle(problem)  # mass, performance: one per design
-        self.numeric = any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
+        self.trace_keys = trace_keys(problem)
+        self.numeric = problem.spec.thermal or any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
         if self.numeric:
             return
         x = ca.SX.sym("x", 3)
@@ -73,7 +86,8 @@ class Simulator:
             me = mix_expressions(problem, x[0], x[1], x[2], Exact)["metrics"]
         else:
             ex = expressions(self.vehicle, x[0], x[1], x[2], Exact)
-            self._traces = ca.Function("traces", [x], [ca.vec(ex["traces"][k]) for k in TRACE_KEYS], ["x"], list(TRACE_KEYS))
+            self._traces = ca.Function("traces", [x], [ca.vec(ex["traces"][k]) for k in self.trace_keys], ["x"],
+                                       list(self.trace_keys))
             me = ex["metrics"]
         names = [f"m{i}" for i in range(len(self.metric_keys))]  # CasADi names cannot hold brackets
         self._metrics = ca.Function("metrics", [x], [ca.vec(me[k]) for k in self.metric_keys], ["x"], names)
@@ -92,7 +106,7 @@ class Simulator:
         design = dict(zip(("battery_capacity_kwh", "peak_power_kw", "payload_kg"), map(float, x)))
         if self.parts:
             parts = tuple(p.simulate(*x) for p in self.parts)
-            traces = {k: np.concatenate([p.traces[k] for p in parts]) for k in TRACE_KEYS}
+            traces = {k: np.concatenate([p.traces[k] for p in parts]) for k in self.trace_keys}
             traces["time_s"] = self.problem.cycle.time_s.copy()
             offsets = np.cumsum([0.0] + [p.traces["distance_km"][-1] for p in parts[:-1]])
             traces["distance_km"] = np.concatenate([p.traces["distance_km"] + o for p, o in zip(parts, offsets)])
@@ -100,16 +114,20 @@ class Simulator:
             return Simulation(design, traces, self.metrics(*x), parts)
         if self.numeric:
             ex = expressions(self.vehicle, *map(float, x), Exact)
-            traces = {k: np.asarray(ex["traces"][k], dtype=float).ravel() for k in TRACE_KEYS}
+            traces = {k: np.asarray(ex["traces"][k], dtype=float).ravel() for k in self.trace_keys}
             return Simulation(design, traces, {k: float(ex["metrics"][k]) for k in self.metric_keys})
         out = self._traces(x=x)
-        traces = {k: np.asarray(out[k]).ravel() for k in TRACE_KEYS}
+        traces = {k: np.asarray(out[k]).ravel() for k in self.trace_keys}
         return Simulation(design, traces, self.metrics(*x))
 
 
-def check_design(e_bat_kwh, p_max_kw, m_load_kg) -> None:
+DESIGN_KEYS = ("battery_capacity_kwh", "peak_power_kw", "payload_kg")  # the keys of x, in the model's order
+OLD_NAMES = dict(zip(("e_bat_kwh", "p_max_kw", "m_load_kg"), DESIGN_KEYS))  # still accepted by simulate()
+
+
+def check_design(e_bat_kwh, p_max_kw, m_load_kg, names=tuple(OLD_NAMES)) -> None:
     """A design's values: finite numbers, battery and motor positive, payload non-negative."""
-    for name, value, least in (("e_bat_kwh", e_bat_kwh, 0.0), ("p_max_kw", p_max_kw, 0.0), ("m_load_kg", m_load_kg, None)):
+    for name, value, least in zip(names, (e_bat_kwh, p_max_kw, m_load_kg), (0.0, 0.0, None)):
         if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
             raise InputError("design", name, f"must be a number, got {value!r}")
         if not math.isfinite(value) or (value <= least if least is not None else value < 0):
@@ -117,24 +135,36 @@ def check_design(e_bat_kwh, p_max_kw, m_load_kg) -> None:
             raise InputError("design", name, f"must be {what} and finite, got {value!r}")
 
 
-def production_design(problem: Case) -> tuple[float | None, float | None, float]:
-    """The vehicle as built: ``vehicle.battery_capacity_kwh``, ``vehicle.motor_power_kw`` (None
-    when the file has none) and the payload: ``variables.payload_kg`` when fixed, else 0."""
+def production_design(problem: Case) -> dict[str, float | None]:
+    """The vehicle as built, by the keys of x: ``vehicle.battery_capacity_kwh``,
+    ``vehicle.motor_power_kw`` (None when the file has none) and the payload: 0 kg (the empty
+    car), or ``variables.payload_kg`` where the problem fixes it; a dotted decision variable
+    keeps the file's value of its key."""
     v = problem.spec.vehicle
     load = problem.spec.variables.payload_kg
-    return v.battery_capacity_kwh, v.motor_power_kw, load if isinstance(load, float) else 0.0
+    return dict(zip(DESIGN_KEYS, (v.battery_capacity_kwh, v.motor_power_kw, load if isinstance(load, float) else 0.0)))
 
 
-def simulate(problem: Case, e_bat_kwh: float | None = None, p_max_kw: float | None = None,
-             m_load_kg: float | None = None) -> Simulation:
-    """Drive one design over the problem's cycle(s) (exact model); values not given are the
-    vehicle as built (:func:`production_design`)."""
-    built = production_design(problem)
-    x = [b if v is None else v for v, b in zip((e_bat_kwh, p_max_kw, m_load_kg), built)]
-    if x[1] is None:
+def simulate(problem: Case, design=None, *old, **values) -> Simulation:
+    """Drive one design over the problem's cycle(s) (exact model).
+
+    ``design``: a :class:`~evopt.optimize.result.SizingResult` (its ``x``), or a mapping with the
+    keys of ``x`` (``{"battery_capacity_kwh": 60, "peak_power_kw": 120, "payload_kg": 100}``,
+    and the dotted keys of co-design variables, which set those keys of the problem); keyword
+    ``values`` by the same keys (``peak_power_kw=120``; None: not given) override it. Keys not given: the vehicle
+    as built (:func:`production_design`: payload 0 kg unless the problem fixes it). The earlier
+    form ``simulate(problem, e_bat_kwh, p_max_kw, m_load_kg)``, and those names as keywords,
+    still work."""
+    given = _design_values(problem, design, old, values)
+    dotted = {k: v for k, v in given.items() if k not in DESIGN_KEYS}
+    if dotted:
+        problem = problem.with_overrides(dotted, source="design")
+    x = {**production_design(problem), **{k: v for k, v in given.items() if k in DESIGN_KEYS}}
+    if x["peak_power_kw"] is None:
         raise InputError(problem.source, "vehicle.motor_power_kw",
-                         "is not given: pass the peak motor power (p_max_kw, --p-max-kw) or set the key")
-    sim = Simulator(problem).simulate(*x)
+                         "is not given: pass the peak motor power (peak_power_kw, --peak-power-kw) or set the key")
+    check_design(*x.values(), names=DESIGN_KEYS)
+    sim = Simulator(problem).simulate(*x.values())
     _warn_undefined(sim)
     return sim
 
@@ -153,3 +183,26 @@ def _warn_undefined(sim: Simulation) -> None:
             break
     warnings.warn(f"the design cannot drive the cycle: {', '.join(bad)} undefined{where}; with battery losses the"
                   " power asked of the pack must stay below V_oc^2 / 4R", EvoptWarning, stacklevel=3)
+
+
+def _design_values(problem: Case, design, old: tuple, values: dict) -> dict:
+    """simulate()'s arguments as one ``{key of x: value}``."""
+    if design is not None and not isinstance(design, Mapping) and not hasattr(design, "x"):
+        design, old = None, (design, *old)  # the earlier positional form: E, P, payload
+    if len(old) > len(DESIGN_KEYS):
+        raise InputError("design", None, f"takes at most {len(DESIGN_KEYS)} values ({', '.join(DESIGN_KEYS)})")
+    given = dict(getattr(design, "x", design) or {})
+    seen: set[str] = set()
+    for key, value in [*zip(DESIGN_KEYS, old), *((OLD_NAMES.get(k, k), v) for k, v in values.items())]:
+        if key in seen:
+            raise InputError("design", key, "is given twice")
+        seen.add(key)
+        if value is not None:  # None: not given
+            given[key] = value  # over the design's value
+    valid = DESIGN_KEYS + tuple(problem.spec.variables.dotted)
+    for key in given:
+        if key not in valid and "." not in key:
+            near = get_close_matches(key, valid + tuple(OLD_NAMES), n=1)
+            hint = f"did you mean '{near[0]}'?" if near else f"the keys of x: {', '.join(valid)}"
+            raise InputError("design", key, f"unknown design key ({hint})")
+    return given

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...errors import InputError
-from ...inputs.overrides import apply_overrides, join_key, lists, split_key
-from ...inputs.schema import VARIABLE_NAMES, ProblemSpec
+from ...inputs.overrides import apply_overrides, dotted_key, join_key, lists, split_key
+from ...inputs.schema import VARIABLE_NAMES, ProblemSpec, numeric_keys
 from ...inputs.validation import validate
 from ...model.requirements import PARAM_NAMES
 from ...problem import Problem
@@ -36,6 +36,7 @@ def parse_vary(spec: str, source: str = "--vary") -> tuple[str, np.ndarray]:
     key, rng = (s.strip() for s in spec.split("=", 1))
     if not key:
         raise InputError(source, spec, f"empty key: expected KEY=START:STOP:COUNT, {SPEC_EXAMPLE}")
+    key = dotted_key(key, source)
     parts = [p.strip() for p in rng.split(":")]
     if len(parts) != 3:
         raise InputError(source, key, f"expected START:STOP:COUNT after '=', got {rng!r} ({SPEC_EXAMPLE})")
@@ -65,21 +66,24 @@ class Axis:
 
 
 def axis(problem: Problem, key: str, values, source: str) -> Axis:
-    """A varied key (``section.key``, spaces around the dot allowed, a quoted dotted key in
-    [variables]) in its canonical spelling, with its values checked."""
+    """A varied key (a dotted key, spaces around the dot allowed, a quoted dotted key in
+    [variables] or [variable_costs]; or a short name) in its canonical spelling (the CSV
+    column), with its values checked."""
     parts = split_key(key) if isinstance(key, str) else []
     if not parts or not all(parts):
         raise InputError(source, str(key), "expected section.key, " + SPEC_EXAMPLE)
-    key = join_key(parts)
+    key = dotted_key(join_key(parts), source)  # a short name: its dotted key
     apply_overrides({}, {key: 0.0}, source)  # unknown section or key: InputError with the nearest name
+    parts = split_key(key)  # variable_costs."transmission.gear_ratio": two parts
     if len(parts) != 2:
         raise InputError(source, key, "expected section.key, " + SPEC_EXAMPLE)
     section, name = parts
-    holder = getattr(problem.spec, section)
-    if holder is None:
-        raise InputError(source, key, f"the problem has no [{section}] section: add it to the problem file to vary its keys")
-    current = getattr(holder, name, None)
-    if isinstance(current, bool) or not isinstance(current, (int, float, tuple)):
+    numeric = key in numeric_keys() or section == "variable_costs" or (section == "variables" and name in VARIABLE_NAMES)
+    if not numeric:  # by the schema (a number the file leaves out is numeric too)
+        holder = getattr(problem.spec, section)
+        if holder is None:
+            raise InputError(source, key, f"the problem has no [{section}] section: add it to the problem file to vary its keys")
+        current = getattr(holder, name, None)
         raise InputError(source, key, f"is not a numeric key (it holds {current!r}); vary a number, {SPEC_EXAMPLE}")
     try:
         vals = tuple(float(v) for v in np.asarray(values, dtype=float).ravel())
@@ -126,20 +130,20 @@ class Chain:
         return tuple(float(b + t * (b - a)) for a, b in zip(x0, x1))
 
 
-def base_problem(problem: Problem, axes: list[Axis], points: list[dict], tick=None) -> Problem:
+def base_problem(problem: Problem, axes: list[Axis], points: list[dict], source: str = "--vary", tick=None) -> Problem:
     """Validate every point (``tick()`` after each: a progress bar); fix the varied variables (at
     their first values) so they are parameters."""
     data = lists(problem.spec.model_dump(mode="python"))
     keys = [a.key for a in axes]
     for values in points:
-        validate(ProblemSpec, apply_overrides(data, values, "--vary"), "--vary", prefer=keys)
+        validate(ProblemSpec, apply_overrides(data, values, source), source, prefer=keys)
         if tick is not None:
             tick()
     fixed = {a.key: a.values[0] for a in axes if a.key.startswith("variables.")}
     if fixed and len(set(problem.decision_names) - {k.split(".", 1)[1] for k in fixed}) == 0:
-        raise InputError("--vary", None, "varies every decision variable; keep at least one of "
+        raise InputError(source, None, "varies every decision variable; keep at least one of "
                          f"{', '.join(VARIABLE_NAMES)} as [lower, upper] bounds to optimise")
-    return problem.with_overrides(fixed) if fixed else problem
+    return problem.with_overrides(fixed, source) if fixed else problem
 
 
 def chains(axes: list[Axis], n_points: int, formulations: list[str], chain: int) -> list[Chain]:
