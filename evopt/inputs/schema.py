@@ -15,6 +15,7 @@ from typing import Any, ClassVar, Literal, get_args
 from pydantic import ConfigDict, field_validator, model_validator
 
 from ..errors import InputError
+from .ageing import Ageing
 from .cycles import shipped_cycles
 from .fields import Fraction, NonNegative, Positive, Text, Unit, _Section, doc
 from .maps import BatteryMap, MotorMap
@@ -368,6 +369,7 @@ class ProblemSpec(_Section):
     penalties: Penalties
     variables: Variables
     variable_costs: VariableCosts = VariableCosts()
+    ageing: Ageing | None = doc("-", "battery capacity fade (optional section; absent: no ageing)", None)
     ambient: Ambient = Ambient()
     cabin: Cabin | None = doc("-", "lumped cabin thermal model (optional section; absent: no thermal models)", None)
     hvac: Hvac | None = doc("-", "HVAC of the cabin and optionally the battery (optional section, needs [cabin])", None)
