@@ -6,7 +6,8 @@
 - :func:`atomic_path` / :func:`write_text` write a temporary file in the target's folder and
   rename it over the target only when it is complete, so an interrupted or failed write never
   replaces a good file (and an I/O failure, a full disk included, is one line, not a traceback);
-  each write holds the target's lock;
+  each write holds the target's lock and refuses to replace a file the process read as an input
+  (:func:`protect`: problem, solver, template and cycle files);
 - :func:`output_lock` holds an advisory lock (``fcntl.flock`` on ``.NAME.lock`` beside the
   output, opened without following a symbolic link) so that a second writer of the same output
   stops with one line naming the first; the lock file is removed when the lock is released, and
@@ -54,6 +55,35 @@ def hidden_sibling(path: str | Path, suffix: str, reserve: int = 0) -> Path:
     return path.with_name(f".{head}~{digest}{suffix}")
 
 
+_INPUTS: dict[str, tuple[int, int]] = {}  # the files this process read as inputs: path -> (device, inode)
+
+
+def protect(path: str | Path) -> None:
+    """Note ``path`` as an input (a problem, solver, template or cycle file this process read):
+    no output of the process may replace it (:func:`check_output`, :func:`atomic_path`)."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return
+    _INPUTS[os.path.abspath(path)] = (st.st_dev, st.st_ino)
+
+
+def forget_inputs() -> None:
+    """Start a new run: the files read so far are no longer its inputs (each command line run)."""
+    _INPUTS.clear()
+
+
+def _refuse_input(path: Path, what: str) -> None:
+    """An InputError if ``path`` is a file this process read as an input (the same file, by inode)."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return
+    for source, ident in _INPUTS.items():
+        if ident == (st.st_dev, st.st_ino) and os.path.exists(source) and os.path.samefile(source, path):
+            raise InputError(what, short(path), f"is an input of this run ({short(source)}): writing it would destroy it")
+
+
 def _os_error(what: str, path, err: OSError) -> InputError:
     if err.errno == errno.ENAMETOOLONG:
         return InputError(what, short(path), "the path is too long for the file system (at most 4,096 characters,"
@@ -87,6 +117,7 @@ def _check_output(path: Path, inputs: list, folder: bool, what: str) -> None:
         for source in inputs:
             if source and Path(source).exists() and os.path.samefile(path, source):
                 raise InputError(what, short(path), f"is an input of this run ({short(source)}): writing it would destroy it")
+        _refuse_input(path, what)
     parent = path.absolute().parent
     if not parent.exists():
         raise InputError(what, short(path), f"its folder {short(parent)} does not exist")
@@ -103,6 +134,7 @@ def atomic_path(path: str | Path):
     (holding ``path``'s lock, unless this process already holds it)."""
     path = Path(path)
     tmp = None
+    _refuse_input(path, "output")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with output_lock(path, what="output"):

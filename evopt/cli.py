@@ -15,6 +15,7 @@ import warnings
 
 from .cli_output import ageing_output, dumps, format_result, nested_row, overrides_line, print_ageing, print_rows, problem_header
 from .cli_signals import Terminated, install_signals, restore_signals
+from .atomic import forget_inputs
 from .errors import EvoptWarning, InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
@@ -243,11 +244,14 @@ def cmd_compare(args) -> int:
     problem = _load(args)
     stem = Path(problem.source).stem
     out = check_output(args.out or f"comparison_{stem}", inputs=problem.input_files(), folder=True)
+    csv_path, md_path = (out / f"comparison_{stem}{ext}" for ext in (".csv", ".md"))
+    for path in (csv_path, md_path) if out.is_dir() else ():  # before the work: neither is an input, a folder, a link
+        check_output(path, problem.input_files())
     with output_lock(out, folder=True):
         rows = comparison_rows(problem, QUIET if args.json else Progress("evopt compare"))
-        table = write_rows(rows, out / f"comparison_{stem}.csv")
+        table = write_rows(rows, csv_path)
         text = comparison_markdown(read_csv(table, ("message", "status", "solver_status")))  # the report reads the CSV
-        paths = [write_text(out / f"comparison_{stem}.md", text), table]
+        paths = [write_text(md_path, text), table]
     if args.json:
         print(dumps({**problem_header(problem, overrides_of(args)), "written": [str(p) for p in paths]}))
     else:
@@ -436,6 +440,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     handlers = install_signals()
+    forget_inputs()  # this run's inputs are the files it reads
     shown = warnings.showwarning
     warnings.showwarning = _show_warning
     try:

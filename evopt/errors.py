@@ -26,4 +26,10 @@ class InputError(ValueError):
 class EvoptWarning(UserWarning):
     """A questionable input or result that is not an error (a huge DIRECT budget, a variable the
     model never reads, a cycle the battery cannot deliver): the CLI prints it as one
-    ``evopt: warning:`` line on stderr."""
+    ``evopt: warning:`` line on stderr. Equal when its text is (so it pickles to an equal one)."""
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other.args == self.args
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.args))

@@ -305,3 +305,27 @@ def test_a_shipped_name_wins_over_the_working_directory_and_says_so(tmp_path, ca
         assert main(["simulate", "./renault_zoe", "--p-max-kw", "110", "--json"]) == 0
         assert "local copy" in capsys.readouterr().out  # ./NAME reads the local file
         assert evopt.load_problem("./renault_zoe").spec.name.endswith("local copy")
+
+
+def test_no_output_replaces_a_file_the_run_read(tmp_path, capsys):
+    # the comparison's own CSV name is the problem's cycle file: compare must not write over it
+    (tmp_path / "comparison_zoe.csv").write_text("time_s,speed_kmh\n0,0\n1,20\n2,30\n3,20\n4,0\n")
+    (tmp_path / "zoe.toml").write_text(ZOE.read_text().replace('name = "wltc_class3b"', 'file = "comparison_zoe.csv"'))
+    before = _tree(tmp_path)
+    assert main(["compare", str(tmp_path / "zoe.toml"), "--out", str(tmp_path)]) == 2
+    _one_line_error(capsys, "comparison_zoe.csv", "is an input of this run")
+    assert _tree(tmp_path) == before and _leftovers(tmp_path) == []
+
+
+def test_the_api_protects_what_it_read_until_a_new_run(tmp_path):
+    from evopt.atomic import forget_inputs
+
+    problem = tmp_path / "zoe.toml"
+    problem.write_text(ZOE.read_text())
+    evopt.load_problem(problem)
+    with pytest.raises(InputError, match="is an input of this run"):
+        write_text(problem, "overwritten\n")
+    assert problem.read_text() == ZOE.read_text()
+    forget_inputs()
+    write_text(problem, "rewritten on purpose\n")  # a new run may write it
+    assert problem.read_text() == "rewritten on purpose\n"

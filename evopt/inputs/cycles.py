@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import protect
 from ..errors import InputError
 
 KMH_TO_MS = 1.0 / 3.6
@@ -76,6 +77,7 @@ def load_cycle_file(path: str | Path) -> Cycle:
     path = Path(path)
     if not path.is_file():
         raise InputError(str(path), None, "is a directory, not a cycle file" if path.is_dir() else "cycle file not found")
+    protect(path)  # no output of this run may replace it
     try:
         text = path.read_text(encoding="utf-8-sig")  # tolerate the byte-order mark spreadsheets write
     except UnicodeDecodeError:

@@ -6,6 +6,7 @@ import re
 import tomllib
 from pathlib import Path
 
+from ..atomic import protect
 from ..errors import InputError
 
 MAX_FILE_BYTES = 1_000_000  # a problem or solver file is a few kB
@@ -17,6 +18,7 @@ def read_text(path: Path) -> str:
         raise InputError(str(path), None, "problem file not found" if not path.is_dir() else "is a directory, not a problem file")
     if path.stat().st_size > MAX_FILE_BYTES:
         raise InputError(str(path), None, f"is {path.stat().st_size:,} bytes: a problem or solver file is at most {MAX_FILE_BYTES:,}")
+    protect(path)  # no output of this run may replace it
     try:
         return path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError:
