@@ -183,6 +183,9 @@ def _run(plan: _Plan, output, config, workers, scheduler, progress, callback, si
         lost = True
         kept = f"; {len(plan.done)} of {plan.wanted} points are in {output.partial} (--resume goes on from there)"
         raise SchedulerLost(err.source, err.key, f"{err.problem}{kept if output.path is not None else ''}") from None
+    except InputError:  # e.g. an unreachable scheduler: one line, not an interruption
+        lost = True
+        raise
     finally:
         guard.uninstall()
         bar.close()
