@@ -1,5 +1,5 @@
 """Chunks, the sweep's unit of work: neighbouring points of warm-start chains, solved in order by
-one worker, and sized from the measured solve time so that each task runs about a second.
+one worker, and sized from the measured solve time so that each task runs about 1.5 s.
 
 A chunk holds one or more *segments*; a segment is a run of consecutive points of one chain,
 with the chain's warm-start history before it. A chain that does not fit in a chunk is split:
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from ...errors import InputError
 from .grid import Chain
 
-TARGET_S = 1.0  # a chunk's solve time aimed at (the tasks run 0.5-2 s)
+TARGET_S = 1.5  # a chunk's solve time aimed at (the tasks run 0.5-2 s; Dask's overhead per chunk is ~30 ms loaded)
 MAX_CHUNK = 100_000  # points per chunk given by hand (far beyond any second of work)
 FIRST_CHUNK = 16  # points of the first chunks, before any solve is timed (at most one chain)
 
