@@ -137,7 +137,7 @@ def atomic_path(path: str | Path):
     _refuse_input(path, "output")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        with output_lock(path, what="output"):
+        with _write_lock(path):
             prefix = hidden_sibling(path, ".", reserve=len(".tmp") + 8).name  # mkstemp adds 8 random characters
             fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=prefix, suffix=".tmp")
             os.close(fd)
@@ -214,13 +214,9 @@ def output_lock(path: str | Path, folder: bool = False, what: str = "--out"):
     lock = lock_path(path)
     key = str(lock)
     held = _LOCAL.__dict__.setdefault("held", {})
-    if key in held:  # this process holds it already: a write inside the run that holds it
-        held[key] += 1
-        try:
-            yield
-        finally:
-            held[key] -= 1
-        return
+    if key in held:  # a second writer in this very thread
+        raise InputError(what, short(path), f"is being written by evopt (pid {os.getpid()}, this process): wait for it"
+                                            " to finish or choose another output")
     fd = _acquire(lock, path, what)
     held[key] = 1
     try:
@@ -238,6 +234,17 @@ def output_lock(path: str | Path, folder: bool = False, what: str = "--out"):
     finally:
         del held[key]
         _release(lock, fd)
+
+
+@contextmanager
+def _write_lock(path: Path):
+    """The lock an atomic write holds: ``path``'s, unless this thread already holds it (a write
+    inside the run that locked its output)."""
+    if str(lock_path(path)) in _LOCAL.__dict__.get("held", {}):
+        yield
+        return
+    with output_lock(path, what="output"):
+        yield
 
 
 def _acquire(lock: Path, path: Path, what: str) -> int:
