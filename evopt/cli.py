@@ -114,7 +114,8 @@ def cmd_simulate(args) -> int:
         cycle_profile(sim, problem.spec.name, fmt.target(plot))
     ageing = ageing_output(problem, sim, plot, args.dpi)  # {} without an [ageing] section
     if args.json:
-        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics, **ageing}))
+        thermal = {"thermal": sim.thermal} if sim.thermal else {}
+        print(dumps({**problem_header(problem, overrides_of(args)), "design": sim.design, **sim.metrics, **ageing, **thermal}))
     else:
         from tabulate import tabulate
 

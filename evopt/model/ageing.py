@@ -37,6 +37,7 @@ from .ageing_cells import CASADI, CELLS, KELVIN, NUMPY, Cell
 MONTH_DAYS = np.array([31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31], dtype=float)
 MONTH_START_DAY = np.concatenate([[0.0], np.cumsum(MONTH_DAYS)])
 DAY_H = 24
+YEARS_SYMBOLIC = 40.0  # the horizon of the SoH after a time that is an expression [years]
 Q_FLOOR = 0.02  # the SoH at which a dead pack stops fading (keeps dod / q finite)
 NEWTON_STEPS = 4  # inside a month the SoH is smooth, convex and falling: Newton converges quadratically
 THRESHOLD_NODES = 5  # SoC levels a threshold-charged pack's days start from (trapezoid rule)
@@ -294,6 +295,23 @@ class AgeingModel:
                 "life_years": self.life_years, "soh_at_life": float(self.soh(NUMPY, float(range_km), [self.life_years])[0]),
                 "eol_soh": self.spec.eol_soh, "years_to_eol": eol if eol < 40.0 else None, "years": years, "soh": soh}
 
+    def soh_after(self, lib, range_km, years, horizon_years: float = 40.0):
+        """The SoH after ``years`` when the time itself is an expression or an array (a car's
+        life from the NLP's lifetime distance): the month is selected by comparisons, the SoH
+        inside it follows the month's constant rates; ``years`` beyond ``horizon_years`` are
+        taken at the horizon."""
+        if not isinstance(years, (ca.SX, ca.MX)):  # a known time: integrate up to it only
+            horizon_years = min(horizon_years, max(1.0, math.ceil(float(np.max(years)))))
+        s_cal, s_cyc = (stack(lib, v) for v in self.integrals(lib, range_km, horizon_years))
+        starts = np.array(month_start_years(s_cal.shape[0])).reshape((-1,) + (1,) * (len(s_cal.shape) - 1))
+        starts = ca.DM(starts) if lib is CASADI else starts
+        t = horizon_years - lib.pos(horizon_years - years)  # at most the horizon
+        pick = (starts[:-1] <= t) * ((starts[1:] > t) + (starts[1:] >= horizon_years))  # 1 for t's month
+        f = (t - starts[:-1]) / (starts[1:] - starts[:-1])
+        cal = column_sum(lib, pick * (s_cal[:-1] + f * (s_cal[1:] - s_cal[:-1])))
+        cyc = column_sum(lib, pick * (s_cyc[:-1] + f * (s_cyc[1:] - s_cyc[:-1])))
+        return 1 - cal ** self.cell.p_cal - cyc ** self.cell.p_cyc
+
     def soh_of(self, range_km, years: tuple[float, ...]) -> list:
         """:meth:`soh` for numbers and numpy arrays, or for a CasADi range (SX or MX) through one
         compiled function per problem and ``years``: one call node in the NLP, exact derivatives."""
@@ -303,19 +321,37 @@ class AgeingModel:
         out = f(range_km)
         return [out[i] for i in range(len(years))]
 
+    def soh_after_of(self, range_km, years):
+        """:meth:`soh_after` for numbers and arrays, or through one compiled function of (range,
+        years) when either is a CasADi expression."""
+        symbolic = any(isinstance(v, (ca.SX, ca.MX)) for v in (range_km, years))
+        if not symbolic and np.size(range_km) > 1:
+            return self.soh_after(NUMPY, range_km, years)
+        f = _compiled(self, ("soh_after",), lambda r, t: self.soh_after(CASADI, r, t, YEARS_SYMBOLIC), 2)
+        return f(range_km, years) if symbolic else _numeric(f, range_km, years)
+
     def years_to_of(self, range_km, soh: float, horizon_years: float = 40.0):
         """:meth:`years_to` for numbers, arrays or a CasADi range (as :meth:`soh_of`)."""
-        if not isinstance(range_km, (ca.SX, ca.MX)):
+        symbolic = isinstance(range_km, (ca.SX, ca.MX))
+        if not symbolic and np.size(range_km) > 1:
             return self.years_to(NUMPY, range_km, soh, horizon_years)
-        return _compiled(self, ("years_to", soh, horizon_years), lambda r: self.years_to(CASADI, r, soh, horizon_years))(range_km)
+        f = _compiled(self, ("years_to", soh, horizon_years), lambda r: self.years_to(CASADI, r, soh, horizon_years))
+        return f(range_km) if symbolic else _numeric(f, range_km)
 
 
 _FUNCTIONS: dict = {}  # compiled fade functions by (problem's ageing inputs, what)
 
 
-def _compiled(model: AgeingModel, what: tuple, expression) -> ca.Function:
+def _numeric(f: ca.Function, *args):
+    """One design through the compiled function (its virtual machine is faster than numpy's
+    loop over the months for a single design), shaped as the range was."""
+    value = float(f(*(float(np.asarray(a).ravel()[0]) for a in args)))
+    return np.full(np.shape(args[0]), value) if np.ndim(args[0]) else value
+
+
+def _compiled(model: AgeingModel, what: tuple, expression, inputs: int = 1) -> ca.Function:
     key = (model.spec, model.cycle_km, model.cycle_h, model.distance_km, what)
     if key not in _FUNCTIONS:
-        r = ca.SX.sym("range_km")
-        _FUNCTIONS[key] = ca.Function("ageing_" + what[0], [r], [expression(r)])
+        args = [ca.SX.sym("range_km"), ca.SX.sym("years")][:inputs]
+        _FUNCTIONS[key] = ca.Function("ageing_" + what[0], args, [expression(*args)])
     return _FUNCTIONS[key]

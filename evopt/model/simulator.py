@@ -50,11 +50,25 @@ class Simulation:
         return (f"Simulation({design})\n  {m['spec_wh_per_km']:.2f} Wh/km, range {m['range_km']:.1f} km, cycle's peak output"
                 f" {m['peak_power_kw']:.2f} kW, end SoC {m['soc_end']:.3f}, {self.traces['time_s'].size} steps")
 
+    @property
+    def thermal(self) -> dict[str, float]:
+        """With thermal models: the HVAC's energy [Wh] and the cabin's and battery's temperatures
+        at the end [°C] (from the traces; a mix: its cycles' HVAC energy summed); else empty."""
+        tr = self.traces
+        if "p_hvac_w" not in tr:
+            return {}
+        dt = np.diff(tr["time_s"], prepend=tr["time_s"][0])
+        if "cycle_index" in tr:  # each cycle's first sample starts it: an empty step
+            dt[np.flatnonzero(np.diff(tr["cycle_index"])) + 1] = 0.0
+        return {"hvac_wh": float(np.sum(tr["p_hvac_w"] * dt)) / 3600, "cabin_end_c": float(tr["t_cabin_c"][-1]),
+                "battery_end_c": float(tr["t_battery_c"][-1])}
+
     def labelled(self) -> list[tuple[str, float]]:
         """(label, value) rows: the design's keys as ``design ...``, then the metrics, the cycle's
-        peak output labelled so that it is not read as the design's peak_power_kw (P_max)."""
+        peak output labelled so that it is not read as the design's peak_power_kw (P_max), then
+        the thermal summary (:attr:`thermal`)."""
         rows = [(f"design {k}", v) for k, v in self.design.items()]
-        return rows + [(METRIC_LABELS.get(k, k), v) for k, v in self.metrics.items()]
+        return rows + [(METRIC_LABELS.get(k, k), v) for k, v in self.metrics.items()] + list(self.thermal.items())
 
     def _repr_html_(self) -> str:
         rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in self.labelled())
@@ -146,15 +160,36 @@ def production_design(problem: Case) -> dict[str, float | None]:
 
 
 def simulate(problem: Case, design=None, *old, **values) -> Simulation:
-    """Drive one design over the problem's cycle(s) (exact model).
+    """Drive one design over the problem's cycle(s) on the exact model.
 
-    ``design``: a :class:`~evopt.optimize.result.SizingResult` (its ``x``), or a mapping with the
-    keys of ``x`` (``{"battery_capacity_kwh": 60, "peak_power_kw": 120, "payload_kg": 100}``,
-    and the dotted keys of co-design variables, which set those keys of the problem); keyword
-    ``values`` by the same keys (``peak_power_kw=120``; None: not given) override it. Keys not given: the vehicle
-    as built (:func:`production_design`: payload 0 kg unless the problem fixes it). The earlier
-    form ``simulate(problem, e_bat_kwh, p_max_kw, m_load_kg)``, and those names as keywords,
-    still work."""
+    Parameters
+    ----------
+    problem : Problem
+        The problem (:func:`evopt.load_problem`).
+    design : SizingResult or mapping, optional
+        A result (its ``x``) or a mapping by the keys of ``x``
+        (``{"battery_capacity_kwh": 60, "peak_power_kw": 120, "payload_kg": 100}``, and the
+        dotted keys of co-design variables, which set those keys of the problem). Keys not
+        given: the vehicle as built (:func:`production_design`: payload 0 kg unless fixed).
+    **values : float
+        The same keys as keywords (``peak_power_kw=120``; None: not given); they override
+        ``design``. The earlier form ``simulate(problem, e_bat_kwh, p_max_kw, m_load_kg)``,
+        and those names as keywords, still work.
+
+    Returns
+    -------
+    Simulation
+        ``design``, ``metrics`` and per-step ``traces`` (``to_frame()``: one row per step).
+
+    Raises
+    ------
+    InputError
+        An unknown key, a non-positive or non-finite value, no peak power to drive.
+
+    Examples
+    --------
+    >>> evopt.simulate(problem, peak_power_kw=120).metrics["range_km"]  # doctest: +SKIP
+    """
     given = _design_values(problem, design, old, values)
     dotted = {k: v for k, v in given.items() if k not in DESIGN_KEYS}
     if dotted:

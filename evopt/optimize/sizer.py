@@ -320,9 +320,35 @@ def _as_problem(problem, where: str) -> Problem:
 def solve(problem: Problem | str | Path, solver: str | SolverConfig | None = None, formulation: str = DEFAULT_FORMULATION,
           x0=None, changes: Mapping[str, float] | None = None, callback: Callable[[Stage], None] | None = None,
           sensitivities: bool = False, **aliases: float) -> SizingResult:
-    """Size ``problem``: the one-call form of :class:`Sizer`; ``changes`` and ``aliases`` as
-    in :meth:`Sizer.solve` (a key that changes the model rebuilds the problem first); ``problem``
-    may also be a problem file or a shipped name."""
+    """Size ``problem``: the least-cost design, the one-call form of :class:`Sizer`.
+
+    Parameters
+    ----------
+    problem : Problem, str or path
+        The problem (:func:`evopt.load_problem`), or a problem file or a shipped name.
+    solver : str, path or SolverConfig, optional
+        A shipped configuration's name (``direct_ipopt``, the default), a solver file, or one.
+    formulation : str
+        ``constrained`` (the default: every requirement met, with shadow prices), ``penalty``
+        (the paper's J) or ``slack`` (the penalty J reformulated exactly).
+    x0, changes, callback, sensitivities, **aliases
+        As in :meth:`Sizer.solve`; a change of a key that changes the model rebuilds the
+        problem first.
+
+    Returns
+    -------
+    SizingResult
+
+    Raises
+    ------
+    InputError
+        An unknown formulation, key or value, or a formulation that refuses the problem.
+
+    Examples
+    --------
+    >>> result = evopt.solve(problem, changes={"requirements.range_min_km": 350})  # doctest: +SKIP
+    >>> result.constraints["range"].multiplier  # EUR per km of required range  # doctest: +SKIP
+    """
     _check_changes(changes)
     problem = _as_problem(problem, "solve")
     rebuild, params = split_changes(problem, {**(changes or {}), **aliases})
