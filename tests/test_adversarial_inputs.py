@@ -154,8 +154,8 @@ def test_twenty_two_variables_with_the_default_solver_are_refused_before_any_wor
 @pytest.mark.parametrize("spec,fragment", [
     ("'costs.motor_eur_per_kw'=500:600:2", "unknown section"),
     ('"costs.motor_eur_per_kw"=500:600:2', "unknown key"),
-    ("motor_map.fraction=0:1:2", "the problem has no [motor_map] section"),
-    ("motor_map.interpolation=0:1:2", "the problem has no [motor_map] section"),
+    ("motor_map.fraction=0:1:2", "motor_map.fraction"),  # an array key, of a section the problem lacks
+    ("motor_map.interpolation=0:1:2", "motor_map.interpolation"),
     ("cost s.motor_eur_per_kw=500:600:2", "unknown section 'cost s'"),
     ("costs..motor_eur_per_kw=500:600:2", "expected section.key"),
     ("costs.motor_eur_per_kw.x=500:600:2", "is a key, not a section"),
