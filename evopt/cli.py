@@ -11,10 +11,12 @@ import argparse
 import math
 import shlex
 import sys
+import warnings
 
 from .cli_output import ageing_output, dumps, format_result, nested_row, overrides_line, print_ageing, print_rows, problem_header
 from .cli_signals import Terminated, install_signals, restore_signals
-from .errors import InputError
+from .atomic import forget_inputs
+from .errors import EvoptWarning, InputError
 from .names import DEFAULT_FORMULATION, FORMULATIONS, unmet
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 3, 130, 143
@@ -95,6 +97,10 @@ def cmd_simulate(args) -> int:
 
     problem = _load(args)
     plot = _plot_path(args.plot, problem) if args.plot else None
+    if plot is not None:  # checked before the work
+        from .report.figures import CYCLE_PROFILE_IN, FigureFormat, cycle_profile
+
+        fmt = FigureFormat(plot.suffix[1:].lower(), args.dpi, CYCLE_PROFILE_IN[0] * CYCLE_PROFILE_IN[1])
     given = {"--battery-capacity-kwh": args.battery_capacity_kwh, "--peak-power-kw": args.peak_power_kw,
              "--payload-kg": args.payload_kg}
     earlier = {"--battery-capacity-kwh": "--e-bat-kwh", "--peak-power-kw": "--p-max-kw", "--payload-kg": "--m-load-kg"}
@@ -104,10 +110,8 @@ def cmd_simulate(args) -> int:
             used = earlier[flag] if any(a.split("=")[0] == earlier[flag] for a in args.argv) else flag  # as typed
             raise InputError("command line", used, f"must be {'positive' if least is not None else 'non-negative'} and finite, got {value}")
     sim = simulate(problem, **{k.removeprefix("--").replace("-", "_"): v for k, v in given.items()})  # None: as built
-    if args.plot:
-        from .report.figures import FigureFormat, cycle_profile
-
-        cycle_profile(sim, problem.spec.name, FigureFormat(plot.suffix[1:].lower(), args.dpi).target(plot))
+    if plot is not None:
+        cycle_profile(sim, problem.spec.name, fmt.target(plot))
     ageing = ageing_output(problem, sim, plot, args.dpi)  # {} without an [ageing] section
     if args.json:
         thermal = {"thermal": sim.thermal} if sim.thermal else {}
@@ -240,11 +244,14 @@ def cmd_compare(args) -> int:
     problem = _load(args)
     stem = Path(problem.source).stem
     out = check_output(args.out or f"comparison_{stem}", inputs=problem.input_files(), folder=True)
+    csv_path, md_path = (out / f"comparison_{stem}{ext}" for ext in (".csv", ".md"))
+    for path in (csv_path, md_path) if out.is_dir() else ():  # before the work: neither is an input, a folder, a link
+        check_output(path, problem.input_files())
     with output_lock(out, folder=True):
         rows = comparison_rows(problem, QUIET if args.json else Progress("evopt compare"))
-        table = write_rows(rows, out / f"comparison_{stem}.csv")
+        table = write_rows(rows, csv_path)
         text = comparison_markdown(read_csv(table, ("message", "status", "solver_status")))  # the report reads the CSV
-        paths = [write_text(out / f"comparison_{stem}.md", text), table]
+        paths = [write_text(md_path, text), table]
     if args.json:
         print(dumps({**problem_header(problem, overrides_of(args)), "written": [str(p) for p in paths]}))
     else:
@@ -321,7 +328,7 @@ _FORMAT = _Format
 
 
 def _add(sub, name: str, help_text: str, run, problem: bool = True) -> argparse.ArgumentParser:
-    p = sub.add_parser(name, help=help_text, description=help_text, formatter_class=_FORMAT)
+    p = sub.add_parser(name, help=help_text, description=help_text, formatter_class=_FORMAT, allow_abbrev=False)
     if problem:
         _problem_args(p)
     p.set_defaults(run=run)
@@ -419,7 +426,7 @@ def _add_studies(sub) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="evopt", description="Size battery-electric vehicles: battery, motor and payload at least cost.",
-                     formatter_class=_FORMAT)
+                     formatter_class=_FORMAT, allow_abbrev=False)  # --jso is not --json
     from . import DISTRIBUTION, __version__
 
     parser.add_argument("--version", action="version", version=f"{DISTRIBUTION} {__version__}")
@@ -433,6 +440,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     handlers = install_signals()
+    forget_inputs()  # this run's inputs are the files it reads
+    shown = warnings.showwarning
+    warnings.showwarning = _show_warning
     try:
         args = build_parser().parse_args(argv)
         args.argv = argv[1:]
@@ -451,6 +461,12 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. piped into head
         sys.stderr.close()
         return EXIT_OK
+    except OSError as err:  # a file the system refuses (a path too long, a permission): one line
+        from .atomic import short
+
+        where = f"{short(err.filename)}: " if err.filename else ""
+        print(f"evopt: error: {where}{err.strerror or err}", file=sys.stderr)
+        return EXIT_INPUT
     except Terminated:
         print("evopt: terminated", file=sys.stderr)
         return EXIT_TERMINATED
@@ -458,7 +474,16 @@ def main(argv: list[str] | None = None) -> int:
         print("evopt: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
+        warnings.showwarning = shown
         restore_signals(handlers)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """An EvoptWarning as one ``evopt: warning:`` line; other warnings as Python shows them."""
+    if issubclass(category, EvoptWarning):
+        print("evopt: warning: " + " ".join(str(message).splitlines()), file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from difflib import get_close_matches
@@ -10,7 +11,7 @@ from difflib import get_close_matches
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
+from ..errors import EvoptWarning, InputError
 from ..frames import pandas
 from ..inputs.case import Case
 from .cycle import expressions, trace_keys
@@ -198,7 +199,25 @@ def simulate(problem: Case, design=None, *old, **values) -> Simulation:
         raise InputError(problem.source, "vehicle.motor_power_kw",
                          "is not given: pass the peak motor power (peak_power_kw, --peak-power-kw) or set the key")
     check_design(*x.values(), names=DESIGN_KEYS)
-    return Simulator(problem).simulate(*x.values())
+    sim = Simulator(problem).simulate(*x.values())
+    _warn_undefined(sim)
+    return sim
+
+
+def _warn_undefined(sim: Simulation) -> None:
+    """An EvoptWarning when some cycle results are undefined (NaN): the design cannot drive the
+    cycle, e.g. a battery whose internal resistance cannot deliver the power asked of it."""
+    bad = [k for k, v in sim.metrics.items() if isinstance(v, float) and not math.isfinite(v)]
+    if not bad:
+        return
+    where = ""
+    for name, trace in sim.traces.items():
+        broken = np.flatnonzero(~np.isfinite(np.asarray(trace, dtype=float)))
+        if broken.size:
+            where = f" ({name} is undefined from t = {float(sim.traces['time_s'][broken[0]]):g} s on)"
+            break
+    warnings.warn(f"the design cannot drive the cycle: {', '.join(bad)} undefined{where}; with battery losses the"
+                  " power asked of the pack must stay below V_oc^2 / 4R", EvoptWarning, stacklevel=3)
 
 
 def _design_values(problem: Case, design, old: tuple, values: dict) -> dict:

@@ -15,26 +15,30 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import threading
 import time
+import warnings
 from collections.abc import Callable, Mapping
+from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import EvoptWarning, InputError
 from ..inputs.solvers import SolverConfig, load_solver
 from ..model.parameters import param_values, split_changes
 from ..model.requirements import REQUIREMENTS, requirement_values
 from ..names import DEFAULT_FORMULATION, active, unmet
-from ..problem import Problem
+from ..problem import Problem, load_problem
 from .condensed import Condensed, condensed_reason, scalar_objective
 from .formulations import Formulation, formulation as formulation_named
 from .nlp import NLP, solver_options
 from .result import Requirement, SizingResult, Stage
 from .sensitivity import model_parameters
 from .sensitivity import sensitivities as parameter_sensitivities
-from .stages import STRATEGY_STAGES, StageContext, StageRun
+from .stages import STRATEGY_STAGES, StageContext, StageRun, check_plan
 
 INFEASIBLE_IPOPT = ("Infeasible_Problem_Detected", "Restoration_Failed")
+_SOLVING = threading.RLock()  # held by every solve (threads sharing a Sizer, or its problem, take turns)
 
 
 class Sizer:
@@ -45,8 +49,8 @@ class Sizer:
 
     Parameters
     ----------
-    problem : Problem
-        The problem (:func:`evopt.load_problem`).
+    problem : Problem, str or path
+        The problem (:func:`evopt.load_problem`), or a problem file or a shipped name.
     solver : str, path or SolverConfig, optional
         A shipped configuration's name (``direct_ipopt``, the default; ``direct``, ``ipopt``,
         ``grid``), a solver file, or a configuration.
@@ -57,10 +61,14 @@ class Sizer:
     >>> [sizer.solve(range_min_km=r).x["battery_capacity_kwh"] for r in (250, 300)]  # doctest: +SKIP
     """
 
-    def __init__(self, problem: Problem, solver: str | SolverConfig | None = None):
-        self.problem = problem
+    def __init__(self, problem: Problem | str | Path, solver: str | SolverConfig | None = None):
+        self.problem = problem = _as_problem(problem, "Sizer")
         self.config = load_solver(solver)
+        check_plan(self.config, len(problem.decision_names))
         self.evaluator = problem.evaluator
+        for key in unread_variables(problem):
+            warnings.warn(f'variables."{key}" has no effect: the model never reads {key} (every metric and requirement'
+                          " is the same at both bounds); remove it from [variables]", EvoptWarning, stacklevel=2)
         self._nlps: dict[tuple, NLP] = {}  # built NLPs by _nlp_key (shared with with_config)
         self._tables: dict = {}  # condensed tables by Condensed.range_for (shared with with_config)
         self._reason = condensed_reason(problem)  # why never condensed ('' when the tables may apply)
@@ -72,6 +80,7 @@ class Sizer:
         configuration builds nothing."""
         other = copy.copy(self)
         other.config = load_solver(solver)
+        check_plan(other.config, len(self.problem.decision_names))
         return other
 
     def _cached(self, key: tuple, build: Callable[[], NLP]) -> NLP:
@@ -177,11 +186,16 @@ class Sizer:
         InputError
             An unknown formulation, key or value, a bad ``x0``, or a formulation that refuses
             the problem (slack with regeneration, say)."""
+        _check_changes(changes)
+        with _SOLVING:  # one solve at a time in a process: CasADi's functions and IPOPT are not thread-safe
+            return self._solve(formulation, x0, changes, callback, sensitivities, aliases)
+
+    def _solve(self, formulation, x0, changes, callback, sensitivities, aliases) -> SizingResult:
         form = formulation_named(formulation)
         rebuild, params = split_changes(self.problem, {**(changes or {}), **aliases})
         if rebuild:
             other = self.rebuilt(rebuild)
-            return other.solve(formulation, self._start_for(other, x0), params, callback, sensitivities)
+            return other._solve(formulation, self._start_for(other, x0), params, callback, sensitivities, {})
         refusal = form.refuses(self.problem)
         if refusal is not None:
             raise refusal
@@ -196,7 +210,10 @@ class Sizer:
             if callback is not None:
                 callback(runs[-1].stage)
         result = self._result(form, prm, runs, time.perf_counter() - t0)
-        if sensitivities:
+        if sensitivities and not result.success:  # dJ*/dp means nothing away from an optimum
+            note = "sensitivities not computed: the result is not a verified optimum"
+            result = dataclasses.replace(result, message="; ".join(filter(None, [result.message, note])))
+        elif sensitivities:
             sens = parameter_sensitivities(self.problem, self.sensitivity_nlp(form.name), result.x, prm,
                                            self.config.ipopt.widths_w[-1:])
             result = dataclasses.replace(result, sensitivities=sens, wall_s=time.perf_counter() - t0)
@@ -265,15 +282,50 @@ class Sizer:
         )
 
 
-def solve(problem: Problem, solver: str | SolverConfig | None = None, formulation: str = DEFAULT_FORMULATION,
+def unread_variables(problem: Problem) -> list[str]:
+    """The dotted decision variables the model does not read: every metric and every requirement's
+    violation is the same at the variable's two bounds (the others at their box centres)."""
+    names = problem.decision_names
+    dotted = [n for n in names if "." in n]
+    if not dotted:
+        return []
+    bounds = np.array(problem.bounds, dtype=float)
+    rows = []
+    for n in dotted:
+        for side in (0, 1):
+            row = bounds.mean(axis=1)
+            row[names.index(n)] = bounds[names.index(n), side]
+            rows.append(row)
+    ev = problem.evaluator.evaluate(np.array(rows))
+    outputs = [np.broadcast_to(np.asarray(v, dtype=float), (len(rows),)) for part in (ev.metrics, ev.violations)
+               for v in part.values()]
+    return [n for j, n in enumerate(dotted) if all(np.array_equal(o[2 * j], o[2 * j + 1], equal_nan=True) for o in outputs)]
+
+
+def _check_changes(changes) -> None:
+    if changes is not None and not isinstance(changes, Mapping):
+        raise InputError("changes", None, f"must be a mapping of problem keys to values, e.g. {{'requirements.range_min_km':"
+                         f" 350}}, got {type(changes).__name__}")
+
+
+def _as_problem(problem, where: str) -> Problem:
+    """A Problem, or one loaded from a problem file or a shipped name."""
+    if isinstance(problem, (str, Path)):
+        return load_problem(problem)
+    if not isinstance(problem, Problem):
+        raise InputError(where, "problem", f"expected a Problem, a problem file or a shipped name, got {type(problem).__name__}")
+    return problem
+
+
+def solve(problem: Problem | str | Path, solver: str | SolverConfig | None = None, formulation: str = DEFAULT_FORMULATION,
           x0=None, changes: Mapping[str, float] | None = None, callback: Callable[[Stage], None] | None = None,
           sensitivities: bool = False, **aliases: float) -> SizingResult:
     """Size ``problem``: the least-cost design, the one-call form of :class:`Sizer`.
 
     Parameters
     ----------
-    problem : Problem
-        The problem (:func:`evopt.load_problem`).
+    problem : Problem, str or path
+        The problem (:func:`evopt.load_problem`), or a problem file or a shipped name.
     solver : str, path or SolverConfig, optional
         A shipped configuration's name (``direct_ipopt``, the default), a solver file, or one.
     formulation : str
@@ -297,6 +349,8 @@ def solve(problem: Problem, solver: str | SolverConfig | None = None, formulatio
     >>> result = evopt.solve(problem, changes={"requirements.range_min_km": 350})  # doctest: +SKIP
     >>> result.constraints["range"].multiplier  # EUR per km of required range  # doctest: +SKIP
     """
+    _check_changes(changes)
+    problem = _as_problem(problem, "solve")
     rebuild, params = split_changes(problem, {**(changes or {}), **aliases})
     if rebuild:
         problem = problem.with_overrides(rebuild, source="changes")
