@@ -90,11 +90,13 @@ def ageing_output(problem, sim, plot, dpi: int) -> dict:
     """``{"ageing": summary}`` of a simulated design (``{}`` without an ``[ageing]`` section);
     with ``plot`` (the cycle figure's path) also its SoH figure beside it."""
     from .model.ageing import AgeingModel
+    from .model.ageing_terms import eol_range_km, replacements
 
     model = AgeingModel.from_case(problem)
     if model is None:
         return {}
-    summary = model.summary(sim.metrics["range_km"])
+    summary = {**model.summary(sim.metrics["range_km"]), "range_at_life_km": float(eol_range_km(problem, sim.metrics)),
+               "replacements": float(replacements(problem, sim.metrics))}
     if plot is not None:
         import sys
 

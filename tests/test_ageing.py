@@ -140,6 +140,8 @@ def test_simulate_shows_the_soh_over_the_years(tmp_path, capsys):
     range_km = evopt.simulate(evopt.load_problem("tesla_model3_rwd")).metrics["range_km"]
     assert out["soh"][out["years"].index(8.0)] == pytest.approx(m.soh(NUMPY, range_km, [8.0])[0], rel=1e-12)
     assert out["stressors"]["dod"] == pytest.approx(80.0 / range_km, rel=1e-12)  # km a day over the range
+    assert out["range_at_life_km"] == pytest.approx(out["soh_at_life"] * range_km, rel=1e-12)
+    assert out["years_to_eol"] is None and out["replacements"] == pytest.approx(out["life_years"] / 40 - 1, rel=1e-12)
     assert (tmp_path / "m3_soh.png").stat().st_size > 0 and (tmp_path / "m3.png").stat().st_size > 0
     assert main(["simulate", "tesla_model3_rwd", *sets]) == 0
     assert "battery ageing (lfp_gr_250AhPrismatic_2019, LFP)" in capsys.readouterr().out

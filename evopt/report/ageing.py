@@ -19,7 +19,8 @@ def ageing_text(ageing: dict) -> str:
     eol = ageing["years_to_eol"]
     head = (f"\nbattery ageing ({ageing['cell_model']}, {ageing['chemistry']}): years to {100 * ageing['eol_soh']:.0f} % SoH"
             f" {'more than 40' if eol is None else f'{eol:.2f}'}, SoH at the car's life ({ageing['life_years']:.1f} years)"
-            f" {100 * ageing['soh_at_life']:.2f} %")
+            f" {100 * ageing['soh_at_life']:.2f} % (range {ageing['range_at_life_km']:.1f} km), battery replacements"
+            f" {ageing['replacements']:+.3f} (fractional; below 0: the first pack's residual life)")
     stressors = tabulate(list(ageing["stressors"].items()), headers=("stressor", "value"), floatfmt=".4g")
     rows = [(y, 100 * q) for y, q in zip(ageing["years"], ageing["soh"]) if y in SHOWN_YEARS]
     return "\n".join([head, stressors, tabulate(rows, headers=("years", "SoH [%]"), floatfmt=(".0f", ".2f"))])
