@@ -21,6 +21,17 @@ NOISE = 1e-12  # relative quantities below it are rounding noise
 BELOW_NOISE = "below 1e-12"
 
 
+def flatten(tree, prefix: str = "", empty_leaf: bool = False) -> dict:
+    """A nested dict as ``{"a.b": leaf}`` (keys joined by dots after ``prefix``); lists are leaves,
+    and so is an empty dict where ``empty_leaf`` (else it gives no key)."""
+    if not isinstance(tree, dict) or (empty_leaf and not tree):
+        return {prefix: tree}
+    out: dict = {}
+    for k, v in tree.items():
+        out.update(flatten(v, f"{prefix}.{k}" if prefix else str(k), empty_leaf))
+    return out
+
+
 def is_relative(key: str) -> bool:
     """Whether column ``key`` is a relative quantity (``rel_diff``, ``rel_shift.payload_kg``, ...)."""
     return any(part.startswith("rel_") for part in key.split("."))

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
+from ..rows import flatten
 from .case import Case
 from .fastsim_file import read_vehicle
 from .fastsim_interp import constant, interp_1d, interp_2d, number
@@ -82,15 +83,6 @@ class Imported:
 
     text: str
     notes: list[str] = field(default_factory=list)
-
-
-def _flat(data, prefix=""):
-    """(dotted key, value) of every leaf of nested dicts (lists are leaves)."""
-    if isinstance(data, dict) and data:
-        for k, v in data.items():
-            yield from _flat(v, f"{prefix}{k}.")
-    else:
-        yield prefix.rstrip("."), data
 
 
 def _covered(key: str, patterns) -> str | None:
@@ -227,7 +219,7 @@ def _unmapped(y: dict, kind: str, thermal: bool = True) -> list[str]:
     mapped = MAPPED if thermal else MAPPED - set(THERMAL_MAPPED)
     not_mapped = NOT_MAPPED if thermal else {**NOT_MAPPED, **LEFT_OUT}
     notes, seen, unknown = [], set(), []
-    for key, value in _flat(y):
+    for key, value in flatten(y, empty_leaf=True).items():
         norm = key.replace(f"pt_type.{kind}.", "PT.", 1)
         if set(norm.split(".")) & STATE_KEYS and _covered(norm, mapped):
             continue  # a thermal model's state or history setting

@@ -21,6 +21,7 @@ from ..model.simulator import Simulator
 from ..optimize.result import result_row
 from ..optimize.sizer import Sizer
 from ..problem import Problem, load_problem
+from ..rows import flatten
 from . import local, optima
 from .compare import comparison_rows
 from .progress import QUIET, Progress
@@ -78,13 +79,8 @@ class VehicleStudy:
 
 
 def _flat(prefix: str, tree) -> dict:
-    """A nested dict of scalars -> ``{'prefix.a.b': value}``."""
-    if not isinstance(tree, dict):
-        return {prefix: tree.item() if isinstance(tree, np.generic) else tree}
-    out = {}
-    for k, v in tree.items():
-        out.update(_flat(f"{prefix}.{k}" if prefix else str(k), v))
-    return out
+    """A nested dict of scalars -> ``{'prefix.a.b': value}`` (numpy scalars as Python numbers)."""
+    return {k: v.item() if isinstance(v, np.generic) else v for k, v in flatten(tree, prefix).items()}
 
 
 def _problem_facts(problem: Problem, stem: str) -> dict:

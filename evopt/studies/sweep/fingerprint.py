@@ -17,6 +17,7 @@ import numpy as np
 
 from ...atomic import hidden_sibling, write_text
 from ...errors import InputError
+from ...rows import flatten
 from ...inputs.solvers import SolverConfig
 from ...problem import Problem
 
@@ -27,20 +28,10 @@ def fingerprint(problem: Problem, config: SolverConfig, formulations: list[str],
         for a in (c.time_s, c.speed_ms, c.grade):
             cycles.update(np.ascontiguousarray(a, dtype=float).tobytes())
     return {
-        "problem": _flat(problem.spec.model_dump(mode="json")), "cycles_sha256": cycles.hexdigest(),
-        "solver": _flat(config.model_dump(mode="json")), "formulations": list(formulations),
+        "problem": flatten(problem.spec.model_dump(mode="json")), "cycles_sha256": cycles.hexdigest(),
+        "solver": flatten(config.model_dump(mode="json")), "formulations": list(formulations),
         "grid": {k: [float(v) for v in vs] for k, vs in points_by_key.items()}, "chain": int(chain),
     }
-
-
-def _flat(tree, prefix: str = "") -> dict:
-    out = {}
-    for k, v in tree.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[prefix + k] = v
-    return out
 
 
 def sidecar(out: Path) -> Path:
