@@ -23,6 +23,7 @@ from .studies.extensions import extension_tables
 from .studies.paper import FAST, FULL, VEHICLES, VehicleStudy, vehicle_study
 from .studies.progress import Progress
 from .studies.sweep import shared_pool
+from .studies.sweep.executors import quiet_sigint
 
 DATA = "data"  # figure-only arrays
 COMPACT = {"contours": "{:.5g}", "traces": "{:.6g}", "profiles": "{:.7g}"}  # their printed digits
@@ -38,7 +39,8 @@ def run_vehicles(fast: bool, jobs: int, progress: Progress) -> list[VehicleStudy
     if jobs <= 1:
         return [_study(stem, fast, progress, progress.started) for stem in VEHICLES]
     with shared_pool(min(jobs, len(VEHICLES))) as pool:
-        futures = [pool.submit(_study, stem, fast, progress, progress.started) for stem in VEHICLES]
+        with quiet_sigint():  # (no worker process dies of a signal half-started)
+            futures = [pool.submit(_study, stem, fast, progress, progress.started) for stem in VEHICLES]
         return [f.result() for f in futures]
 
 

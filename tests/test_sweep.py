@@ -161,7 +161,7 @@ def test_dask_local_cluster_from_the_command_line(serial, tmp_path):
 
 def _cli(*args):
     return [sys.executable, "-m", "evopt.cli", "sweep", str(ZOE), "--vary", PAYLOAD_SPEC, "--formulation", "penalty",
-            "--formulation", "constrained", "--chain", str(CHAIN), *args]
+            "--formulation", "constrained", "--chain", str(CHAIN), "--chunk", "1", *args]  # a row at a time
 
 
 def _lines(path) -> int:

@@ -112,6 +112,7 @@ def solve_chunk(chunk: Chunk, problem: Problem, config: SolverConfig) -> ChunkRe
 
 def _pool_init(main_pid: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGTERM})  # (held while the pool started)
     threading.Thread(target=_exit_with, args=(main_pid,), daemon=True).start()
 
 
@@ -137,25 +138,29 @@ def _alive(pid: int) -> bool:
         return True
 
 
+HELD = (signal.SIGINT, signal.SIGTERM)  # held back while worker processes start
+
+
 @contextmanager
 def quiet_sigint():
-    """Hold Ctrl-C back while worker processes start: they inherit a blocked SIGINT (so none can
-    die of it half-started, with a traceback), and this process notes it and raises it (through
-    the handler that was there) only when the block ends."""
+    """Hold Ctrl-C and SIGTERM back while worker processes start: they inherit the signals
+    blocked (so none can die of one half-started, with a traceback), and this process notes them
+    and raises them (through the handlers that were there) only when the block ends."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     held: list = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
-    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    previous = {sig: signal.signal(sig, lambda signum, frame: held.append(signum)) for sig in HELD}
+    signal.pthread_sigmask(signal.SIG_BLOCK, set(HELD))
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-        signal.signal(signal.SIGINT, previous)
-    if held:
-        if callable(previous):
-            previous(signal.SIGINT, None)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, set(HELD))
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    for sig in dict.fromkeys(held):
+        if callable(previous[sig]):
+            previous[sig](sig, None)
         raise KeyboardInterrupt
 
 
@@ -216,7 +221,7 @@ def shared_pool(workers: int):
 def _terminate(pool: cf.ProcessPoolExecutor) -> None:
     for process in list((getattr(pool, "_processes", None) or {}).values()):
         if process.is_alive():
-            process.terminate()
+            process.kill()  # (SIGKILL: one still starting has SIGTERM blocked)
 
 
 class Processes:

@@ -168,25 +168,27 @@ def _run(plan: _Plan, output, config, workers, scheduler, progress, callback, si
     planner = Planner(plan.token, plan.last, plan.chains, plan.item, plan.pending, size,
                       workers if scheduler is None else max(workers, 2))
     bar = _progress(progress, plan.wanted, plan.wanted - remaining)
-    interrupted, lost, pool = True, False, None
+    finished, interrupted, pool = False, False, None
     guard = _CtrlC().install()
     try:
         if remaining:
             pool = executor(plan.base, config, workers, scheduler)
             planner.workers = max(1, pool.capacity // CHUNKS_PER_WORKER)
             _drive(plan, planner, pool, output, bar, guard, callback)
-        interrupted = False
+        finished = True
     except SchedulerLost as err:
-        lost = True
         kept = f"; {len(plan.done)} of {plan.wanted} points are in {output.partial} (--resume goes on from there)"
         raise SchedulerLost(err.source, err.key, f"{err.problem}{kept if output.path is not None else ''}") from None
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
     finally:
         guard.uninstall()
         bar.close()
         output.close()
         if pool is not None:
-            pool.close(cancel=interrupted)
-        if interrupted and not lost and output.path is not None:
+            pool.close(cancel=not finished)
+        if interrupted and output.path is not None:
             print(f"evopt sweep: interrupted; {len(plan.done)} of {plan.wanted} points are in {output.partial}"
                   " (--resume goes on from there)", file=sys.stderr)
     return plan.sorted_rows()
