@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from difflib import get_close_matches
@@ -10,7 +11,7 @@ from difflib import get_close_matches
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
+from ..errors import EvoptWarning, InputError
 from ..frames import pandas
 from ..inputs.case import Case
 from .cycle import expressions, trace_keys
@@ -49,11 +50,25 @@ class Simulation:
         return (f"Simulation({design})\n  {m['spec_wh_per_km']:.2f} Wh/km, range {m['range_km']:.1f} km, cycle's peak output"
                 f" {m['peak_power_kw']:.2f} kW, end SoC {m['soc_end']:.3f}, {self.traces['time_s'].size} steps")
 
+    @property
+    def thermal(self) -> dict[str, float]:
+        """With thermal models: the HVAC's energy [Wh] and the cabin's and battery's temperatures
+        at the end [°C] (from the traces; a mix: its cycles' HVAC energy summed); else empty."""
+        tr = self.traces
+        if "p_hvac_w" not in tr:
+            return {}
+        dt = np.diff(tr["time_s"], prepend=tr["time_s"][0])
+        if "cycle_index" in tr:  # each cycle's first sample starts it: an empty step
+            dt[np.flatnonzero(np.diff(tr["cycle_index"])) + 1] = 0.0
+        return {"hvac_wh": float(np.sum(tr["p_hvac_w"] * dt)) / 3600, "cabin_end_c": float(tr["t_cabin_c"][-1]),
+                "battery_end_c": float(tr["t_battery_c"][-1])}
+
     def labelled(self) -> list[tuple[str, float]]:
         """(label, value) rows: the design's keys as ``design ...``, then the metrics, the cycle's
-        peak output labelled so that it is not read as the design's peak_power_kw (P_max)."""
+        peak output labelled so that it is not read as the design's peak_power_kw (P_max), then
+        the thermal summary (:attr:`thermal`)."""
         rows = [(f"design {k}", v) for k, v in self.design.items()]
-        return rows + [(METRIC_LABELS.get(k, k), v) for k, v in self.metrics.items()]
+        return rows + [(METRIC_LABELS.get(k, k), v) for k, v in self.metrics.items()] + list(self.thermal.items())
 
     def _repr_html_(self) -> str:
         rows = "".join(f"<tr><td>{k}</td><td>{v:.6g}</td></tr>" for k, v in self.labelled())
@@ -184,7 +199,25 @@ def simulate(problem: Case, design=None, *old, **values) -> Simulation:
         raise InputError(problem.source, "vehicle.motor_power_kw",
                          "is not given: pass the peak motor power (peak_power_kw, --peak-power-kw) or set the key")
     check_design(*x.values(), names=DESIGN_KEYS)
-    return Simulator(problem).simulate(*x.values())
+    sim = Simulator(problem).simulate(*x.values())
+    _warn_undefined(sim)
+    return sim
+
+
+def _warn_undefined(sim: Simulation) -> None:
+    """An EvoptWarning when some cycle results are undefined (NaN): the design cannot drive the
+    cycle, e.g. a battery whose internal resistance cannot deliver the power asked of it."""
+    bad = [k for k, v in sim.metrics.items() if isinstance(v, float) and not math.isfinite(v)]
+    if not bad:
+        return
+    where = ""
+    for name, trace in sim.traces.items():
+        broken = np.flatnonzero(~np.isfinite(np.asarray(trace, dtype=float)))
+        if broken.size:
+            where = f" ({name} is undefined from t = {float(sim.traces['time_s'][broken[0]]):g} s on)"
+            break
+    warnings.warn(f"the design cannot drive the cycle: {', '.join(bad)} undefined{where}; with battery losses the"
+                  " power asked of the pack must stay below V_oc^2 / 4R", EvoptWarning, stacklevel=3)
 
 
 def _design_values(problem: Case, design, old: tuple, values: dict) -> dict:

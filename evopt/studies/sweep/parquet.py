@@ -19,6 +19,7 @@ import shutil
 import uuid
 from pathlib import Path
 
+from ...atomic import hidden_sibling
 from ...errors import InputError
 from .store import column_type
 
@@ -102,7 +103,7 @@ class ParquetOutput:
 
     @staticmethod
     def partial_of(path: Path) -> Path:
-        return path.with_name(f".{path.name}.partial")
+        return hidden_sibling(path, ".partial")
 
     def resumed_rows(self) -> list[dict]:
         return self.rows
@@ -137,7 +138,7 @@ class ParquetOutput:
 
     def finish(self, rows: list[dict]) -> None:
         """The complete store replaces the output (an older one is removed after the swap)."""
-        old = self.path.with_name(f".{self.path.name}.old-{uuid.uuid4().hex[:8]}")
+        old = hidden_sibling(self.path, f".old-{uuid.uuid4().hex[:8]}")
         if self.path.is_dir():
             os.replace(self.path, old)
         os.replace(self.partial, self.path)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ...atomic import output_lock
 from ...errors import InputError
-from ...inputs.solvers import SolverConfig, load_solver
+from ...inputs.solvers import SolverConfig, load_solver, solver_path
 from ...optimize.formulations import FORMULATIONS
 from ...problem import Problem
 from .chunks import Item, Planner, checked_chunk
@@ -28,12 +28,17 @@ class _Plan:
     """A sweep's points, chains and finished points (with their rows, if kept)."""
 
     def __init__(self, problem: Problem, vary: Mapping[str, Sequence[float]], formulations: list[str],
-                 config: SolverConfig, chain: int, given_by: str, keep: bool = True):
+                 config: SolverConfig, chain: int, given_by: str, keep: bool = True, progress: bool = False):
         axes = [axis(problem, key, values, given_by) for key, values in vary.items()]
         if len({a.key for a in axes}) < len(axes):
-            raise InputError(given_by, None, f"a key is given twice: {', '.join(vary)}")
+            raise InputError(given_by, None, f"a key is given twice: {', '.join(map(str, vary))}")
+        self.axes = axes
         self.points = grid_points({a.key: a.values for a in axes})
-        self.base = base_problem(problem, axes, self.points, given_by)
+        bar = _checking(progress, len(self.points))
+        try:
+            self.base = base_problem(problem, axes, self.points, given_by, bar.update)
+        finally:
+            bar.close()
         for f in formulations:
             refusal = FORMULATIONS[f].refuses(self.base)
             if refusal is not None:
@@ -132,11 +137,11 @@ def run_sweep(problem: Problem, vary: Mapping[str, Sequence[float]], formulation
     parquet = out is not None and is_parquet(out)
     if parquet:
         require_pyarrow()
-    plan = _Plan(problem, vary, formulations, config, chain, given_by, keep=keep_rows or not parquet)
+    plan = _Plan(problem, vary, formulations, config, chain, given_by, keep=keep_rows or not parquet, progress=progress)
     if out is None:
         return _run(plan, Output(None, False), config, workers, scheduler, progress, callback, size)
-    out = checked_store(out, parquet, resume, problem.input_files())
-    fp = fingerprint(problem, config, formulations, {k: list(v) for k, v in zip(plan.keys, vary.values())}, chain)
+    out = checked_store(out, parquet, resume, [*problem.input_files(), solver_path(solver)])
+    fp = fingerprint(problem, config, formulations, {a.key: list(a.values) for a in plan.axes}, chain)
     with output_lock(out):
         store = ParquetOutput if parquet else Output
         if resume and (out.exists() or store.partial_of(out).exists()):
@@ -230,6 +235,21 @@ class _NoBar:
 
     def close(self) -> None:
         pass
+
+
+CHECK_NOTE_POINTS = 100_000  # from this many points on, checking them (seconds) is announced
+
+
+def _checking(progress: bool, n_points: int):
+    """A bar over the checking of every point (a terminal's or a notebook's), or without one, for
+    a large grid, one line saying what the wait is for."""
+    if progress and n_points >= CHECK_NOTE_POINTS // 100:
+        from tqdm.auto import tqdm
+
+        return tqdm(total=n_points, unit="point", desc="evopt sweep: checking", file=sys.stderr, dynamic_ncols=True)
+    if n_points >= CHECK_NOTE_POINTS:
+        print(f"evopt sweep: checking {n_points:,} points before solving", file=sys.stderr, flush=True)
+    return _NoBar()
 
 
 def _progress(progress: bool, total: int, initial: int):

@@ -9,7 +9,7 @@ import math
 import os
 from pathlib import Path
 
-from ...atomic import check_output, write_text
+from ...atomic import check_output, hidden_sibling, write_text
 from ...errors import InputError
 from ...rows import to_csv
 
@@ -91,7 +91,7 @@ class Output:
 
     @staticmethod
     def partial_of(path: Path) -> Path:
-        return path.with_name(f".{path.name}.partial")
+        return hidden_sibling(path, ".partial")
 
     def resumed_rows(self) -> list[dict]:
         return self.rows
