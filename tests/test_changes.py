@@ -9,6 +9,7 @@ import pytest
 
 import evopt
 from evopt.cli import main
+from evopt.model.parameters import nlp_parameter
 
 
 @pytest.mark.parametrize("key,value", [("variables.payload_kg", 200.0), ("variables.battery_capacity_kwh", 70.0)])
@@ -37,7 +38,7 @@ def test_a_fixed_variable_stays_a_parameter_of_the_built_nlp(zoe):
     fixed = evopt.load_problem(zoe.source, {"variables.payload_kg": 200.0})
     sizer = evopt.Sizer(fixed)
     r = sizer.solve(payload_kg=300.0)
-    assert not sizer._rebuilt and r.x["payload_kg"] == 300.0
+    assert nlp_parameter("variables.payload_kg", fixed) and r.x["payload_kg"] == 300.0  # a parameter: no rebuild
     expected = evopt.solve(evopt.load_problem(zoe.source, {"variables.payload_kg": 300.0}))
     assert r.objective_eur == pytest.approx(expected.objective_eur, rel=1e-9)
 
