@@ -60,6 +60,10 @@ def cost_terms(case, x: dict, metrics: dict, prm: dict) -> dict:
 
 def capex_opex(terms: dict) -> tuple:
     """(CAPEX, OPEX) [EUR]: the terms of each kind, summed in registration order."""
-    return tuple(_fold([v for n, v in terms.items() if COST_TERMS[n].kind == kind]) for kind in (CAPEX, OPEX))
+    sums = {CAPEX: None, OPEX: None}  # one pass (this runs for every design DIRECT evaluates)
+    for name, value in terms.items():
+        kind = COST_TERMS[name].kind
+        sums[kind] = value if sums[kind] is None else sums[kind] + value
+    return sums[CAPEX], sums[OPEX]
 
 

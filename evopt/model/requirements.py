@@ -183,7 +183,11 @@ def violations(case: Case, x: dict, metrics: dict, prm: dict) -> dict:
 def penalty_terms(viol: dict, prm: dict, pos) -> dict:
     """Each requirement's penalty [EUR] (the paper's Table 1: quadratic in range, linear in the
     rest). ``pos(name, violation)`` is (.)_+ for that requirement (exact, or smoothed in the NLPs)."""
-    return {name: REQUIREMENTS[name].penalty(prm[REQUIREMENTS[name].penalty_key], pos(name, v)) for name, v in viol.items()}
+    out = {}
+    for name, v in viol.items():
+        req = REQUIREMENTS[name]
+        out[name] = req.penalty(prm[req.penalty_key], pos(name, v))
+    return out
 
 
 def exact_pos(name: str, value):
