@@ -3,9 +3,9 @@
 FASTSim is not an evopt dependency: run this in a virtual environment of its own, with
 RUST_BACKTRACE unset (with it set, FASTSim runs about 20 times slower)::
 
-    python -m venv /work/venvs/fastsim
-    /work/venvs/fastsim/bin/pip install fastsim==3.1.0 pyyaml numpy
-    env -u RUST_BACKTRACE /work/venvs/fastsim/bin/python benchmarks/fastsim_reference.py
+    python -m venv ~/fastsim-venv
+    ~/fastsim-venv/bin/pip install fastsim==3.1.0 pyyaml numpy
+    env -u RUST_BACKTRACE ~/fastsim-venv/bin/python benchmarks/fastsim_reference.py
 
 It writes into tests/data/fastsim/ (see the README there; the script is deterministic, so a rerun
 with the same FASTSim leaves every file byte-identical):

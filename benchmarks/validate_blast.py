@@ -4,7 +4,7 @@ BLAST-Lite is not an evopt dependency (it needs numpy < 2): run it in an environ
 Two steps, from the repository root::
 
     python benchmarks/validate_blast.py --profiles                   # evopt's environment
-    /work/venvs/blast/bin/python benchmarks/validate_blast.py        # pip install blast-lite==1.1.1
+    ~/blast-venv/bin/python benchmarks/validate_blast.py        # pip install blast-lite==1.1.1
 
 The first writes tests/data/blast/profiles.json: for each shipped cell model and each of four
 usage profiles (30 km/day at 10 C charged to 90 %, 60 km/day at 25 C to 100 %, 120 km/day at

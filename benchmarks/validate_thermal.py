@@ -84,7 +84,7 @@ def main() -> None:
     from evopt.studies.thermal_validation import compare, write_reference
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--fastsim-python", default="/work/venvs/fastsim/bin/python", help="a Python with fastsim==3.1.0")
+    ap.add_argument("--fastsim-python", default=sys.executable, help="a Python with fastsim==3.1.0")
     ap.add_argument("--write", action="store_true", help="store FASTSim's results as the tests' reference")
     args = ap.parse_args()
     live = run_fastsim(args.fastsim_python)
