@@ -274,6 +274,10 @@ DESCRIPTIONS = {
     "run.csv": "the run's settings (fast or full)",
     "timings.csv": "wall-clock times of the run's stages (the only file that changes between identical runs)",
     "data/paper_lines.csv": "J's parts along payload and E_bat at the paper's points (the Section 5 claim)",
+    "fastsim_validation.md": "evopt beside FASTSim 3.1.0: every BEV it ships, three cycles, regeneration on and off"
+                             " (benchmarks/validate_fastsim.py)",
+    "fastsim_validation.csv": "its rows",
+    "fastsim_exported.csv": "the presets' optima exported as FASTSim vehicles and walked by FASTSim",
 }
 
 
