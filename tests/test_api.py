@@ -2,6 +2,7 @@
 objects, callbacks and the worked example."""
 
 import csv
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -133,8 +134,8 @@ def test_readable_objects(zoe, result):
     assert len(repr(sim).splitlines()) <= 12 and "<table>" in sim._repr_html_()
     assert "Renault Zoe" in repr(zoe)
     doc = evopt.SizingResult.__doc__
-    for field in ("x", "objective_eur", "constraints", "status", "solver_status"):
-        assert f"``{field}``" in doc
+    for field in ("x", "objective_eur", "constraints", "status", "solver_status"):  # numpydoc: "a, b : type"
+        assert re.search(rf"^ *(\w+, )*{field}(, \w+)* :", doc, re.M), field
     assert "[kWh]" in doc and "[EUR]" in doc
 
 

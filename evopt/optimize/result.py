@@ -117,43 +117,6 @@ class SizingResult:
     """
 
     x: dict[str, float]
-    objective_eur: float  # the exact objective of this stage's formulation at its x
-    evaluations: int
-    iterations: int
-    status: str  # evopt's (STATUSES)
-    solver_status: str  # the solver's own
-    success: bool
-    wall_s: float
-
-
-@dataclass(frozen=True, repr=False)
-class SizingResult:
-    """The optimum of one problem in one formulation, evaluated on the exact model.
-
-    Attributes (units in the names; a ``dict`` is keyed by name):
-
-    - ``x``: the design: ``battery_capacity_kwh`` [kWh], ``peak_power_kw`` [kW], ``payload_kg`` [kg]
-      and every dotted decision variable by its key (``transmission.gear_ratio``)
-    - ``objective_eur``: J at x [EUR], the exact, unsmoothed eq. 23, penalties included
-    - ``capex_eur``, ``opex_eur``, ``penalty_eur`` [EUR]: its parts; ``cost_eur`` = CAPEX + OPEX
-    - ``penalties``: each requirement's penalty [EUR]
-    - ``metrics``: the cycle results at x (``range_km``, ``spec_wh_per_km``, ``peak_power_kw``, ...)
-    - ``constraints``: each requirement as a :class:`Requirement` (value, limit, unit, margin,
-      active, multiplier [EUR per unit of the requirement])
-    - ``formulation``, ``solver``: what solved it
-    - ``success``, ``status`` (evopt's, :data:`STATUSES`), ``solver_status`` (the solver's own), ``message``
-    - ``stages``: each solver stage as a :class:`Stage`; ``evaluations``, ``iterations``, ``wall_s`` [s]
-    - ``nlp``: the IPOPT stage's NLP: ``"condensed"`` (exact, a few rows for any cycle), or
-      ``"per_step: <why>"`` (a model option or decision variable the condensed NLP does not
-      cover, the slack formulation, the motor clipping the demand at the optimum, or selected
-      with ``ipopt.nlp = "per_step"``); empty without an IPOPT stage
-    - ``sensitivities``: dJ*/dp for every numeric key [EUR per unit of the key], by dotted key
-      (with ``solve(..., sensitivities=True)``; :mod:`evopt.optimize.sensitivity`), else None
-
-    ``to_dict(flat=True)`` is one row of dotted keys and ``to_frame()`` a one-row DataFrame.
-    """
-
-    x: dict[str, float]
     objective_eur: float  # J of the exact, unsmoothed model at x (eq. 23, penalties included)
     capex_eur: float
     opex_eur: float
