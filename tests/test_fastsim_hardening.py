@@ -205,3 +205,10 @@ def test_mutated_files_exit_0_or_2_with_one_line(tmp_path, capsys, base, pick, a
         assert len(err) == 1 and err[0].startswith("evopt: error: ")
     else:
         Case.from_dict(tomllib.loads(out), "mutated", tmp_path)  # what it prints loads back
+
+
+@pytest.mark.parametrize("value", [[], {}, 1.5, None], ids=["list", "mapping", "number", "null"])
+def test_an_hvac_source_that_is_not_a_name_is_one_line(tmp_path, capsys, value):
+    # found by the mutation test above: a list as the heat source was looked up in a dict (TypeError)
+    path = _edited(tmp_path, lambda y: _set(y, "hvac.LumpedCabinAndRES.cabin_heat_source", value), base=BOLT_FILE)
+    assert "cabin_heat_source: must be one of ResistanceHeater, HeatPump" in _one_line(capsys, path)

@@ -77,9 +77,10 @@ def thermal_sections(y: dict, res: dict, kind: str, source: str) -> dict[str, li
         h, where = hvac[model], f"hvac.{model}"
         rows = _rows(h, HVAC[model], where, source)
         for evopt, (key, names) in SOURCES[model].items():
-            if h.get(key) not in names:
-                raise InputError(source, f"{where}.{key}", f"must be one of {', '.join(names)}, got {h.get(key)!r}")
-            rows.append((evopt, names[h[key]], f"{where}.{key}"))
+            value = h.get(key)
+            if not isinstance(value, str) or value not in names:  # (a list or mapping cannot be looked up)
+                raise InputError(source, f"{where}.{key}", f"must be one of {', '.join(names)}, got {value!r}")
+            rows.append((evopt, names[value], f"{where}.{key}"))
         out["hvac"] = rows
     thrml = (res.get("thrml") or {}).get("RESLumpedThermal") if isinstance(res.get("thrml"), dict) else None
     if thrml:
