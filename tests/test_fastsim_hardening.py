@@ -180,7 +180,8 @@ REPLACEMENTS = st.one_of(
 )
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=60, deadline=None, derandomize=True,  # the same examples on every run (CI)
+           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(base=st.sampled_from(sorted(BASES)), pick=st.integers(0, 10**6), action=st.sampled_from(["replace", "delete", "truncate"]),
        value=REPLACEMENTS)
 def test_mutated_files_exit_0_or_2_with_one_line(tmp_path, capsys, base, pick, action, value):
