@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ...atomic import hidden_sibling
 from ...errors import InputError
-from .store import column_type
+from .store import Output, column_type
 
 EXTRA = "pip install 'evopt-sizing[parquet]'"
 
@@ -72,8 +72,9 @@ def row_counts(rows: list[dict], out) -> tuple[int, int]:
     return len(success), success.count(False)
 
 
-class ParquetOutput:
-    """A parquet store being written (see the module docstring)."""
+class ParquetOutput(Output):
+    """A parquet store being written (see the module docstring): the CSV Output's partial file
+    and resumed rows, its own parts."""
 
     def __init__(self, path: Path, resume: bool, columns: list[str] | None = None):
         self.path, self.partial = path, self.partial_of(path)
@@ -100,13 +101,6 @@ class ParquetOutput:
             self.partial.mkdir()
         except OSError as err:
             raise InputError(str(self.partial), None, f"cannot create the store's folder ({err.strerror})") from None
-
-    @staticmethod
-    def partial_of(path: Path) -> Path:
-        return hidden_sibling(path, ".partial")
-
-    def resumed_rows(self) -> list[dict]:
-        return self.rows
 
     def append_rows(self, rows: list[dict]) -> None:
         """A chunk's rows as one new part (one row group), fsynced, then renamed into place."""
