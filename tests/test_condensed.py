@@ -6,6 +6,8 @@ import pytest
 from evopt import load_problem
 from evopt.inputs.solvers import load_solver
 from evopt.model.parameters import param_values
+from evopt.optimize.condensed import CompiledObjective, scalar_objective
+from evopt.optimize.formulations import FORMULATIONS
 from evopt.optimize.resolve import resolve, warm_config
 from evopt.optimize.sizer import Sizer
 
@@ -125,10 +127,30 @@ def test_direct_one_design_path_equals_the_batch_evaluator(name, regen, formulat
     bounds = np.array(problem.bounds)
     bounds[1, 1] = 150.0  # P_max in [20, 150] kW: many designs below the peak demand
     X = np.random.default_rng(3).uniform(bounds[:, 0], bounds[:, 1], (200, 3))
-    f, tables = sizer.scalar_exact(formulation, prm), sizer.tables(prm)
+    f, tables = sizer.direct_exact(formulation, prm), sizer.tables(prm)
     clipped = [x for x in X if (m := tables.scalar_metrics(*x)) is not None and m["peak_power_kw"] > x[1]]
     assert (regen or len(clipped) > 10) and not any(tables.eligible(*x) for x in clipped)  # (regen: few, P_max small)
     np.testing.assert_allclose([f(x) for x in X], sizer.exact(X, formulation, prm), rtol=1e-12)
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+@pytest.mark.parametrize("name", ["renault_zoe", "tesla_model3_multicycle"])
+def test_compiled_direct_objective_is_the_evaluation_bit_for_bit(name, formulation):
+    """DIRECT's compiled objective against the formulation's exact objective of the dict-based
+    Evaluation from the same tables (the same operations: equal to the last bit), over designs
+    in and out of the tables' exact region (clipped ones fall back to the Evaluation)."""
+    problem = load_problem(ROOT / "problems" / f"{name}.toml", {"variables.peak_power_kw": [20.0, 500.0]})
+    sizer, prm = Sizer(problem), param_values(problem, range_min_km=330.0)
+    tables, form = sizer.tables(prm), FORMULATIONS[formulation]
+    violation_eur = sizer.config.direct.violation_eur
+    by_evaluation = scalar_objective(problem, tables, lambda ev: form.exact(ev, violation_eur), prm, lambda x: np.nan)
+    fallbacks = []
+    compiled = CompiledObjective(problem, tables, form.exact, tuple(prm)).bind(
+        prm, violation_eur, lambda x: fallbacks.append(x) or by_evaluation(x))
+    X = np.random.default_rng(5).uniform(*np.array(problem.bounds).T, (400, 3))
+    inside = sum(tables.eligible(*x) for x in X)
+    assert [compiled(x) for x in X] == [by_evaluation(x) for x in X]
+    assert 100 < inside < len(X) and len(fallbacks) == len(X) - inside  # the clipped ones fall back
 
 
 def test_warm_resolve_uses_the_condensed_nlp(zoe):

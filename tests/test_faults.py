@@ -48,7 +48,8 @@ def test_direct_budget_exhausted_is_not_success(zoe):
 def test_nan_during_evaluation(zoe, monkeypatch):
     sizer = Sizer(zoe, "direct")
     monkeypatch.setattr(sizer, "exact", lambda X, f, prm: np.full(len(np.atleast_2d(X)), np.nan))
-    monkeypatch.setattr(sizer, "scalar_exact", lambda f, prm: lambda x: float("nan"))  # DIRECT's one-design path
+    monkeypatch.setattr(sizer, "scalar_exact", lambda f, prm: lambda x: float("nan"))  # the one-design path
+    monkeypatch.setattr(sizer, "direct_exact", lambda f, prm: lambda x: float("nan"))  # DIRECT's many designs
     r = sizer.solve("penalty")
     assert not r.success and r.status == "numerical_error" and r.solver_status == "no_finite_objective"
 

@@ -38,6 +38,8 @@ class Param:
 class Registry(dict):
     """Objects by name (cost terms, requirements), in the order they are registered."""
 
+    changes = 0  # registrations and removals in any registry so far: caches of built objects key on it
+
     def __init__(self, items=()):
         super().__init__()
         self._added: dict[str, list[Param]] = {}
@@ -53,6 +55,7 @@ class Registry(dict):
             add_number_key(p.section, p.name, p.unit, p.meaning, p.default, p.upper)
         self._added[item.name] = added
         self[item.name] = item
+        Registry.changes += 1
         return item
 
     def unregister(self, name: str) -> None:
@@ -60,3 +63,4 @@ class Registry(dict):
         for p in self._added.pop(name, []):
             remove_key(p.section, p.name)
         del self[name]
+        Registry.changes += 1

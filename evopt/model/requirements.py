@@ -191,7 +191,9 @@ def penalty_terms(viol: dict, prm: dict, pos) -> dict:
 
 
 def exact_pos(name: str, value):
-    """(.)_+ exactly, on numpy arrays and on floats."""
+    """(.)_+ exactly, on numpy arrays, floats and CasADi SX (the same selection as on floats)."""
     if isinstance(value, np.ndarray):
         return np.maximum(value, 0.0)
+    if isinstance(value, ca.SX):
+        return ca.if_else(value < 0, 0.0, value)
     return 0.0 if value < 0 else value  # as max(value, 0.0): NaN stays NaN

@@ -98,8 +98,11 @@ class Part:
         self.envelope = np.unique(np.column_stack([model._pa, model._pb, model._pc]), axis=0)  # [W]
         self.peak = np.column_stack([model._pa, model._pb, model._pc])  # the envelope's quadratic on each piece
         self._regen_ok = (lambda p_w: model._regen_eff * model._eta * p_w >= model._charge_w) if model._regen else None
-        self._lists = (self.bp.tolist(), self.energy.tolist(), self.regen.tolist() if self.regen is not None else None,
-                       self.peak.tolist())
+        rows = np.column_stack([self.peak, self.energy] + ([self.regen] if self.regen is not None else []))
+        self._bp, self._rows = self.bp.tolist(), rows.tolist()  # per piece: peak, energy (and regen) a, b, c
+        # piece j's row at j (an exact lookup: linear interpolation at a knot weighs the other by 0)
+        self._row_at = ca.interpolant("pieces", "linear", [np.arange(len(rows), dtype=float)], rows.ravel()) \
+            if len(rows) > 1 else None
         self._demand = (model._A, model._B, model._C, model._dt / (3600 * model._eta))  # for the clip
         self._scalar_constants()
 
@@ -123,20 +126,36 @@ class Part:
         p_w = 1000 * p_max_kw
         if not self.scalar_ok or not self.t_lo <= t <= self.t_hi or (self._regen_ok is not None and not self._regen_ok(p_w)):
             return None
-        bp, energy, regen, peak = self._lists
-        j = bisect_right(bp, t)
-        a, b, c = peak[j]
-        peak_w = (a * t + b) * t + c
-        a, b, c = energy[j]
-        energy_wh = (a * t + b) * t + c
+        peak_w, energy_wh, regen_wh = self._pieces(t, self._rows[bisect_right(self._bp, t)])
         if peak_w > p_w:  # the clip: a step that asks d > P_max draws P_max / eta_inv (eqs. 9-10), not d / eta_inv
             A, B, C, dt_per_eta = self._demand
             energy_wh -= float(np.maximum((A * t + B) * t + C - p_w, 0.0) @ dt_per_eta)
-        regen_wh = 0.0
-        if regen is not None:
-            a, b, c = regen[j]
-            regen_wh = (a * t + b) * t + c
         return self._metrics(e_bat_kwh, m, energy_wh, peak_w, min(peak_w, p_w), regen_wh)
+
+    def symbolic(self, e_bat_kwh, p_max_kw, m) -> tuple[dict, object]:
+        """:meth:`scalar` as CasADi SX expressions of the same operations, and ``ok``: 1 where
+        :meth:`scalar` gives these metrics (in range, regeneration not motor-limited, no clip)."""
+        t = m - self.m_ref
+        p_w = 1000 * p_max_kw
+        row = self._rows[0] if self._row_at is None else ca.vertsplit(self._row_at(ca.sum1(t >= ca.DM(self._bp))))
+        peak_w, energy_wh, regen_wh = self._pieces(t, row)  # (the sum is bisect_right(bp, t))
+        ok = float(self.scalar_ok) * (self.t_lo <= t) * (t <= self.t_hi) * (peak_w <= p_w)
+        if self._regen_ok is not None:
+            ok = ok * self._regen_ok(p_w)
+        return self._metrics(e_bat_kwh, m, energy_wh, peak_w, peak_w, regen_wh), ok
+
+    @staticmethod
+    def _pieces(t, row) -> tuple:
+        """(peak demand [W], energy [Wh], regenerated energy [Wh]) at t from a piece's ``row``."""
+        a, b, c = row[0:3]
+        peak_w = (a * t + b) * t + c
+        a, b, c = row[3:6]
+        energy_wh = (a * t + b) * t + c
+        regen_wh = 0.0
+        if len(row) > 6:
+            a, b, c = row[6:9]
+            regen_wh = (a * t + b) * t + c
+        return peak_w, energy_wh, regen_wh
 
     def _scalar_constants(self):
         """``cycle_metrics``' constants and the performance power as a quadratic in the mass (checked)."""
@@ -210,7 +229,7 @@ class Condensed:
     def scalar_metrics(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> dict | None:
         """The exact (combined) cycle results of one design; None outside the mass range or where
         the motor limits regeneration (:meth:`Part.scalar`)."""
-        mass_kg = self._m0 + self._kg_per_kwh * e_bat_kwh + m_load_kg  # Vehicle.mass_kg
+        mass_kg = self._mass_kg(e_bat_kwh, m_load_kg)
         per_cycle = []
         for p in self.parts:
             m = p.scalar(e_bat_kwh, p_max_kw, mass_kg)
@@ -221,10 +240,33 @@ class Condensed:
             return per_cycle[0]
         return combine_cycles(self.case, per_cycle, lambda values, unit: max(values))
 
+    def symbolic_metrics(self, e_bat_kwh, p_max_kw, m_load_kg) -> tuple[dict, object]:
+        """:meth:`scalar_metrics` as CasADi SX expressions, and ``ok`` (:meth:`Part.symbolic`) on every cycle."""
+        mass_kg = self._mass_kg(e_bat_kwh, m_load_kg)
+        per_cycle, ok = [], 1
+        for p in self.parts:
+            m, part_ok = p.symbolic(e_bat_kwh, p_max_kw, mass_kg)
+            per_cycle.append(m)
+            ok = ok * part_ok
+        if not self.case.is_mix:
+            return per_cycle[0], ok
+        return combine_cycles(self.case, per_cycle, lambda values, unit: _largest(values)), ok
+
+    def _mass_kg(self, e_bat_kwh, m_load_kg):
+        return self._m0 + self._kg_per_kwh * e_bat_kwh + m_load_kg  # Vehicle.mass_kg
+
     def eligible(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> bool:
         """True where the NLP's tables are exact: in range, no clip, regeneration not motor-limited."""
         metrics = self.scalar_metrics(e_bat_kwh, p_max_kw, m_load_kg)
         return metrics is not None and metrics["peak_power_kw"] <= p_max_kw
+
+
+def _largest(values):
+    """max(values) of SX values, as Python's max of floats picks it."""
+    out = values[0]
+    for v in values[1:]:
+        out = ca.if_else(v > out, v, out)
+    return out
 
 
 def _table_reason(model: BatchModel, parts) -> str:
@@ -251,3 +293,41 @@ def scalar_objective(case: Case, tables: Condensed, exact, prm: dict, fallback):
         return exact(evaluate(case, dict(zip(VARIABLE_NAMES, v)), metrics, prm))
 
     return f
+
+
+class CompiledObjective:
+    """:func:`scalar_objective` as one CasADi function of the decision values, the parameters and
+    DIRECT's violation price, built once per tables and formulation from the same expressions
+    (the registered cost terms and requirements, :func:`~evopt.model.evaluation.evaluate` and
+    the formulation's exact objective) and called through buffers: about 2 microseconds a design
+    against 30 for the dict-based evaluation, the same value."""
+
+    def __init__(self, case: Case, tables: Condensed, exact, prm_names: tuple[str, ...]):
+        names = case.decision_names
+        x_dec, p, violation_eur = ca.SX.sym("x", len(names)), ca.SX.sym("p", len(prm_names)), ca.SX.sym("violation_eur")
+        prm = dict(zip(prm_names, ca.vertsplit(p)))
+        v = [x_dec[names.index(n)] if n in names else prm[n] for n in VARIABLE_NAMES]
+        metrics, ok = tables.symbolic_metrics(*v)
+        value = exact(evaluate(case, dict(zip(VARIABLE_NAMES, v)), metrics, prm), violation_eur)
+        self.prm_names = prm_names
+        self._function = ca.Function("direct_objective", [x_dec, p, violation_eur], [ca.vertcat(ok, value)])
+
+    def bind(self, prm: dict, violation_eur: float, fallback):
+        """``f(x_dec) -> float`` at ``prm``: the compiled value where the tables are exact without
+        the clip (``ok``), ``fallback(x_dec)`` elsewhere."""
+        buffer, run = self._function.buffer()
+        x = np.zeros(self._function.nnz_in(0))
+        inputs = (x, np.array([prm[n] for n in self.prm_names], dtype=float), np.array([float(violation_eur)]))
+        out = np.zeros(2)
+        for i, a in enumerate(inputs):
+            buffer.set_arg(i, memoryview(a))
+        buffer.set_res(0, memoryview(out))
+
+        def f(x_dec) -> float:
+            x[:] = x_dec
+            run()
+            ok, value = out.tolist()
+            return value if ok else fallback(x_dec)
+
+        f.buffers = (buffer, inputs, out)  # alive while f is: the function reads and writes them
+        return f

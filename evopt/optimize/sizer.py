@@ -25,11 +25,12 @@ import numpy as np
 
 from ..errors import EvoptWarning, InputError
 from ..inputs.solvers import SolverConfig, load_solver
+from ..model.param import Registry
 from ..model.parameters import param_values, split_changes
 from ..model.requirements import REQUIREMENTS, requirement_values
 from ..names import DEFAULT_FORMULATION, active, unmet
 from ..problem import Problem, load_problem
-from .condensed import Condensed, condensed_reason, scalar_objective
+from .condensed import CompiledObjective, Condensed, condensed_reason, scalar_objective
 from .formulations import Formulation, formulation as formulation_named
 from .nlp import NLP, solver_options
 from .result import Requirement, SizingResult, Stage
@@ -69,7 +70,7 @@ class Sizer:
         for key in unread_variables(problem):
             warnings.warn(f'variables."{key}" has no effect: the model never reads {key} (every metric and requirement'
                           " is the same at both bounds); remove it from [variables]", EvoptWarning, stacklevel=2)
-        self._nlps: dict[tuple, NLP] = {}  # built NLPs by _nlp_key (shared with with_config)
+        self._nlps: dict[tuple, object] = {}  # built NLPs and DIRECT's compiled objectives (shared with with_config)
         self._tables: dict = {}  # condensed tables by Condensed.range_for (shared with with_config)
         self._reason = condensed_reason(problem)  # why never condensed ('' when the tables may apply)
         self._rebuilt: dict[tuple, Sizer] = {}  # Sizers of this problem with model changes, by the changes
@@ -83,7 +84,8 @@ class Sizer:
         check_plan(other.config, len(self.problem.decision_names))
         return other
 
-    def _cached(self, key: tuple, build: Callable[[], NLP]) -> NLP:
+    def _cached(self, key: tuple, build: Callable[[], object]):
+        key = (Registry.changes, *key)  # built from the registered cost terms and requirements
         if key not in self._nlps:
             self._nlps[key] = build()
         return self._nlps[key]
@@ -130,11 +132,25 @@ class Sizer:
         """``f(x_dec) -> float``: :meth:`exact` of one design, from the condensed tables where exact
         (with ``ipopt.nlp = "per_step"`` always from the batch evaluator, as before the tables)."""
         slow = lambda x: float(self.exact(np.asarray(x, dtype=float)[None, :], formulation, prm)[0])  # noqa: E731
-        tables = self.tables(prm) if self.config.ipopt.nlp != "per_step" else None
+        tables = self._scalar_tables(prm)
         if tables is None:
             return slow
         form, violation_eur = formulation_named(formulation), self.config.direct.violation_eur
         return scalar_objective(self.problem, tables, lambda ev: form.exact(ev, violation_eur), prm, slow)
+
+    def direct_exact(self, formulation: str, prm: dict):
+        """:meth:`scalar_exact` for many designs (DIRECT's): the same values, from the tables'
+        objective compiled once per formulation (:class:`~evopt.optimize.condensed.CompiledObjective`)."""
+        tables, one = self._scalar_tables(prm), self.scalar_exact(formulation, prm)
+        if tables is None:
+            return one
+        form = formulation_named(formulation)
+        compiled = self._cached(("direct", form.name, tables.mass_range_kg, tuple(prm)),  # (prm: its names)
+                                lambda: CompiledObjective(self.problem, tables, form.exact, tuple(prm)))
+        return compiled.bind(prm, self.config.direct.violation_eur, one)
+
+    def _scalar_tables(self, prm: dict) -> Condensed | None:
+        return self.tables(prm) if self.config.ipopt.nlp != "per_step" else None
 
     def full_x(self, x_dec, prm: dict) -> dict[str, float]:
         """Decision values -> every variable by name, the fixed ones from ``prm``."""
@@ -150,6 +166,7 @@ class Sizer:
         return StageContext(
             self.problem, self.config, form, prm, nlp=lambda path=None: self.nlp(form.name, prm, path),
             exact=lambda X: self.exact(X, form.name, prm), scalar_exact=self.scalar_exact(form.name, prm),
+            direct_exact=lambda: self.direct_exact(form.name, prm),
             full_x=lambda x_dec: self.full_x(x_dec, prm), per_step_reason=self.per_step_reason(form.name, prm))
 
     def solve(self, formulation: str = DEFAULT_FORMULATION, x0=None, changes: Mapping[str, float] | None = None,
@@ -200,7 +217,7 @@ class Sizer:
         if refusal is not None:
             raise refusal
         t0 = time.perf_counter()
-        prm = param_values(self.problem, params)
+        prm = {**param_values(self.problem), **params}  # (params are split and checked: not again)
         ctx = self._context(form, prm)
         runs: list[StageRun] = []
         start = None if x0 is None else self._start(x0)

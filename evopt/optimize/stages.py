@@ -44,6 +44,7 @@ class StageContext:
     nlp: Callable  # (path=None) -> the formulation's built NLP: condensed where exact, or path "per_step"
     exact: Callable  # (n, k) designs -> the formulation's exact objective of each
     scalar_exact: Callable  # one design -> the same, a float (from the condensed tables where exact)
+    direct_exact: Callable  # () -> scalar_exact for many designs (compiled once: DIRECT's)
     full_x: Callable  # decision values -> every variable by name
     per_step_reason: str  # why the NLP is not condensed ('' where it is)
 
@@ -72,7 +73,7 @@ def direct(ctx: StageContext, start) -> StageRun:
     opt.set_maxeval(direct_budget(cfg, len(bounds)))
     count = [0]
     best = {"x": bounds.mean(axis=1), "f": np.inf}
-    exact = ctx.scalar_exact
+    exact = ctx.direct_exact()
 
     def f(x, grad):
         count[0] += 1
