@@ -12,8 +12,10 @@ import numpy as np
 import pytest
 
 from evopt import Cycle, Simulator, shipped_cycles
+from evopt.model import batch
 from evopt.model.batch import BatchModel
-from evopt.model.cycle import METRIC_KEYS
+from evopt.model.cycle import METRIC_KEYS, power_chain
+from evopt.model.envelope import upper_envelope
 
 RTOL = 1e-9
 
@@ -132,21 +134,34 @@ def test_other_cycles_grades_and_repeats(zoe):
         assert_matches(problem, X, BatchModel(problem).metrics(X))
 
 
-def test_casadi_method_and_the_self_check(zoe, zoe_sim):
+def _scaled_chain(spec, ops, demand_w, p_max_kw):  # a numpy power chain 1 % off the model's
+    out = power_chain(spec, ops, demand_w, p_max_kw)
+    return {**out, "p_batt_w": 1.01 * out["p_batt_w"]}
+
+
+def _scaled_envelope(*args, **kwargs):  # a peak-demand table 1 % off the model's
+    locs, coef = upper_envelope(*args, **kwargs)
+    return locs, 1.01 * coef
+
+
+def test_casadi_method(zoe, zoe_sim):
     X = np.vstack([random_designs(3, seed=11), random_designs(2, seed=12, p=(5.0, 45.0))])
     assert_matches(zoe, X, BatchModel(zoe, method="casadi").metrics(X), zoe_sim)
-
-    class WrongChain(BatchModel):  # a table that disagrees with the model: caught at construction
-        def _regimes(self):
-            thresholds, regimes = super()._regimes()
-            return thresholds, [(1.01 * s, c, rs, rc) for s, c, rs, rc in regimes]
-
-    with pytest.warns(RuntimeWarning, match="CasADi"):
-        wrong = WrongChain(zoe)
-    assert wrong.method == "casadi"
-    assert_matches(zoe, X, wrong.metrics(X), zoe_sim)
     with pytest.raises(ValueError):
         BatchModel(zoe, method="fast")
+
+
+@pytest.mark.parametrize("name, wrong, why", [("power_chain", _scaled_chain, "power chain"),
+                                              ("upper_envelope", _scaled_envelope, "batch result 'peak_power_kw'")])
+def test_the_self_check_catches_a_numpy_path_that_disagrees(zoe, zoe_sim, monkeypatch, name, wrong, why):
+    """The model changed in a way the batch evaluator does not know (here: a numpy step 1 % off the
+    CasADi model): caught at construction, and every design then goes through CasADi, exactly."""
+    X = np.vstack([random_designs(3, seed=11), random_designs(2, seed=12, p=(5.0, 45.0))])
+    monkeypatch.setattr(batch, name, wrong)
+    with pytest.warns(RuntimeWarning, match=f"{why}.*CasADi model instead"):
+        model = BatchModel(zoe)
+    assert model.method == "casadi"
+    assert_matches(zoe, X, model.metrics(X), zoe_sim)
 
 
 def test_problem_objective_matches_single_design_path(zoe):

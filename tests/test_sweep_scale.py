@@ -9,6 +9,7 @@ must be equal bit for bit. The sweeps are tiny (the Zoe, a few points).
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import os
 import signal
 import subprocess
@@ -70,8 +71,13 @@ def test_chunking_and_workers_change_no_bit(zoe, serial, monkeypatch):
     for chunk in (1, 3):
         assert run_sweep(zoe, VARY, FORMS, chain=CHAIN, chunk=chunk) == serial
     pools = []
-    new_pool = executors._new_pool
-    monkeypatch.setattr(executors, "_new_pool", lambda n: pools.append(n) or new_pool(n))
+
+    class Counted(cf.ProcessPoolExecutor):  # every pool a sweep starts
+        def __init__(self, workers, *args, **kwargs):
+            pools.append(workers)
+            super().__init__(workers, *args, **kwargs)
+
+    monkeypatch.setattr(cf, "ProcessPoolExecutor", Counted)
     with shared_pool(2):
         for chunk in (3, None):
             assert sorted(run_sweep(zoe, VARY, FORMS, chain=CHAIN, workers=2, chunk=chunk), key=_key) == serial
