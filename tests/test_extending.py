@@ -119,11 +119,15 @@ def test_it_reaches_the_flat_row_the_json_and_the_key_list(registered, capsys):
     assert row["constraints.power_to_mass.limit"] == pytest.approx(RATIO * _mass_kg(registered, {
         k.removeprefix("x."): v for k, v in row.items() if k.startswith("x.")}), rel=1e-12)
     assert row["constraints.power_to_mass.multiplier"] > 0
+    x = {k.removeprefix("x."): v for k, v in row.items() if k.startswith("x.")}
+    assert row["costs.charger"] == pytest.approx(_charger_eur(x), rel=1e-12)  # its own column, beside the paper's terms
+    assert row["capex_eur"] == pytest.approx(row["costs.battery"] + row["costs.motor"] + row["costs.charger"], rel=1e-12)
     assert main(["solve", str(ZOE), *[a for s in SET for a in ("--set", s)], "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["constraints"]["power_to_mass"]["multiplier"] == pytest.approx(row["constraints.power_to_mass.multiplier"],
                                                                               rel=1e-9)
     assert out["capex_eur"] == pytest.approx(row["capex_eur"], rel=1e-12)
+    assert out["costs"]["charger"] == pytest.approx(row["costs.charger"], rel=1e-12)
     assert main(["keys", "--json"]) == 0
     keys = {r["key"]: r for r in json.loads(capsys.readouterr().out)}
     for key in ("requirements.power_to_mass_kw_per_kg", "penalties.power_to_mass_eur_per_kw", "costs.charger_eur_per_kw"):

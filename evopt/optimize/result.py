@@ -88,6 +88,10 @@ class SizingResult:
         J at x [EUR]: the exact, unsmoothed eq. 23, penalties included.
     capex_eur, opex_eur, penalty_eur : float
         Its parts [EUR]; ``cost_eur`` is CAPEX + OPEX.
+    costs : dict
+        Each registered cost term [EUR] (:data:`~evopt.model.costs.COST_TERMS`: ``battery``,
+        ``motor``, ``variable``, ``electricity``, and any term registered since), summed by kind
+        into CAPEX and OPEX.
     penalties : dict
         Each requirement's penalty [EUR].
     metrics : dict
@@ -121,6 +125,7 @@ class SizingResult:
     capex_eur: float
     opex_eur: float
     penalty_eur: float
+    costs: dict[str, float]
     penalties: dict[str, float]
     metrics: dict[str, float]
     constraints: dict[str, Requirement]
@@ -151,6 +156,7 @@ class SizingResult:
         row = {f"x.{k}": v for k, v in self.x.items()}
         row.update(objective_eur=self.objective_eur, capex_eur=self.capex_eur, opex_eur=self.opex_eur,
                    penalty_eur=self.penalty_eur, cost_eur=self.cost_eur)
+        row.update({f"costs.{k}": v for k, v in self.costs.items()})
         row.update({f"penalties.{k}": v for k, v in self.penalties.items()})
         row.update({f"metrics.{k}": v for k, v in self.metrics.items()})
         for name, c in self.constraints.items():
@@ -174,7 +180,7 @@ class SizingResult:
         >>> SizingResult.from_flat(r.to_dict(flat=True)).x == r.x  # doctest: +SKIP
         True
         """
-        groups: dict[str, dict] = {"x": {}, "penalties": {}, "metrics": {}, "sensitivities": {}, "constraints": {}}
+        groups: dict[str, dict] = {"x": {}, "costs": {}, "penalties": {}, "metrics": {}, "sensitivities": {}, "constraints": {}}
         for key, v in row.items():
             head, _, rest = key.partition(".")
             if head == "constraints":
@@ -185,7 +191,8 @@ class SizingResult:
         constraints = {n: Requirement(c["value"], c["limit"], REQUIREMENTS[n].unit if n in REQUIREMENTS else "", c["margin"],
                                       bool(c["active"]), c["multiplier"]) for n, c in groups["constraints"].items()}
         scalars = {f.name: row[f.name] for f in fields(cls) if f.name in row}
-        return cls(**{**scalars, "x": groups["x"], "penalties": groups["penalties"], "metrics": groups["metrics"],
+        return cls(**{**scalars, "x": groups["x"], "costs": groups["costs"], "penalties": groups["penalties"],
+                      "metrics": groups["metrics"],
                       "constraints": constraints, "stages": (), "wall_s": 0.0,
                       "sensitivities": groups["sensitivities"] or None})
 

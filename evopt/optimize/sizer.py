@@ -291,7 +291,8 @@ class Sizer:
             message = "; ".join(filter(None, [message, f"requirements not met (penalised): {', '.join(missed)}"]))
         return SizingResult(
             x=x, objective_eur=scalar(ev.total), capex_eur=scalar(ev.capex_eur), opex_eur=scalar(ev.opex_eur),
-            penalty_eur=scalar(ev.penalty_eur), penalties={k: scalar(v) for k, v in ev.penalties.items()},
+            penalty_eur=scalar(ev.penalty_eur), costs={k: scalar(v) for k, v in ev.costs.items()},
+            penalties={k: scalar(v) for k, v in ev.penalties.items()},
             metrics=metrics, constraints=constraints, formulation=form.name, solver=self.config.label,
             success=bool(success), status=status, solver_status=solver_status, message=message, stages=stages,
             evaluations=sum(s.evaluations for s in stages), iterations=sum(s.iterations for s in stages),
