@@ -5,6 +5,7 @@ import pytest
 
 from evopt import load_problem
 from evopt.inputs.solvers import load_solver
+from evopt.model.costs import CAPEX, COST_TERMS, CostTerm
 from evopt.model.parameters import param_values
 from evopt.optimize.condensed import CompiledObjective, scalar_objective
 from evopt.optimize.formulations import FORMULATIONS
@@ -151,6 +152,31 @@ def test_compiled_direct_objective_is_the_evaluation_bit_for_bit(name, formulati
     inside = sum(tables.eligible(*x) for x in X)
     assert [compiled(x) for x in X] == [by_evaluation(x) for x in X]
     assert 100 < inside < len(X) and len(fallbacks) == len(X) - inside  # the clipped ones fall back
+
+
+def _as_floats(case, x, m, prm):  # np.asarray(symbol, dtype=float) is NaN, silently
+    return 10.0 * np.asarray(x["battery_capacity_kwh"], dtype=float)
+
+
+def _python_max(case, x, m, prm):  # Python's max of a symbol raises
+    return 10.0 * max(x["battery_capacity_kwh"] - 60.0, 0.0)
+
+
+@pytest.mark.parametrize("expression", [_as_floats, _python_max])
+def test_a_float_only_cost_term_is_not_compiled(zoe, expression):
+    """A registered term written for numbers only (floats and numpy arrays, not CasADi symbols):
+    compiled, it would raise or differ from the dict-based objective, so DIRECT keeps that one."""
+    COST_TERMS.register(CostTerm("float_only", CAPEX, expression))
+    try:
+        sizer, prm = Sizer(zoe, "direct"), param_values(zoe)
+        form, reference = FORMULATIONS["constrained"], sizer.scalar_exact("constrained", prm)
+        assert CompiledObjective.checked(zoe, sizer.tables(prm), form.exact, prm, 1e6, reference) is None
+        x = np.array([60.0, 120.0, 300.0])
+        assert sizer.direct_exact("constrained", prm)(x) == reference(x)
+        r = sizer.solve("constrained")  # DIRECT alone, on the dict-based objective
+        assert r.costs["float_only"] == pytest.approx(float(expression(zoe, r.x, r.metrics, prm)), rel=1e-12)
+    finally:
+        COST_TERMS.unregister("float_only")
 
 
 def test_warm_resolve_uses_the_condensed_nlp(zoe):

@@ -299,8 +299,8 @@ class CompiledObjective:
     """:func:`scalar_objective` as one CasADi function of the decision values, the parameters and
     DIRECT's violation price, built once per tables and formulation from the same expressions
     (the registered cost terms and requirements, :func:`~evopt.model.evaluation.evaluate` and
-    the formulation's exact objective) and called through buffers: about 2 microseconds a design
-    against 30 for the dict-based evaluation, the same value."""
+    the formulation's exact objective) and called through buffers: about 3 microseconds a design
+    against 35 for the dict-based evaluation, the same value (:meth:`checked`)."""
 
     def __init__(self, case: Case, tables: Condensed, exact, prm_names: tuple[str, ...]):
         names = case.decision_names
@@ -311,6 +311,21 @@ class CompiledObjective:
         value = exact(evaluate(case, dict(zip(VARIABLE_NAMES, v)), metrics, prm), violation_eur)
         self.prm_names = prm_names
         self._function = ca.Function("direct_objective", [x_dec, p, violation_eur], [ca.vertcat(ok, value)])
+
+    @classmethod
+    def checked(cls, case: Case, tables: Condensed, exact, prm: dict, violation_eur: float, reference):
+        """The compiled objective where it gives ``reference`` (the dict-based objective at ``prm``)
+        bit for bit at a few designs across the bounds; None where a registered cost term or
+        requirement does not take CasADi SX (float-only code raises, or turns a symbol into NaN)."""
+        try:
+            compiled = cls(case, tables, exact, tuple(prm))
+        except (RuntimeError, TypeError, NotImplementedError):
+            return None
+        f = compiled.bind(prm, violation_eur, reference)
+        lo, hi = np.array(case.bounds, dtype=float).T
+        designs = [lo + q * (hi - lo) for q in (0.5, 0.1, 0.3, 0.7, 0.9)]
+        same = all(np.array_equal(f(x), reference(x), equal_nan=True) for x in designs)
+        return compiled if same else None
 
     def bind(self, prm: dict, violation_eur: float, fallback):
         """``f(x_dec) -> float`` at ``prm``: the compiled value where the tables are exact without

@@ -144,10 +144,10 @@ class Sizer:
         tables, one = self._scalar_tables(prm), self.scalar_exact(formulation, prm)
         if tables is None:
             return one
-        form = formulation_named(formulation)
+        form, violation_eur = formulation_named(formulation), self.config.direct.violation_eur
         compiled = self._cached(("direct", form.name, tables.mass_range_kg, tuple(prm)),  # (prm: its names)
-                                lambda: CompiledObjective(self.problem, tables, form.exact, tuple(prm)))
-        return compiled.bind(prm, self.config.direct.violation_eur, one)
+                                lambda: CompiledObjective.checked(self.problem, tables, form.exact, prm, violation_eur, one))
+        return one if compiled is None else compiled.bind(prm, violation_eur, one)
 
     def _scalar_tables(self, prm: dict) -> Condensed | None:
         return self.tables(prm) if self.config.ipopt.nlp != "per_step" else None
