@@ -2,15 +2,19 @@
 
     python benchmarks/bench_simulate.py --fastsim-python /path/to/fastsim-venv/bin/python [--repeats N] [--out F.csv]
 
-The vehicle is FASTSim's 2016 Nissan Leaf as its own ``Vehicle.to_file`` wrote it
-(tests/data/fastsim/leaf.to_file.yaml), on WLTC class 3b. FASTSim runs in its own interpreter
+On WLTC class 3b: FASTSim's 2016 Nissan Leaf as its own ``Vehicle.to_file`` wrote it
+(tests/data/fastsim/leaf.to_file.yaml) imported without the thermal models (inert at FASTSim's
+22 °C), and FASTSim's thermal vehicles (tests/data/fastsim/: the Leaf with a cabin-only HVAC, the
+Bolt with a battery thermal model) imported with them, at 22 °C and at -7 °C with the cabin and
+the pack starting at ambient (the heater on). FASTSim runs in its own interpreter
 (``RUST_BACKTRACE`` unset: with it set FASTSim is about 20 times slower), which times its own walk
-(``SimDrive(vehicle, cycle).run()`` on a loaded vehicle and cycle, after one warm-up walk) and
-reports the median. evopt, in this process, after one warm-up: ``simulate(problem, design)`` on a
-problem loaded once (everything simulate builds is timed), for the vehicle as built ("first") and
-for another design ("second"), imported without the thermal models (inert at FASTSim's 22 °C) and
-with them (the cabin, HVAC and pack temperatures stepped as FASTSim does). Targets: first <= 1.5x FASTSim, second <= 0.5x. The ratios are
-medians of this one run (report the load: the machine may be shared), never asserted by a test.
+of each (``SimDrive(vehicle, cycle).run()`` on a loaded vehicle and cycle at the same ambient,
+after one warm-up walk) and reports the median. evopt, in this process, after one warm-up:
+``simulate(problem, design)`` on a problem loaded once, for the vehicle as built ("first": with
+the thermal models' design-free cabin runs forgotten first, so that everything simulate builds is
+timed) and then for another design ("second"). Targets: first <= 1.5x FASTSim, second <= 0.5x.
+The ratios are medians of this one run (report the load: the machine may be shared), never
+asserted by a test.
 """
 
 from __future__ import annotations
@@ -26,43 +30,67 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-VEHICLE = ROOT / "tests" / "data" / "fastsim" / "leaf.to_file.yaml"
+PLAIN = ROOT / "tests" / "data" / "fastsim" / "leaf.to_file.yaml"
 CYCLE = "wltc_class3b"
+# (label, vehicle key of evopt.studies.thermal_validation.VEHICLES or None for PLAIN, ambient [°C])
+CASES = (("Leaf", None, None), ("Leaf thermal, 22 °C", "leaf", 22.0), ("Leaf thermal, -7 °C", "leaf", -7.0),
+         ("Bolt thermal, -7 °C", "bolt", -7.0))
 _FASTSIM = """
 import json, statistics, sys, time
 sys.path.insert(0, {bench!r})
 import fastsim as fsim, fastsim_reference as fr
 t, v = fr.read_cycle({cycle!r})
-cyc = fsim.Cycle.from_dict({{"name": "c", "time_seconds": t.tolist(), "speed_meters_per_second": v.tolist()}}, data_fmt="json")
-veh = fsim.Vehicle.from_file({vehicle!r})
-times = []
-for _ in range({repeats} + 1):
-    t0 = time.perf_counter()
-    fsim.SimDrive(veh, cyc).run()
-    times.append(time.perf_counter() - t0)
-print(json.dumps(statistics.median(times[1:])))
+out = []
+for path, temp_c in {cases!r}:
+    d = fsim.Vehicle.from_file(path).to_pydict()
+    cyc = {{"name": "c", "time_seconds": t.tolist(), "speed_meters_per_second": v.tolist()}}
+    if temp_c is not None:  # cabin and pack at ambient, as benchmarks/validate_thermal.py runs them
+        kelvin = temp_c + 273.15
+        for state in (d["cabin"]["LumpedCabin"]["state"], d["pt_type"]["BEV"]["res"]["thrml"]["RESLumpedThermal"]["state"]):
+            state["temperature_kelvin"] = state["temp_prev_kelvin"] = kelvin
+        cyc["temp_amb_air_kelvin"] = [kelvin] * len(t)
+    veh, cyc = fsim.Vehicle.from_pydict(d), fsim.Cycle.from_dict(cyc, data_fmt="json")
+    times = []
+    for _ in range({repeats} + 1):
+        t0 = time.perf_counter()
+        fsim.SimDrive(veh, cyc).run()
+        times.append(time.perf_counter() - t0)
+    out.append(statistics.median(times[1:]))
+print(json.dumps(out))
 """
 
 
-def fastsim_walk_s(python: str, repeats: int) -> float:
-    code = _FASTSIM.format(bench=str(ROOT / "benchmarks"), cycle=CYCLE, vehicle=str(VEHICLE), repeats=repeats)
+def _vehicle(key):
+    from evopt.studies.thermal_validation import VEHICLES
+
+    return PLAIN if key is None else VEHICLES[key]
+
+
+def fastsim_walks_s(python: str, repeats: int) -> list[float]:
+    """FASTSim's median walk of each case."""
+    cases = [(str(_vehicle(key)), temp) for _, key, temp in CASES]
+    code = _FASTSIM.format(bench=str(ROOT / "benchmarks"), cycle=CYCLE, cases=cases, repeats=repeats)
     env = {k: v for k, v in os.environ.items() if k != "RUST_BACKTRACE"}
-    return json.loads(subprocess.run([python, "-c", code], capture_output=True, text=True, env=env, check=True).stdout)
+    return json.loads(subprocess.run([python, "-W", "ignore", "-c", code], capture_output=True, text=True, env=env,
+                                     check=True).stdout)
 
 
-def evopt_times_s(repeats: int, thermal: bool) -> tuple[float, float]:
-    """(vehicle as built, another design) median simulate times, the thermal models in or out."""
+def evopt_times_s(repeats: int, key, temp_c) -> tuple[float, float]:
+    """(vehicle as built, another design) median simulate times of one case."""
     import evopt
     from evopt.inputs.fastsim import import_fastsim
+    from evopt.model import thermal_run
 
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "leaf.toml"
-        out.write_text(import_fastsim(VEHICLE, out_dir=tmp, thermal=thermal).text)
-        problem = evopt.load_problem(out, {"cycle.name": CYCLE})
+        out = Path(tmp) / "vehicle.toml"
+        out.write_text(import_fastsim(_vehicle(key), out_dir=tmp, thermal=key is not None).text)
+        overrides = {"cycle.name": CYCLE, **({} if temp_c is None else {"ambient.temperature_c": temp_c})}
+        problem = evopt.load_problem(out, overrides)
     other = {"battery_capacity_kwh": 45.0, "peak_power_kw": 95.0, "payload_kg": 150.0}
     evopt.simulate(problem)  # warm-up
     first, second = [], []
     for _ in range(repeats):
+        thermal_run.clear_cache()  # a cold start: the design-free cabin run is built again
         t0 = time.perf_counter()
         evopt.simulate(problem)
         t1 = time.perf_counter()
@@ -78,18 +106,16 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=15, help="timed runs of each (default 15)")
     parser.add_argument("--out", help="also write the rows as CSV here")
     args = parser.parse_args()
-    fastsim = fastsim_walk_s(args.fastsim_python, args.repeats)
-    first, second = evopt_times_s(args.repeats, thermal=False)
-    hot_first, hot_second = evopt_times_s(max(3, args.repeats // 5), thermal=True)
-    rows = [("FASTSim 3.1.0 walk (SimDrive.run)", fastsim, 1.0, ""),
-            ("evopt.simulate, vehicle as built", first, first / fastsim, "<= 1.5"),
-            ("evopt.simulate, another design", second, second / fastsim, "<= 0.5"),
-            ("  the same with the thermal models", hot_first, hot_first / fastsim, "<= 1.5"),
-            ("  another design, thermal models", hot_second, hot_second / fastsim, "<= 0.5")]
-    print(f"Leaf on {CYCLE}; load average {os.getloadavg()[0]:.2f}")
-    print(f"{'run':<36} {'median [ms]':>11} {'ratio':>7} {'target':>7}")
+    rows = []
+    for (label, key, temp_c), fastsim in zip(CASES, fastsim_walks_s(args.fastsim_python, args.repeats)):
+        first, second = evopt_times_s(args.repeats, key, temp_c)
+        rows += [(f"{label}: FASTSim 3.1.0 walk", fastsim, 1.0, ""),
+                 (f"{label}: simulate, as built", first, first / fastsim, "<= 1.5"),
+                 (f"{label}: simulate, another design", second, second / fastsim, "<= 0.5")]
+    print(f"{CYCLE}; load average {os.getloadavg()[0]:.2f}")
+    print(f"{'run':<46} {'median [ms]':>11} {'ratio':>7} {'target':>7}")
     for name, t, ratio, target in rows:
-        print(f"{name:<36} {1000 * t:>11.3f} {ratio:>7.3f} {target:>7}")
+        print(f"{name:<46} {1000 * t:>11.3f} {ratio:>7.3f} {target:>7}")
     if args.out:
         import csv
 

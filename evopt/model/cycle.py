@@ -45,8 +45,12 @@ Fidelity options (each off by default, and then the paper's model bit for bit), 
   (:mod:`evopt.model.thermal`). The HVAC's auxiliary power joins the terminal power at every step
   (``p_hvac_w``); with ``[battery_thermal]`` a ``[battery_map]`` is read at the pack's modelled
   temperature step by step (``eta_battery``), not at ``battery.temperature_c``. The
-  temperatures are traces ``t_cabin_c`` and ``t_battery_c``. The chain depends on the design
-  (the battery's heat comes from its own losses), so it is built per step.
+  temperatures are traces ``t_cabin_c`` and ``t_battery_c``. An HVAC that conditions the cabin
+  alone draws the same power for every design (it depends on the ambient, the sun and the
+  speed): it is computed once per cycle and joins the terminal power as a per-step auxiliary
+  load. Where the HVAC conditions the pack, or the map is read at the pack's modelled
+  temperature, the chain depends on the design step by step (the pack's heat comes from its own
+  losses: :func:`~evopt.model.thermal.design_reason`).
 
 Not modelled: FASTSim's cos(grade) on rolling resistance (level cycles here), its traction
 limit.
@@ -59,6 +63,7 @@ import numpy as np
 
 from ..inputs.schema import key_value
 from . import thermal
+from .thermal_run import chain as thermal_chain
 from .ops import Exact, NumpyExact
 from .tables import map_efficiency, pack_efficiency
 from .vehicle import Vehicle, is_zero
@@ -141,7 +146,7 @@ def drive_chain(vehicle: Vehicle, ops, f_trac_n, v_ms, e_bat_kwh, p_max_kw, with
     p_term = chain["p_batt_w"] + vehicle.value("powertrain.aux_power_w")  # eq. 11: the auxiliaries at the terminals
     heat = {}
     if spec.thermal and with_thermal:  # (module docstring) the HVAC at the terminals, the table's efficiency per step
-        heat = thermal.chain(vehicle, ops, p_term, e_bat_kwh)
+        heat = thermal_chain(vehicle, ops, p_term, e_bat_kwh)
         p_term = p_term + heat["p_hvac_w"]
     if heat and spec.battery_map is not None and spec.battery_thermal is not None:  # the map at the pack's temperature
         eta, p_pos = heat["eta_battery"], ops.pos(p_term)

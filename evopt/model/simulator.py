@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import EvoptWarning, InputError
 from ..frames import pandas
 from ..inputs.case import Case
+from . import thermal
 from .cycle import expressions, trace_keys
 from .mix import metric_keys, mix_expressions
 from .ops import Exact, NumpyExact
@@ -84,10 +85,11 @@ LONG_CYCLE_STEPS = 100_000  # from this many steps on, metrics() too is evaluate
 class Simulator:
     """Exact numeric evaluation of the model for one problem. ``simulate`` drives one design
     through the model's own equations on numpy arrays (no expression graph: as fast as the
-    arithmetic). ``metrics`` of many designs compiles a CasADi Function once, on first use; for
-    a long cycle (``LONG_CYCLE_STEPS`` and more) or thermal models it evaluates the expressions on
-    numbers instead, whose memory grows linearly with the cycle (the thermal models' step-by-step
-    graph takes far longer to build than to evaluate on numbers)."""
+    arithmetic; the thermal models step in plain floats). ``metrics`` of many designs compiles a
+    CasADi Function once, on first use; for a long cycle (``LONG_CYCLE_STEPS`` and more) or
+    thermal models that depend on the design step by step (:func:`~evopt.model.thermal.design_reason`)
+    it evaluates the expressions on numbers instead, whose memory grows linearly with the cycle
+    (such a step-by-step graph takes far longer to build than to evaluate on numbers)."""
 
     def __init__(self, problem: Case):
         self.problem = problem
@@ -95,7 +97,7 @@ class Simulator:
         self.parts = tuple(Simulator(sub) for sub in problem.per_cycle()) if problem.is_mix else ()
         self.vehicle = self.parts[0].vehicle if self.parts else Vehicle(problem)  # mass, performance: one per design
         self.trace_keys = trace_keys(problem)
-        self.numeric = problem.spec.thermal or any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
+        self.numeric = bool(thermal.design_reason(problem.spec)) or any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
         self._metrics = None  # the compiled Function, built by the first metrics() call
 
     def _compiled(self) -> ca.Function:
@@ -127,8 +129,7 @@ class Simulator:
             traces["cycle_index"] = np.concatenate([np.full(p.traces["time_s"].size, i) for i, p in enumerate(parts)])
             me = mix_expressions(self.problem, *x, Exact)["metrics"]  # on numbers: no graph
             return Simulation(design, traces, {k: float(me[k]) for k in self.metric_keys}, parts)
-        ops = Exact if self.problem.spec.thermal else NumpyExact  # the thermal models step on numbers either way
-        ex = expressions(self.vehicle, *x, ops)
+        ex = expressions(self.vehicle, *x, NumpyExact)
         n = self.vehicle.steps["time_s"].size
         traces = {k: np.broadcast_to(np.asarray(ex["traces"][k], dtype=float).ravel(), (n,)).copy() for k in self.trace_keys}
         me = {**ex["metrics"], **performance_metrics(self.vehicle, ex["metrics"]["mass_kg"], x[1])}

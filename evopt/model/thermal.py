@@ -57,21 +57,14 @@ AIR_PR = tuple(mu * cp / k for mu, cp, k in zip(AIR_MU, AIR_CP, AIR_K))
 
 
 def where(cond, a, b):
-    """``a`` where ``cond`` else ``b``: a number's branch, numpy's where, or casadi's if_else."""
+    """``a`` where ``cond`` else ``b``: a number's branch, or casadi's if_else."""
     if isinstance(cond, (bool, np.bool_, int, float, np.integer, np.floating)):
         return a if cond else b
-    if isinstance(cond, np.ndarray):
-        return np.where(cond, a, b)
     return ca.if_else(cond, a, b)
 
 
 def clamp(x, lo, hi):
     return where(x < lo, lo, where(x > hi, hi, x))
-
-
-def is_number(x) -> bool:
-    """A number or a numpy array (one value per design): the loop runs on numpy."""
-    return isinstance(x, (int, float, np.integer, np.floating, np.ndarray))
 
 
 _TABLES: dict = {}
@@ -87,8 +80,8 @@ def _interpolant(grid: tuple, values: tuple):
 
 def interp_clamped(xs, ys, x):
     """Linear interpolation through (xs, ys), held beyond the ends (FASTSim's Linear, Clamp)."""
-    if is_number(x):
-        return np.interp(x, xs, ys) if isinstance(x, np.ndarray) else float(np.interp(x, xs, ys))
+    if isinstance(x, (int, float, np.integer, np.floating)):
+        return float(np.interp(x, xs, ys))
     return _interpolant((tuple(xs),), tuple(ys))(clamp(x, xs[0], xs[-1]))
 
 
@@ -231,51 +224,53 @@ def cabin_gain_w(plant: Plant, t_cab_c, t_amb_c, speed_ms):
     return where(speed_ms > MPH_2_MS, area * h * delta, standing)
 
 
+STATE = ("t_cab", "t_cab_prev", "t_bat", "t_bat_prev", "i_cab", "i_bat", "q_cab_to_bat", "loss")
+OUTPUT_KEYS = ("t_cabin_c", "t_battery_c", "p_hvac_w", "q_hvac_cabin_w", "eta_battery")
+_IDLE = {"i_cab": 0.0, "i_bat": 0.0, "q_cab": 0.0, "q_bat": 0.0, "aux_cab": 0.0, "aux_bat": 0.0}
+
+
+def initial_state(plant: Plant) -> dict:
+    t0_cab, t0_bat = plant.cabin_initial_c, plant.battery_initial_c
+    return {"t_cab": t0_cab, "t_cab_prev": t0_cab, "t_bat": t0_bat, "t_bat_prev": t0_bat, "i_cab": 0.0, "i_bat": 0.0,
+            "q_cab_to_bat": 0.0, "loss": 0.0}
+
+
+def advance(plant: Plant, s: dict, dt, t_amb_c, solar_w, speed_prev_ms, p_base_w, efficiency) -> tuple[dict, tuple]:
+    """One step (steps 1-4 of the module docstring) from the state ``s`` at the end of the one
+    before: (the state at its end, its outputs in OUTPUT_KEYS' order)."""
+    h = hvac_step(plant, s, t_amb_c, dt) if plant.cabin is not None else _IDLE
+    to_bat = s["q_cab_to_bat"] if plant.battery is not None else 0.0
+    q_amb = cabin_gain_w(plant, s["t_cab"], t_amb_c, speed_prev_ms)
+    t_cab = s["t_cab"] + (h["q_cab"] + q_amb + solar_w - to_bat) / plant.cabin_heat_capacity_j_per_k * dt
+    t_bat, q_cab_to_bat = s["t_bat"], 0.0
+    if plant.battery_heat_capacity_j_per_k is not None:
+        q_cab_to_bat = plant.battery_to_cabin_w_per_k * (t_cab - s["t_bat"])
+        q_in = h["q_bat"] + s["loss"] + q_cab_to_bat + plant.battery_to_ambient_w_per_k * (t_amb_c - s["t_bat"])
+        t_bat = s["t_bat"] + q_in / plant.battery_heat_capacity_j_per_k * dt
+    aux = h["aux_cab"] + h["aux_bat"]
+    p_term = p_base_w + aux
+    eta = efficiency(p_term, t_bat)
+    new = {"t_cab": t_cab, "t_cab_prev": s["t_cab"], "t_bat": t_bat, "t_bat_prev": s["t_bat"], "i_cab": h["i_cab"],
+           "i_bat": h["i_bat"], "q_cab_to_bat": q_cab_to_bat, "loss": abs(p_term) * (1 - eta)}
+    return new, (t_cab, t_bat, aux, h["q_cab"], eta)
+
+
 def run(plant: Plant, time_s: np.ndarray, speed_ms: np.ndarray, p_base_w, efficiency) -> dict:
-    """Advance the thermal models over the cycle (module docstring).
+    """Advance the thermal models over the cycle (module docstring), one :func:`advance` a step.
 
     ``speed_ms``: the cycle's speed at the samples; ``p_base_w``: the battery-terminal power
-    without the HVAC (propulsion and base auxiliaries) per sample (a sequence or a column
-    expression); ``efficiency(p_term_w, t_bat_c)``: the pack's one-way efficiency. Returns per-sample lists: ``t_cabin_c``, ``t_battery_c``,
-    ``p_hvac_w`` (auxiliary power of the HVAC), ``q_hvac_cabin_w``, ``eta_battery``.
+    without the HVAC (propulsion and base auxiliaries) per sample (a sequence of numbers or
+    expressions); ``efficiency(p_term_w, t_bat_c)``: the pack's one-way efficiency. Returns
+    per-sample lists by OUTPUT_KEYS: ``t_cabin_c``, ``t_battery_c``, ``p_hvac_w`` (auxiliary
+    power of the HVAC), ``q_hvac_cabin_w``, ``eta_battery``.
     """
-    n = len(time_s)
-    if isinstance(p_base_w, ca.DM):  # numbers: the loop runs on floats
-        p_base_w = np.asarray(p_base_w, dtype=float).ravel()
-    if isinstance(p_base_w, np.ndarray) and p_base_w.ndim == 2:  # designs x steps: one column per step
-        p_base_w = list(p_base_w.T)
-    t0_cab, t0_bat = plant.cabin_initial_c, plant.battery_initial_c
-    s = {"t_cab": t0_cab, "t_cab_prev": t0_cab, "t_bat": t0_bat, "t_bat_prev": t0_bat, "i_cab": 0.0,
-         "i_bat": 0.0, "q_cab_to_bat": 0.0, "loss": 0.0}
-    out = {k: [] for k in ("t_cabin_c", "t_battery_c", "p_hvac_w", "q_hvac_cabin_w", "eta_battery")}
-
-    def record(t_cab, t_bat, aux, q, eta):
-        for k, v in zip(out, (t_cab, t_bat, aux, q, eta)):
-            out[k].append(v)
-
-    p0 = p_base_w[0]
-    record(t0_cab, t0_bat, 0.0, 0.0, efficiency(p0, t0_bat))
-    for i in range(1, n):
-        dt = float(time_s[i] - time_s[i - 1])
-        t_amb = float(plant.ambient_c[i])
-        h = hvac_step(plant, s, t_amb, dt) if plant.cabin is not None else {
-            "i_cab": 0.0, "i_bat": 0.0, "q_cab": 0.0, "q_bat": 0.0, "aux_cab": 0.0, "aux_bat": 0.0}
-        to_bat = s["q_cab_to_bat"] if plant.battery is not None else 0.0
-        q_amb = cabin_gain_w(plant, s["t_cab"], t_amb, float(speed_ms[i - 1]))
-        t_cab = s["t_cab"] + (h["q_cab"] + q_amb + float(plant.solar_w[i]) - to_bat) / plant.cabin_heat_capacity_j_per_k * dt
-        t_bat = s["t_bat"]
-        q_cab_to_bat = 0.0
-        if plant.battery_heat_capacity_j_per_k is not None:
-            q_cab_to_bat = plant.battery_to_cabin_w_per_k * (t_cab - s["t_bat"])
-            q_in = h["q_bat"] + s["loss"] + q_cab_to_bat + plant.battery_to_ambient_w_per_k * (t_amb - s["t_bat"])
-            t_bat = s["t_bat"] + q_in / plant.battery_heat_capacity_j_per_k * dt
-        aux = h["aux_cab"] + h["aux_bat"]
-        p_term = p_base_w[i] + aux
-        eta = efficiency(p_term, t_bat)
-        s = {"t_cab": t_cab, "t_cab_prev": s["t_cab"], "t_bat": t_bat, "t_bat_prev": s["t_bat"], "i_cab": h["i_cab"],
-             "i_bat": h["i_bat"], "q_cab_to_bat": q_cab_to_bat, "loss": abs(p_term) * (1 - eta)}
-        record(t_cab, t_bat, aux, h["q_cab"], eta)
-    return out
+    s = initial_state(plant)
+    rows = [(s["t_cab"], s["t_bat"], 0.0, 0.0, efficiency(p_base_w[0], s["t_bat"]))]
+    for i in range(1, len(time_s)):
+        s, y = advance(plant, s, float(time_s[i] - time_s[i - 1]), float(plant.ambient_c[i]), float(plant.solar_w[i]),
+                       float(speed_ms[i - 1]), p_base_w[i], efficiency)
+        rows.append(y)
+    return {k: list(v) for k, v in zip(OUTPUT_KEYS, zip(*rows))}
 
 
 TRACE_KEYS = ("t_cabin_c", "t_battery_c", "p_hvac_w", "eta_battery")
@@ -316,17 +311,15 @@ def efficiency_function(vehicle, ops, e_bat_kwh):
     return lambda p_w, t_c: eta
 
 
-def chain(vehicle, ops, p_base_w, e_bat_kwh) -> dict:
-    """The thermal models on a vehicle's cycle from the battery-terminal power without HVAC (a
-    CasADi column, or a numpy array of designs x steps): TRACE_KEYS alike (the HVAC's auxiliary
-    power, the temperatures and the pack's efficiency at each step)."""
-    spec, cycle = vehicle.problem.spec, vehicle.problem.cycle
-    if isinstance(p_base_w, np.ndarray):  # designs x steps: the loop runs on one column per step
-        e_bat_kwh = np.ravel(e_bat_kwh)
-    out = run(plant(spec, cycle), cycle.time_s, cycle.speed_ms, p_base_w, efficiency_function(vehicle, ops, e_bat_kwh))
-    if isinstance(p_base_w, np.ndarray):
-        shape = p_base_w.shape
-        return {k: np.stack([np.broadcast_to(v, shape[:1]) for v in out[k]], axis=1) for k in TRACE_KEYS}
-    if isinstance(p_base_w, ca.DM):  # one design on numbers: one column, without a vertcat of floats
-        return {k: ca.DM(np.asarray(out[k], dtype=float)) for k in TRACE_KEYS}
-    return {k: ca.vertcat(*out[k]) for k in TRACE_KEYS}
+def design_reason(spec) -> str:
+    """Why the thermal models' share of the battery energy depends on the design step by step ('' where
+    it does not). The cabin and an HVAC that conditions the cabin alone depend on the ambient, the
+    sun and the cycle's speed only: their auxiliary power is the same for every design. The pack's
+    temperature depends on its own losses, so where the HVAC conditions the pack, or the
+    [battery_map] is read at the modelled temperature, the design enters step by step."""
+    if spec.thermal and spec.hvac is not None and spec.hvac.battery_set_point_c is not None:
+        return "the HVAC conditions the battery, whose heat comes from its own losses: the thermal models depend on the design step by step"
+    if spec.thermal and spec.battery_thermal is not None and spec.battery_map is not None:
+        return ("the [battery_map] is read at the modelled battery temperature, which the pack's own losses raise: the"
+                " thermal models depend on the design step by step")
+    return ""
