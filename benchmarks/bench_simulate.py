@@ -7,12 +7,12 @@ On WLTC class 3b: FASTSim's 2016 Nissan Leaf as its own ``Vehicle.to_file`` wrot
 22 °C), and FASTSim's thermal vehicles (tests/data/fastsim/: the Leaf with a cabin-only HVAC, the
 Bolt with a battery thermal model) imported with them, at 22 °C and at -7 °C with the cabin and
 the pack starting at ambient (the heater on). FASTSim runs in its own interpreter
-(``RUST_BACKTRACE`` unset: with it set FASTSim is about 20 times slower), which times its own walk
-of each (``SimDrive(vehicle, cycle).run()`` on a loaded vehicle and cycle at the same ambient,
-after one warm-up walk) and reports the median. evopt, in this process, after one warm-up:
-``simulate(problem, design)`` on a problem loaded once, for the vehicle as built ("first": with
-the thermal models' design-free cabin runs forgotten first, so that everything simulate builds is
-timed) and then for another design ("second"). Targets: first <= 1.5x FASTSim, second <= 0.5x.
+(``RUST_BACKTRACE`` unset: with it set FASTSim is about 20 times slower), which times one walk
+(``SimDrive(vehicle, cycle).run()`` on a loaded vehicle and cycle at the same ambient, after one
+warm-up walk) whenever asked, between evopt's runs, so that both see the same load. evopt, in
+this process, after one warm-up: ``simulate(problem, design)`` on a problem loaded once, for the
+vehicle as built ("first": with the thermal models' design-free cabin runs forgotten first, so
+that everything simulate builds is timed) and then for another design ("second"). Targets: first <= 1.5x FASTSim, second <= 0.5x.
 The ratios are medians of this one run (report the load: the machine may be shared), never
 asserted by a test.
 """
@@ -36,11 +36,11 @@ CYCLE = "wltc_class3b"
 CASES = (("Leaf", None, None), ("Leaf thermal, 22 °C", "leaf", 22.0), ("Leaf thermal, -7 °C", "leaf", -7.0),
          ("Bolt thermal, -7 °C", "bolt", -7.0))
 _FASTSIM = """
-import json, statistics, sys, time
+import json, sys, time
 sys.path.insert(0, {bench!r})
 import fastsim as fsim, fastsim_reference as fr
 t, v = fr.read_cycle({cycle!r})
-out = []
+runs = []
 for path, temp_c in {cases!r}:
     d = fsim.Vehicle.from_file(path).to_pydict()
     cyc = {{"name": "c", "time_seconds": t.tolist(), "speed_meters_per_second": v.tolist()}}
@@ -50,13 +50,14 @@ for path, temp_c in {cases!r}:
             state["temperature_kelvin"] = state["temp_prev_kelvin"] = kelvin
         cyc["temp_amb_air_kelvin"] = [kelvin] * len(t)
     veh, cyc = fsim.Vehicle.from_pydict(d), fsim.Cycle.from_dict(cyc, data_fmt="json")
-    times = []
-    for _ in range({repeats} + 1):
-        t0 = time.perf_counter()
-        fsim.SimDrive(veh, cyc).run()
-        times.append(time.perf_counter() - t0)
-    out.append(statistics.median(times[1:]))
-print(json.dumps(out))
+    fsim.SimDrive(veh, cyc).run()  # warm-up
+    runs.append((veh, cyc))
+print("ready", flush=True)
+for line in sys.stdin:  # a case's index: one timed walk of it
+    veh, cyc = runs[int(line)]
+    t0 = time.perf_counter()
+    fsim.SimDrive(veh, cyc).run()
+    print(json.dumps(time.perf_counter() - t0), flush=True)
 """
 
 
@@ -66,30 +67,52 @@ def _vehicle(key):
     return PLAIN if key is None else VEHICLES[key]
 
 
-def fastsim_walks_s(python: str, repeats: int) -> list[float]:
-    """FASTSim's median walk of each case."""
-    cases = [(str(_vehicle(key)), temp) for _, key, temp in CASES]
-    code = _FASTSIM.format(bench=str(ROOT / "benchmarks"), cycle=CYCLE, cases=cases, repeats=repeats)
-    env = {k: v for k, v in os.environ.items() if k != "RUST_BACKTRACE"}
-    return json.loads(subprocess.run([python, "-W", "ignore", "-c", code], capture_output=True, text=True, env=env,
-                                     check=True).stdout)
+class FastsimWalks:
+    """FASTSim in its own interpreter, timing one walk of a case on request (interleaved with
+    evopt's runs, so that both see the same load)."""
+
+    def __init__(self, python: str):
+        cases = [(str(_vehicle(key)), temp) for _, key, temp in CASES]
+        code = _FASTSIM.format(bench=str(ROOT / "benchmarks"), cycle=CYCLE, cases=cases)
+        env = {k: v for k, v in os.environ.items() if k != "RUST_BACKTRACE"}
+        self.proc = subprocess.Popen([python, "-W", "ignore", "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     text=True, env=env)
+        if self.proc.stdout.readline().strip() != "ready":
+            raise RuntimeError("FASTSim did not start")
+
+    def walk_s(self, case: int) -> float:
+        self.proc.stdin.write(f"{case}\n")
+        self.proc.stdin.flush()
+        return json.loads(self.proc.stdout.readline())
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait()
 
 
-def evopt_times_s(repeats: int, key, temp_c) -> tuple[float, float]:
-    """(vehicle as built, another design) median simulate times of one case."""
+def evopt_problem(key, temp_c):
+    """The case's problem, loaded once."""
     import evopt
     from evopt.inputs.fastsim import import_fastsim
-    from evopt.model import thermal_run
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "vehicle.toml"
         out.write_text(import_fastsim(_vehicle(key), out_dir=tmp, thermal=key is not None).text)
         overrides = {"cycle.name": CYCLE, **({} if temp_c is None else {"ambient.temperature_c": temp_c})}
-        problem = evopt.load_problem(out, overrides)
+        return evopt.load_problem(out, overrides)
+
+
+def case_times_s(fastsim: FastsimWalks, case: int, repeats: int) -> tuple[float, float, float]:
+    """Median (FASTSim walk, simulate as built, simulate of another design) of one case, interleaved."""
+    import evopt
+    from evopt.model import thermal_run
+
+    problem = evopt_problem(*CASES[case][1:])
     other = {"battery_capacity_kwh": 45.0, "peak_power_kw": 95.0, "payload_kg": 150.0}
     evopt.simulate(problem)  # warm-up
-    first, second = [], []
+    walks, first, second = [], [], []
     for _ in range(repeats):
+        walks.append(fastsim.walk_s(case))
         thermal_run.clear_cache()  # a cold start: the design-free cabin run is built again
         t0 = time.perf_counter()
         evopt.simulate(problem)
@@ -97,7 +120,7 @@ def evopt_times_s(repeats: int, key, temp_c) -> tuple[float, float]:
         evopt.simulate(problem, other)
         first.append(t1 - t0)
         second.append(time.perf_counter() - t1)
-    return statistics.median(first), statistics.median(second)
+    return statistics.median(walks), statistics.median(first), statistics.median(second)
 
 
 def main() -> None:
@@ -106,12 +129,13 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=15, help="timed runs of each (default 15)")
     parser.add_argument("--out", help="also write the rows as CSV here")
     args = parser.parse_args()
-    rows = []
-    for (label, key, temp_c), fastsim in zip(CASES, fastsim_walks_s(args.fastsim_python, args.repeats)):
-        first, second = evopt_times_s(args.repeats, key, temp_c)
-        rows += [(f"{label}: FASTSim 3.1.0 walk", fastsim, 1.0, ""),
-                 (f"{label}: simulate, as built", first, first / fastsim, "<= 1.5"),
-                 (f"{label}: simulate, another design", second, second / fastsim, "<= 0.5")]
+    fastsim, rows = FastsimWalks(args.fastsim_python), []
+    for case, (label, _, _) in enumerate(CASES):
+        walk, first, second = case_times_s(fastsim, case, args.repeats)
+        rows += [(f"{label}: FASTSim 3.1.0 walk", walk, 1.0, ""),
+                 (f"{label}: simulate, as built", first, first / walk, "<= 1.5"),
+                 (f"{label}: simulate, another design", second, second / walk, "<= 0.5")]
+    fastsim.close()
     print(f"{CYCLE}; load average {os.getloadavg()[0]:.2f}")
     print(f"{'run':<46} {'median [ms]':>11} {'ratio':>7} {'target':>7}")
     for name, t, ratio, target in rows:

@@ -21,29 +21,24 @@ from .thermal import (AIR_K, AIR_MU, AIR_PR, AIR_T_C, COP_MIN_DELTA_K, KELVIN, M
                       TRACE_KEYS, Controller, Plant, air_density_kg_m3, efficiency_function, plant, run)
 
 
-def _interp_floats(xs, ys):
-    """np.interp of one float through (xs, ys), held beyond the ends, in plain Python."""
-    slopes = [(ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j]) for j in range(len(xs) - 1)]
-    lo, hi, inner, first, last = xs[0], xs[-1], list(xs[1:-1]), ys[0], ys[-1]
+def _air_floats():
+    """FASTSim's air properties at a film temperature [°C] in plain floats: f(T) -> (Pr, mu, k),
+    each as np.interp through its table (held beyond the ends), one look-up for the three."""
+    xs, tables = AIR_T_C, (AIR_PR, AIR_MU, AIR_K)
+    slopes = [[(ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j]) for j in range(len(xs) - 1)] for ys in tables]
+    (s_pr, s_mu, s_k), (y_pr, y_mu, y_k) = slopes, tables
+    lo, hi, inner = xs[0], xs[-1], list(xs[1:-1])
+    first, last = tuple(ys[0] for ys in tables), tuple(ys[-1] for ys in tables)
 
-    def f(x: float) -> float:
+    def f(x: float) -> tuple[float, float, float]:
         if x <= lo:
             return first
         if x >= hi:
             return last
         j = bisect_right(inner, x)  # xs[j] <= x < xs[j + 1]
-        return slopes[j] * (x - xs[j]) + ys[j]
+        d = x - xs[j]
+        return s_pr[j] * d + y_pr[j], s_mu[j] * d + y_mu[j], s_k[j] * d + y_k[j]
     return f
-
-
-def _cell(xs, x: float) -> tuple[int, float]:
-    """The interval of x in xs and x's fraction along it, held at the ends."""
-    if x <= xs[0]:
-        return 0, 0.0
-    if x >= xs[-1]:
-        return len(xs) - 2, 1.0
-    j = bisect_right(xs, x) - 1
-    return j, (x - xs[j]) / (xs[j + 1] - xs[j])
 
 
 def float_efficiency(table, eta: float, e_bat_kwh: float):
@@ -52,123 +47,165 @@ def float_efficiency(table, eta: float, e_bat_kwh: float):
     if table is None:
         return lambda p_w, t_c: eta
     rates, temps, z = list(table.c_rate), list(table.temperature_c), table.efficiency
-    per_w = 1.0 / (1000 * e_bat_kwh)
+    per_w, r_lo, r_hi, t_lo, t_hi = 1.0 / (1000 * e_bat_kwh), rates[0], rates[-1], temps[0], temps[-1]
+    r_last, t_last = len(rates) - 2, len(temps) - 2
 
     def f(p_w: float, t_c: float) -> float:
-        i, u = _cell(rates, p_w * per_w)
-        j, w = _cell(temps, t_c)
-        lo = z[i][j] + (z[i][j + 1] - z[i][j]) * w
-        hi = z[i + 1][j] + (z[i + 1][j + 1] - z[i + 1][j]) * w
-        return lo + (hi - lo) * u
+        c = p_w * per_w
+        if c <= r_lo:
+            i, u = 0, 0.0
+        elif c >= r_hi:
+            i, u = r_last, 1.0
+        else:
+            i = bisect_right(rates, c) - 1
+            u = (c - rates[i]) / (rates[i + 1] - rates[i])
+        if t_c <= t_lo:
+            j, w = 0, 0.0
+        elif t_c >= t_hi:
+            j, w = t_last, 1.0
+        else:
+            j = bisect_right(temps, t_c) - 1
+            w = (t_c - temps[j]) / (temps[j + 1] - temps[j])
+        low, high = z[i], z[i + 1]
+        a = low[j] + (low[j + 1] - low[j]) * w
+        return a + (high[j] + (high[j + 1] - high[j]) * w - a) * u
     return f
 
 
-def _pid_floats(loop: Controller, t_c, t_prev_c, i_prev_w, heating, dt, rule: str):
-    """:func:`_pid` in plain floats."""
-    e = t_c - loop.set_c
-    step = -loop.i_w_per_k_s * e * dt
-    i_max = loop.i_max_w
-    if rule == "cabin":
-        i_new = i_prev_w + step
-        i_new = -i_max if i_new < -i_max else (i_max if i_new > i_max else i_new)
-        if (i_prev_w < 0) if heating else (i_prev_w > 0):
-            i_new = 0.0
-    else:
-        i_new = i_prev_w + (-i_max if step < -i_max else (i_max if step > i_max else step))
-        if rule == "battery" and ((i_prev_w < 0) if heating else (i_prev_w > 0)):
-            i_new = 0.0
-        if (i_new < 0) if heating else (i_new > 0):
-            i_new = 0.0
-    return -loop.p_w_per_k * e + i_new + -loop.d_j_per_k * (t_c - t_prev_c) / dt, i_new
+def _pid_floats(loop: Controller, rule: str):
+    """:func:`~evopt.model.thermal._pid` in plain floats, the loop's constants bound once:
+    f(t, t_prev, i_prev, heating, dt) -> (P + I + D, new integral)."""
+    set_c, kp, ki, kd, i_max = loop.set_c, loop.p_w_per_k, loop.i_w_per_k_s, loop.d_j_per_k, loop.i_max_w
+    summed, reset_before = rule == "cabin", rule == "battery"
+
+    def f(t_c, t_prev_c, i_prev_w, heating, dt):
+        e = t_c - set_c
+        step = -ki * e * dt
+        if summed:
+            i_new = i_prev_w + step
+            i_new = -i_max if i_new < -i_max else (i_max if i_new > i_max else i_new)
+            if (i_prev_w < 0) if heating else (i_prev_w > 0):
+                i_new = 0.0
+        else:
+            i_new = i_prev_w + (-i_max if step < -i_max else (i_max if step > i_max else step))
+            if reset_before and ((i_prev_w < 0) if heating else (i_prev_w > 0)):
+                i_new = 0.0
+            if (i_new < 0) if heating else (i_new > 0):
+                i_new = 0.0
+        return -kp * e + i_new + -kd * (t_c - t_prev_c) / dt, i_new
+    return f
 
 
-def _power_floats(thermal_max_w, loop: Controller, asked_w, heating, cop, cabin_only: bool):
-    """:func:`_loop_power` in plain floats: (heat [W], auxiliary power [W])."""
-    if heating:
-        heat = thermal_max_w if asked_w > thermal_max_w else asked_w
-    else:
-        heat = -thermal_max_w if asked_w < -thermal_max_w else asked_w
-    resistance = loop.heat_source == "resistance_heater"
-    per_w = 1.0 if resistance else 1.0 / cop
-    aux = heat * per_w if heating else -heat / cop
-    if cabin_only:
-        capped = (aux > loop.aux_max_w and not resistance) if heating else -heat * cop > loop.aux_max_w
-    else:
-        capped = aux > loop.aux_max_w
-    if capped:
-        return (loop.aux_max_w / per_w if heating else -loop.aux_max_w * cop), loop.aux_max_w
-    return heat, aux
+def _power_floats(thermal_max_w, loop: Controller, cabin_only: bool):
+    """:func:`~evopt.model.thermal._loop_power` in plain floats, the loop's constants bound once:
+    f(asked, heating, cop) -> (heat [W], auxiliary power [W])."""
+    aux_max, resistance = loop.aux_max_w, loop.heat_source == "resistance_heater"
+
+    def f(asked_w, heating, cop):
+        if heating:
+            heat = thermal_max_w if asked_w > thermal_max_w else asked_w
+        else:
+            heat = -thermal_max_w if asked_w < -thermal_max_w else asked_w
+        per_w = 1.0 if resistance else 1.0 / cop
+        aux = heat * per_w if heating else -heat / cop
+        if cabin_only:
+            capped = (aux > aux_max and not resistance) if heating else -heat * cop > aux_max
+        else:
+            capped = aux > aux_max
+        if capped:
+            return (aux_max / per_w if heating else -aux_max * cop), aux_max
+        return heat, aux
+    return f
 
 
-def _hvac_floats(plant: Plant, t_cab, t_cab_prev, t_bat, t_bat_prev, i_cab, i_bat, t_amb_c, dt) -> tuple:
-    """:func:`hvac_step` in plain floats: (q_cab, aux_cab, i_cab, q_bat, aux_bat, i_bat)."""
-    cab, bat = plant.cabin, plant.battery
-    d_cab_amb, d_bat_amb, e_cab = t_cab - t_amb_c, t_bat - t_amb_c, t_cab - cab.set_c
-    cab_on, cab_heat = abs(e_cab) > cab.deadband_k, e_cab <= 0
-    cab_vcs = cab_on and (cab.heat_source == "heat_pump" if cab_heat else True)
-    ref_bat, bat_on = False, False
+def _hvac_floats(plant: Plant):
+    """:func:`~evopt.model.thermal.hvac_step` in plain floats, the plant's constants bound once:
+    f(t_cab, t_cab_prev, t_bat, t_bat_prev, i_cab, i_bat, t_amb, dt) -> (q_cab, aux_cab, i_cab,
+    q_bat, aux_bat, i_bat)."""
+    cab, bat, frac = plant.cabin, plant.battery, plant.frac_of_ideal_cop
+    cab_pid = _pid_floats(cab, "cabin" if bat else "cabin_only")
+    cab_power = _power_floats(plant.thermal_max_w, cab, bat is None)
+    c_set, c_band, c_hp = cab.set_c, cab.deadband_k, cab.heat_source == "heat_pump"
     if bat is not None:
-        e_bat = t_bat - bat.set_c
-        bat_heat = e_bat <= 0
-        bat_on = abs(e_bat) > bat.deadband_k and (bat.heat_source != "none" if bat_heat else bat.cooling)
-        bat_vcs = bat_on and (bat.heat_source == "heat_pump" if bat_heat else True)
-        compare = (cab_vcs and bat_vcs) or (bat_vcs and bat_heat and not cab_on and cab_heat)
-        ref_bat = abs(d_bat_amb) > abs(d_cab_amb) if compare else bat_vcs
-    delta_set, delta_amb = (t_bat - bat.set_c, d_bat_amb) if ref_bat else (e_cab, d_cab_amb)
-    small = -delta_amb < COP_MIN_DELTA_K if delta_set > 0 else delta_amb < COP_MIN_DELTA_K
-    cop = plant.frac_of_ideal_cop * ((t_bat if ref_bat else t_cab) + KELVIN) / (COP_MIN_DELTA_K if small else abs(delta_amb))
-    q_cab = aux_cab = i_cab_new = q_bat = aux_bat = i_bat_new = 0.0
-    if cab_on:
-        asked, i_cab_new = _pid_floats(cab, t_cab, t_cab_prev, i_cab, cab_heat, dt, "cabin" if bat else "cabin_only")
-        q_cab, aux_cab = _power_floats(plant.thermal_max_w, cab, asked, cab_heat, cop, bat is None)
-    if bat_on:
-        asked, i_bat_new = _pid_floats(bat, t_bat, t_bat_prev, i_bat, bat_heat, dt, "battery")
-        q_bat, aux_bat = _power_floats(plant.thermal_max_w, bat, asked, bat_heat, cop, False)
-    return q_cab, aux_cab, i_cab_new, q_bat, aux_bat, i_bat_new
+        bat_pid, bat_power = _pid_floats(bat, "battery"), _power_floats(plant.thermal_max_w, bat, False)
+        b_set, b_band, b_hp, b_heats, b_cools = (bat.set_c, bat.deadband_k, bat.heat_source == "heat_pump",
+                                                 bat.heat_source != "none", bat.cooling)
+        b_resistance = bat.heat_source == "resistance_heater"
+
+    def f(t_cab, t_cab_prev, t_bat, t_bat_prev, i_cab, i_bat, t_amb_c, dt):
+        d_cab_amb, e_cab = t_cab - t_amb_c, t_cab - c_set
+        cab_on, cab_heat = abs(e_cab) > c_band, e_cab <= 0
+        cab_vcs = cab_on and (c_hp if cab_heat else True)
+        ref_bat = bat_on = False
+        if bat is not None:
+            d_bat_amb, e_bat = t_bat - t_amb_c, t_bat - b_set
+            bat_heat = e_bat <= 0
+            bat_on = abs(e_bat) > b_band and (b_heats if bat_heat else b_cools)
+            bat_vcs = bat_on and (b_hp if bat_heat else True)
+            compare = (cab_vcs and bat_vcs) or (bat_vcs and bat_heat and not cab_on and cab_heat)
+            ref_bat = abs(d_bat_amb) > abs(d_cab_amb) if compare else bat_vcs
+        cop = 1.0  # read only where the vapour-compression cycle runs
+        if cab_vcs or (bat_on and not (bat_heat and b_resistance)):
+            delta_set, delta_amb, t_ref = (e_bat, d_bat_amb, t_bat) if ref_bat else (e_cab, d_cab_amb, t_cab)
+            small = -delta_amb < COP_MIN_DELTA_K if delta_set > 0 else delta_amb < COP_MIN_DELTA_K
+            cop = frac * (t_ref + KELVIN) / (COP_MIN_DELTA_K if small else abs(delta_amb))
+        q_cab = aux_cab = i_cab_new = q_bat = aux_bat = i_bat_new = 0.0
+        if cab_on:
+            asked, i_cab_new = cab_pid(t_cab, t_cab_prev, i_cab, cab_heat, dt)
+            q_cab, aux_cab = cab_power(asked, cab_heat, cop)
+        if bat_on:
+            asked, i_bat_new = bat_pid(t_bat, t_bat_prev, i_bat, bat_heat, dt)
+            q_bat, aux_bat = bat_power(asked, bat_heat, cop)
+        return q_cab, aux_cab, i_cab_new, q_bat, aux_bat, i_bat_new
+    return f
 
 
 def run_floats(plant: Plant, time_s, speed_ms, p_base_w, efficiency) -> dict:
-    """:func:`run` of one design in plain Python floats (the same steps, far faster than numbers
-    through the generic code): per-sample numpy arrays by OUTPUT_KEYS; ``efficiency`` of floats
-    (:func:`float_efficiency`)."""
-    t, v, p_base = np.asarray(time_s, float).tolist(), np.asarray(speed_ms, float).tolist(), list(map(float, p_base_w))
+    """:func:`~evopt.model.thermal.run` of one design in plain Python floats (the same steps, far
+    faster than numbers through the generic code): per-sample numpy arrays by OUTPUT_KEYS;
+    ``efficiency`` of floats (:func:`float_efficiency`)."""
+    v, p_base = np.asarray(speed_ms, float).tolist(), np.asarray(p_base_w, float).tolist()
     amb, sun = np.asarray(plant.ambient_c, float).tolist(), np.asarray(plant.solar_w, float).tolist()
     area, length, shell = plant.cabin_length_m * plant.cabin_width_m, plant.cabin_length_m, plant.cabin_shell_htc_w_m2k
-    standing = area / (1 / plant.cabin_stop_htc_w_m2k + 1 / shell)
-    rho_t = air_density_kg_m3(1.0, plant.elevation_m)  # x 1 / T_film [K]
-    pr, mu, k = (_interp_floats(AIR_T_C, ys) for ys in (AIR_PR, AIR_MU, AIR_K))
-    c_cab, c_bat, hvac = plant.cabin_heat_capacity_j_per_k, plant.battery_heat_capacity_j_per_k, plant.cabin is not None
+    standing, inv_shell = area / (1 / plant.cabin_stop_htc_w_m2k + 1 / shell), 1 / shell
+    rho_t, air = air_density_kg_m3(1.0, plant.elevation_m), _air_floats()  # rho_t / T_film [K]: the density
+    c_cab, c_bat = plant.cabin_heat_capacity_j_per_k, plant.battery_heat_capacity_j_per_k
+    hvac = _hvac_floats(plant) if plant.cabin is not None else None
     g_cab, g_amb, exchange = plant.battery_to_cabin_w_per_k, plant.battery_to_ambient_w_per_k, plant.battery is not None
     t_cab = t_cab_prev = plant.cabin_initial_c
     t_bat = t_bat_prev = plant.battery_initial_c
     i_cab = i_bat = to_bat = loss = 0.0
-    rows = [(t_cab, t_bat, 0.0, 0.0, efficiency(p_base[0], t_bat))]
-    for i in range(1, len(t)):
-        dt, t_amb, speed = t[i] - t[i - 1], amb[i], v[i - 1]
+    out = tuple([x] for x in (t_cab, t_bat, 0.0, 0.0, efficiency(p_base[0], t_bat)))
+    cabs, bats, auxs, heats, etas = out
+    for dt, t_amb, speed, solar, p_b in zip(np.diff(time_s).tolist(), amb[1:], v[:-1], sun[1:], p_base[1:]):
         q_cab = q_bat = aux = 0.0
-        if hvac:
-            q_cab, aux_cab, i_cab_new, q_bat, aux_bat, i_bat = _hvac_floats(
-                plant, t_cab, t_cab_prev, t_bat, t_bat_prev, i_cab, i_bat, t_amb, dt)
-            aux, i_cab = aux_cab + aux_bat, i_cab_new
+        if hvac is not None:
+            q_cab, aux_cab, i_cab, q_bat, aux_bat, i_bat = hvac(t_cab, t_cab_prev, t_bat, t_bat_prev, i_cab, i_bat, t_amb, dt)
+            aux = aux_cab + aux_bat
         delta = t_amb - t_cab
         if speed <= MPH_2_MS:
             q_amb = standing * delta
         else:
             film = 0.5 * (t_cab + t_amb)
-            re = rho_t / (film + KELVIN) * speed * length / mu(film)
-            nu = 0.664 * re**0.5 * pr(film) ** (1 / 3) if re < RE_CRITICAL else (0.037 * re**0.8 - 871.0) * pr(film)
-            q_amb = area * (1 / (length / (nu * k(film)) + 1 / shell)) * delta
-        t_cab_new = t_cab + (q_cab + q_amb + sun[i] - (to_bat if exchange else 0.0)) / c_cab * dt
+            pr, mu, k = air(film)
+            re = rho_t / (film + KELVIN) * speed * length / mu
+            nu = 0.664 * re**0.5 * pr ** (1 / 3) if re < RE_CRITICAL else (0.037 * re**0.8 - 871.0) * pr
+            q_amb = area * (1 / (length / (nu * k) + inv_shell)) * delta
+        t_cab_new = t_cab + (q_cab + q_amb + solar - (to_bat if exchange else 0.0)) / c_cab * dt
         t_bat_new, to_bat = t_bat, 0.0
         if c_bat is not None:
             to_bat = g_cab * (t_cab_new - t_bat)
             t_bat_new = t_bat + (q_bat + loss + to_bat + g_amb * (t_amb - t_bat)) / c_bat * dt
-        p_term = p_base[i] + aux
+        p_term = p_b + aux
         eta = efficiency(p_term, t_bat_new)
         loss = abs(p_term) * (1 - eta)
         t_cab_prev, t_cab, t_bat_prev, t_bat = t_cab, t_cab_new, t_bat, t_bat_new
-        rows.append((t_cab, t_bat, aux, q_cab, eta))
-    return dict(zip(OUTPUT_KEYS, np.array(rows).T))
+        cabs.append(t_cab)
+        bats.append(t_bat)
+        auxs.append(aux)
+        heats.append(q_cab)
+        etas.append(eta)
+    return {k: np.array(v) for k, v in zip(OUTPUT_KEYS, out)}
 
 
 _FIXED: dict = {}  # the design-free runs, by plant and cycle (a few problems' worth)
@@ -212,17 +249,38 @@ def pack_run(plant: Plant, time_s, t_cabin_c, p_term_w, efficiency) -> tuple[lis
     return temps, etas
 
 
+def pack_linear(plant: Plant, time_s, t_cabin_c, p_term_w: np.ndarray, eta: float) -> np.ndarray:
+    """:func:`pack_run`'s temperatures of one design where the efficiency is a constant: the
+    recurrence is then linear, T_i = a_i T_(i-1) + b_i (the same terms, summed in another order)."""
+    c, g_cab, g_amb = plant.battery_heat_capacity_j_per_k, plant.battery_to_cabin_w_per_k, plant.battery_to_ambient_w_per_k
+    dt = np.diff(time_s) / c
+    loss = np.abs(p_term_w[:-1]) * (1 - eta)  # step i's loss is step i-1's; none before the first
+    loss[0] = 0.0
+    a = (1 - (g_cab + g_amb) * dt).tolist()
+    b = ((loss + g_cab * np.asarray(t_cabin_c)[1:] + g_amb * np.asarray(plant.ambient_c, float)[1:]) * dt).tolist()
+    t = plant.battery_initial_c
+    temps = [t]
+    for a_i, b_i in zip(a, b):
+        t = a_i * t + b_i
+        temps.append(t)
+    return np.array(temps)
+
+
 def _cabin_only(vehicle, ops, pl: Plant, p_base_w, e_bat_kwh) -> dict:
     """:func:`chain` where the HVAC does not see the pack: the cabin's run once per plant and cycle
     (:func:`design_free_run`), the pack's temperature per design after it (:func:`pack_run`)."""
     time_s, n = vehicle.problem.cycle.time_s, vehicle.problem.cycle.n_samples
     cab = design_free_run(pl, time_s, vehicle.problem.cycle.speed_ms)
     t0, modelled = pl.battery_initial_c, pl.battery_heat_capacity_j_per_k is not None
+    constant = None if vehicle.problem.spec.battery_map is not None else vehicle.value("battery.efficiency")
 
     def one(p_base, efficiency) -> dict:  # one design on floats
-        p_term = (p_base + cab["p_hvac_w"]).tolist()
-        temps, etas = pack_run(pl, time_s, cab["t_cabin_c"], p_term, efficiency) if modelled else (
-            [t0] * n, [efficiency(p, t0) for p in p_term])
+        p_term = p_base + cab["p_hvac_w"]
+        if constant is not None:  # the efficiency does not depend on the temperature
+            temps = pack_linear(pl, time_s, cab["t_cabin_c"], p_term, constant) if modelled else np.full(n, t0)
+            return {**cab, "t_battery_c": temps, "eta_battery": np.full(n, constant)}
+        temps, etas = pack_run(pl, time_s, cab["t_cabin_c"], p_term.tolist(), efficiency) if modelled else (
+            [t0] * n, [efficiency(p, t0) for p in p_term.tolist()])
         return {**cab, "t_battery_c": np.array(temps), "eta_battery": np.array(etas)}
 
     if isinstance(p_base_w, (np.ndarray, ca.DM)):
