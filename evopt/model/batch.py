@@ -25,24 +25,25 @@ How (the physics stays in :func:`evopt.model.expressions`):
   whose motor limits the braking power below the charge limit go through an exact vectorised
   per-step evaluation (the same equations, in numpy, in chunks of bounded memory).
 * Options that make a step's battery power non-piecewise-linear in its demand, or the demand
-  non-quadratic in the mass (a motor map, battery losses, a transmission efficiency below 1)
-  send every design per step: the wheel force, affine in the mass (read off CasADi like the
-  demand), runs through the model's own :func:`~evopt.model.cycle.drive_chain` on numpy arrays.
-  Inertia, backward differences and a loss-free gear keep the demand quadratic: the table stays.
+  non-quadratic in the mass (a motor map, battery losses, a transmission efficiency below 1,
+  thermal models that depend on the design) send every design per step: the wheel force, affine
+  in the mass (read off CasADi like the demand), runs through the model's own ``drive_chain`` on
+  numpy arrays. Inertia, backward differences, a loss-free gear keep the table; so does a
+  cabin-only HVAC (the same power for every design: an auxiliary load step by step).
 * Construction checks the numpy power chain against the CasADi traces and the whole evaluator
   against ``Simulator``-equivalent CasADi results at a handful of designs (including clipped
   ones). Should either check fail (the model in ``model.py`` was changed in a way this module
   does not know), it warns and evaluates every design with the CasADi function instead: slower,
   never wrong.
-
 * A multi-cycle problem (``[cycle] mix``) gets one such evaluator per cycle (``parts``); their
   results are combined by :func:`evopt.model.combine_cycles`, the same function the CasADi
   model uses, and construction checks the combination against the CasADi mix model too. The
   keys are then ``model.metric_keys(problem)``: METRIC_KEYS and the per-cycle ``key[cycle]``.
 
 Memory: the outputs (10 float arrays of n) plus bounded per-chunk work space; the call for one
-million designs allocates about 80 MB at its peak (benchmarks/bench_evaluation.py measures it). Ties (a design exactly at a root) need no care: the battery power is
-continuous in the demand, so both sides of a breakpoint give the same value.
+million designs allocates about 80 MB at its peak (benchmarks/bench_evaluation.py measures it).
+Ties (a design exactly at a root) need no care: the battery power is continuous in the demand,
+so both sides of a breakpoint give the same value.
 """
 
 from __future__ import annotations
@@ -57,6 +58,8 @@ from .cycle import METRIC_KEYS, cycle_metrics, drive_chain, expressions, power_c
 from .envelope import upper_envelope
 from .mix import combine_cycles, metric_keys, mix_expressions
 from .ops import Exact, NumpyExact
+from .thermal import design_reason
+from .thermal_run import fixed_hvac_w
 from .vehicle import Vehicle
 
 __all__ = ["BatchModel"]
@@ -104,19 +107,16 @@ class BatchModel:
         self.problem = problem
         self.metric_keys = metric_keys(problem)
         self.parts: tuple[BatchModel, ...] = ()
-        self._thermal = problem.spec.thermal  # evaluated on numbers, never as a graph (Simulator)
+        self._thermal = bool(design_reason(problem.spec))  # stepped with the design: on numbers, never as a graph
         if problem.is_mix:
             self._init_mix(chunk_size, fallback_elements, mass_range_kg, method)
             return
         self.vehicle = Vehicle(problem)
-        self.chunk_size = int(chunk_size)
-        self.fallback_elements = int(fallback_elements)
+        self.chunk_size, self.fallback_elements = int(chunk_size), int(fallback_elements)
         spec = problem.spec
         self._eta = spec.powertrain.inverter_efficiency
-        self._aux_w = spec.powertrain.aux_power_w
-        self._regen = spec.regen.enabled
-        self._regen_eff = spec.regen.efficiency
-        self._charge_w = 1000 * spec.regen.max_charge_power_kw
+        self._aux_w = spec.powertrain.aux_power_w + fixed_hvac_w(problem)  # [W], per step with a cabin-only HVAC
+        self._regen, self._regen_eff, self._charge_w = spec.regen.enabled, spec.regen.efficiency, 1000 * spec.regen.max_charge_power_kw
         self._distance_km = problem.cycle.distance_km
         self._dt = np.asarray(self.vehicle.steps["dt_s"], dtype=float)
         self._v = np.asarray(self.vehicle.steps["speed_ms"], dtype=float)
@@ -241,7 +241,7 @@ class BatchModel:
 
     def _build_casadi(self):
         e, p, load = ca.MX.sym("e"), ca.MX.sym("p"), ca.MX.sym("m_load")  # MX: builds in a third of the time
-        ex = expressions(self.vehicle, e, p, load, Exact, with_thermal=False)  # thermal models: numeric only
+        ex = expressions(self.vehicle, e, p, load, Exact, with_thermal=not self._thermal)  # stepped: numeric only
         tr, me = ex["traces"], ex["metrics"]
         d, f = tr["demand_w"], tr["f_trac_n"]
         dd = ca.jacobian(d, load)  # d mass / d m_load = 1: derivatives with respect to the mass
@@ -330,7 +330,7 @@ class BatchModel:
         e_locs = np.unique(in_locs)
         last = np.searchsorted(in_locs, e_locs, side="right") - 1  # the state after every event there
         e_states = np.vstack([state_lo[None, :], state_lo + np.cumsum(deltas[inside], axis=0)[last]])
-        const = _LD(self._aux_w) * np.sum(dt.astype(_LD))
+        const = np.sum(self._aux_w.astype(_LD) * dt) if np.ndim(self._aux_w) else _LD(self._aux_w) * np.sum(dt.astype(_LD))
         e_states[:, 2] += const
         e_states /= _LD(3600.0)  # W s -> Wh
         # peak demand: exact upper envelope on [t_lo, t_hi]

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from .thermal import (AIR_K, AIR_MU, AIR_PR, AIR_T_C, COP_MIN_DELTA_K, KELVIN, MPH_2_MS, OUTPUT_KEYS, RE_CRITICAL,
-                      TRACE_KEYS, Controller, Plant, air_density_kg_m3, efficiency_function, plant, run)
+                      TRACE_KEYS, Controller, Plant, air_density_kg_m3, design_reason, efficiency_function, plant, run)
 
 
 def _air_floats():
@@ -223,6 +223,16 @@ def design_free_run(plant: Plant, time_s, speed_ms) -> dict:
         out = run_floats(plant, time_s, speed_ms, np.zeros(len(time_s)), lambda p_w, t_c: 1.0)
         _FIXED[key] = {k: v for k, v in out.items() if k != "eta_battery"}
     return _FIXED[key]
+
+
+def fixed_hvac_w(problem) -> float | np.ndarray:
+    """The HVAC's auxiliary power per sample of a single-cycle problem where it is the same for every
+    design (:func:`~evopt.model.thermal.design_reason` empty): a per-step auxiliary load. 0.0
+    without thermal models, or where the design enters it (the chain then runs per design)."""
+    spec, cycle = problem.spec, problem.cycle
+    if not spec.thermal or design_reason(spec):
+        return 0.0
+    return design_free_run(plant(spec, cycle), cycle.time_s, cycle.speed_ms)["p_hvac_w"]
 
 
 def clear_cache() -> None:

@@ -44,6 +44,7 @@ from ..inputs.schema import VARIABLE_NAMES
 from ..model.batch import BatchModel
 from ..model.cycle import cycle_metrics
 from ..model.mix import combine_cycles
+from ..model.thermal import design_reason
 from ..model.evaluation import evaluate
 from ..model.vehicle import Vehicle
 
@@ -58,8 +59,8 @@ def condensed_reason(case: Case) -> str:
     other = [n for n in case.decision_names if n not in CONDENSABLE]
     if other:
         return f"decision variable {other[0]} is not one of {', '.join(CONDENSABLE)}"
-    if s.thermal:
-        return "the thermal models depend on the design step by step (the battery's heat comes from its own losses)"
+    if design_reason(s):  # a cabin-only HVAC is a per-step auxiliary load: in the tables
+        return design_reason(s)
     if s.motor_map is not None:
         return "a motor map makes the battery power non-piecewise-linear in the demand"
     if s.battery_has_losses:

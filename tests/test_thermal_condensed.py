@@ -1,0 +1,96 @@
+"""Thermal models in the condensed NLP: an HVAC that conditions the cabin alone draws the same power
+for every design, so the condensed tables (and DIRECT, the grid and the batch evaluator) carry it
+as a per-step auxiliary load and stay exact; where the HVAC conditions the pack, whose heat comes
+from its own losses, the NLP stays per step and says why."""
+
+import re
+
+import numpy as np
+import pytest
+
+from evopt import load_problem, simulate
+from evopt.model.batch import BatchModel
+from evopt.model.parameters import param_values
+from evopt.optimize.condensed import condensed_reason
+from evopt.optimize.sizer import Sizer
+from evopt.studies.thermal_validation import problem_text
+
+from .conftest import ROOT
+from .test_condensed import assert_same_optimum, per_step
+
+
+def _sections(vehicle: str, names: tuple[str, ...]) -> str:
+    """The thermal sections of FASTSim's thermal vehicle as ``evopt import-fastsim`` writes them."""
+    text = problem_text(vehicle)
+    return "\n".join(f"[{n}]\n" + re.search(rf"^\[{n}\]\n(.*?)(?=^\[|\Z)", text, re.S | re.M).group(1) for n in names)
+
+
+def winter(tmp_path, name: str, vehicle: str = "leaf", names=("cabin", "hvac")):
+    """A shipped problem at -7 °C with the cabin and HVAC (and more) of a FASTSim thermal vehicle."""
+    path = tmp_path / f"{name}_{vehicle}.toml"
+    text = (ROOT / "problems" / f"{name}.toml").read_text()
+    path.write_text(text + "\n[ambient]\ntemperature_c = -7.0\n\n" + _sections(vehicle, names))
+    return load_problem(path)
+
+
+@pytest.mark.parametrize("name,formulation", [
+    ("renault_zoe", "constrained"), ("renault_zoe", "penalty"), ("renault_zoe_multicycle", "constrained"),
+    pytest.param("renault_zoe_multicycle", "penalty", marks=pytest.mark.slow)])
+def test_cabin_only_hvac_is_condensed_and_exact(tmp_path, name, formulation):
+    problem = winter(tmp_path, name)
+    assert condensed_reason(problem) == ""
+    a = Sizer(problem, "direct_ipopt").solve(formulation)
+    b = Sizer(problem, per_step()).solve(formulation)
+    assert a.nlp == "condensed" and b.nlp.startswith("per_step")
+    # the per-step NLP's optimum (the model's own expressions at every step; it smooths the battery
+    # power by 1 W, hence the tolerances of tests/test_condensed.py)
+    assert_same_optimum(a, b, 1e-7 if formulation == "constrained" else 2e-6)
+    # exact, not close: the per-step model's J and the simulation at the condensed optimum
+    x = np.array([[a.x[n] for n in problem.decision_names]])
+    exact = Sizer(problem, per_step()).exact(x, formulation, param_values(problem))[0]
+    assert exact == pytest.approx(a.objective_eur, rel=1e-12)
+    sim = simulate(problem, a)
+    for k, v in a.metrics.items():
+        assert sim.metrics[k] == pytest.approx(v, rel=1e-12, abs=1e-12), k
+    # the heater works (kWh over the cycles), and its energy is the whole gap to the same design at
+    # 22 °C (where the HVAC idles): the pack has no losses, so the HVAC's power adds as it is drawn
+    warm = simulate(problem.with_overrides({"ambient.temperature_c": 22.0}), a)
+    for cold, hot in zip(sim.parts or (sim,), warm.parts or (warm,)):
+        assert cold.thermal["hvac_wh"] > 1000 and hot.thermal["hvac_wh"] == 0.0
+        assert cold.metrics["energy_wh"] - hot.metrics["energy_wh"] == pytest.approx(cold.thermal["hvac_wh"], rel=1e-10)
+
+
+def test_cabin_only_hvac_stays_on_the_batch_table(tmp_path):
+    # the batch evaluator's table path (HVAC energy a constant of the cycle) against one
+    # simulation at a time: the model's per-step equations with the HVAC stepped on numbers
+    problem = winter(tmp_path, "renault_zoe")
+    X = np.array([[55.0, 120.0, 100.0], [80.0, 160.0, 300.0], [130.0, 300.0, 550.0]])
+    model = BatchModel(problem)
+    assert model.method == "auto" and model.table_mask(X).all()
+    got = model.metrics(X)
+    for i, x in enumerate(X):
+        want = simulate(problem, *x).metrics
+        for k in ("energy_wh", "spec_wh_per_km", "range_km", "soc_end", "peak_power_kw"):
+            assert got[k][i] == pytest.approx(want[k], rel=1e-11), k
+
+
+def test_battery_conditioning_stays_per_step_and_says_why(tmp_path):
+    # the Bolt's HVAC also conditions the pack, whose heat comes from its own losses: the reason
+    # SizingResult.nlp gives after "per_step: "
+    problem = winter(tmp_path, "renault_zoe", "bolt", ("cabin", "hvac", "battery_thermal"))
+    reason = condensed_reason(problem)
+    assert "conditions the battery" in reason and "design step by step" in reason
+    assert Sizer(problem, "ipopt").per_step_reason("constrained", param_values(problem)) == reason
+
+
+@pytest.mark.slow
+def test_battery_conditioning_solve_reports_per_step(tmp_path):
+    # a whole solve on a two-minute cycle (the per-step NLP of the thermal chain is large)
+    t = np.arange(121.0)
+    rows = "\n".join(f"{a:g},{b:.6f}" for a, b in zip(t, np.clip(60 * np.sin(np.pi * t / 120), 0, None)))
+    (tmp_path / "short.csv").write_text("time_s,speed_kmh\n" + rows + "\n")
+    problem = winter(tmp_path, "renault_zoe", "bolt", ("cabin", "hvac", "battery_thermal"))
+    problem = problem.with_overrides({"cycle.file": str(tmp_path / "short.csv"), "requirements.range_min_km": 150.0})
+    result = Sizer(problem, "ipopt").solve("constrained")
+    assert result.success and result.nlp == f"per_step: {condensed_reason(problem)}"
+    assert simulate(problem, result).metrics["spec_wh_per_km"] == pytest.approx(result.metrics["spec_wh_per_km"], rel=1e-12)
