@@ -94,3 +94,22 @@ def test_battery_conditioning_solve_reports_per_step(tmp_path):
     result = Sizer(problem, "ipopt").solve("constrained")
     assert result.success and result.nlp == f"per_step: {condensed_reason(problem)}"
     assert simulate(problem, result).metrics["spec_wh_per_km"] == pytest.approx(result.metrics["spec_wh_per_km"], rel=1e-12)
+
+
+def test_cabin_only_hvac_with_a_pack_model_on_the_batch_path(tmp_path):
+    # FASTSim's Leaf (cabin-only HVAC, a lumped pack, battery losses: per step, the HVAC's power
+    # once per cycle, the pack's temperature per design): the batch evaluator and the compiled
+    # metrics against one simulation at a time, on a two-minute winter cycle
+    t = np.arange(121.0)
+    rows = "\n".join(f"{a:g},{b:.6f}" for a, b in zip(t, np.clip(60 * np.sin(np.pi * t / 120), 0, None)))
+    (tmp_path / "short.csv").write_text("time_s,speed_kmh\n" + rows + "\n")
+    path = tmp_path / "leaf.toml"
+    path.write_text(problem_text("leaf").replace('name = "wltc_class3b"', 'file = "short.csv"'))
+    problem = load_problem(path, {"ambient.temperature_c": -7.0})
+    X = np.array([[30.0, 80.0, 0.0], [60.0, 150.0, 200.0]])
+    got = BatchModel(problem).metrics(X)
+    for i, x in enumerate(X):
+        sim = simulate(problem, *x)
+        assert sim.thermal["hvac_wh"] > 50 and sim.thermal["battery_end_c"] > -7.0  # heated, and warmed by its losses
+        for k in ("spec_wh_per_km", "range_km", "soc_end"):
+            assert got[k][i] == pytest.approx(sim.metrics[k], rel=1e-10), k

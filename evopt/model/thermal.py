@@ -1,10 +1,12 @@
 """Cabin, HVAC and battery temperatures, step by step, as NREL FASTSim 3.1.0 models them.
 
-One function, :func:`run`, advances the lumped cabin, its HVAC controller and the lumped battery
-over the cycle's steps. It is written once for numbers and for CasADi expressions: the design
-enters through the battery's power and capacity, so with symbols the temperatures, the HVAC
-power and the battery efficiency become expressions of the design (``where`` picks
-``casadi.if_else`` for a symbolic condition, the branch itself for a number).
+One function, :func:`advance`, takes the lumped cabin, its HVAC controller and the lumped battery
+over one step (:func:`run`: over the cycle). It is written for CasADi expressions and numbers
+alike: the design enters through the battery's power and capacity, so with symbols the
+temperatures, the HVAC power and the battery efficiency become expressions of the design
+(``where`` picks ``casadi.if_else`` for a symbolic condition, the branch itself for a number).
+Numbers take :mod:`evopt.model.thermal_run`'s plain-float copy of the same steps, which also runs
+an HVAC without a battery loop once per cycle (:func:`design_reason`: the design does not enter).
 
 Step i covers (t[i-1], t[i]] (dt = t[i] - t[i-1]); every quantity at step i is computed from the
 state at the end of step i-1, in FASTSim's order:
