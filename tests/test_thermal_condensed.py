@@ -83,14 +83,41 @@ def test_battery_conditioning_stays_per_step_and_says_why(tmp_path):
     assert Sizer(problem, "ipopt").per_step_reason("constrained", param_values(problem)) == reason
 
 
-@pytest.mark.slow
-def test_battery_conditioning_solve_reports_per_step(tmp_path):
-    # a whole solve on a two-minute cycle (the per-step NLP of the thermal chain is large)
+def short_cycle(tmp_path) -> str:
+    """A two-minute cycle file (a sine of speed up to 60 km/h)."""
     t = np.arange(121.0)
     rows = "\n".join(f"{a:g},{b:.6f}" for a, b in zip(t, np.clip(60 * np.sin(np.pi * t / 120), 0, None)))
     (tmp_path / "short.csv").write_text("time_s,speed_kmh\n" + rows + "\n")
+    return str(tmp_path / "short.csv")
+
+
+def test_battery_conditioning_graph_is_the_numeric_model(tmp_path):
+    # the per-step NLP's graph (one compiled step accumulated over the cycle) against the model on
+    # numbers: the value, and d(Wh/km)/d(E_bat, P_max, payload) against central finite differences
+    import casadi as ca
+
+    from evopt.model.cycle import expressions
+    from evopt.model.vehicle import Vehicle
+
+    problem = winter(tmp_path, "renault_zoe", "bolt", ("cabin", "hvac", "battery_thermal", "battery_map"))
+    problem = problem.with_overrides({"cycle.file": short_cycle(tmp_path)})
+    x = ca.MX.sym("x", 3)
+    wh = expressions(Vehicle(problem), x[0], x[1], x[2])["metrics"]["spec_wh_per_km"]
+    value, grad = (np.asarray(v).ravel() for v in ca.Function("f", [x], [wh, ca.gradient(wh, x)])([60.0, 150.0, 100.0]))
+    numeric = lambda *d: simulate(problem, *d).metrics["spec_wh_per_km"]  # noqa: E731
+    assert value[0] == pytest.approx(numeric(60.0, 150.0, 100.0), rel=1e-12)
+    for i, h in enumerate((1e-3, 1e-3, 1e-2)):
+        up, down = [60.0, 150.0, 100.0], [60.0, 150.0, 100.0]
+        up[i], down[i] = up[i] + h, down[i] - h
+        assert grad[i] == pytest.approx((numeric(*up) - numeric(*down)) / (2 * h), rel=1e-5, abs=1e-9)
+    assert simulate(problem, 60.0, 150.0, 100.0).traces["p_hvac_w"].max() > 1000  # the heater works
+
+
+@pytest.mark.slow
+def test_battery_conditioning_solve_reports_per_step(tmp_path):
+    # a whole solve on a two-minute cycle (the per-step NLP of the thermal chain is large)
     problem = winter(tmp_path, "renault_zoe", "bolt", ("cabin", "hvac", "battery_thermal"))
-    problem = problem.with_overrides({"cycle.file": str(tmp_path / "short.csv"), "requirements.range_min_km": 150.0})
+    problem = problem.with_overrides({"cycle.file": short_cycle(tmp_path), "requirements.range_min_km": 150.0})
     result = Sizer(problem, "ipopt").solve("constrained")
     assert result.success and result.nlp == f"per_step: {condensed_reason(problem)}"
     assert simulate(problem, result).metrics["spec_wh_per_km"] == pytest.approx(result.metrics["spec_wh_per_km"], rel=1e-12)
@@ -100,9 +127,7 @@ def test_cabin_only_hvac_with_a_pack_model_on_the_batch_path(tmp_path):
     # FASTSim's Leaf (cabin-only HVAC, a lumped pack, battery losses: per step, the HVAC's power
     # once per cycle, the pack's temperature per design): the batch evaluator and the compiled
     # metrics against one simulation at a time, on a two-minute winter cycle
-    t = np.arange(121.0)
-    rows = "\n".join(f"{a:g},{b:.6f}" for a, b in zip(t, np.clip(60 * np.sin(np.pi * t / 120), 0, None)))
-    (tmp_path / "short.csv").write_text("time_s,speed_kmh\n" + rows + "\n")
+    short_cycle(tmp_path)
     path = tmp_path / "leaf.toml"
     path.write_text(problem_text("leaf").replace('name = "wltc_class3b"', 'file = "short.csv"'))
     problem = load_problem(path, {"ambient.temperature_c": -7.0})

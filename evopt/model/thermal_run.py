@@ -18,7 +18,8 @@ import casadi as ca
 import numpy as np
 
 from .thermal import (AIR_K, AIR_MU, AIR_PR, AIR_T_C, COP_MIN_DELTA_K, KELVIN, MPH_2_MS, OUTPUT_KEYS, RE_CRITICAL,
-                      TRACE_KEYS, Controller, Plant, air_density_kg_m3, design_reason, efficiency_function, plant, run)
+                      STATE, TRACE_KEYS, Controller, Plant, advance, air_density_kg_m3, design_reason, efficiency_function,
+                      initial_state, plant, run)
 
 
 def _air_floats():
@@ -332,5 +333,32 @@ def chain(vehicle, ops, p_base_w, e_bat_kwh) -> dict:
     if isinstance(p_base_w, (np.ndarray, ca.DM)):
         return _per_design(vehicle, p_base_w, e_bat_kwh,
                            lambda p, efficiency: run_floats(pl, cycle.time_s, cycle.speed_ms, p, efficiency))
+    if isinstance(p_base_w, ca.MX) and cycle.n_samples > 1:
+        return _accumulated(vehicle, ops, pl, p_base_w, e_bat_kwh)
     out = run(pl, cycle.time_s, cycle.speed_ms, p_base_w, efficiency_function(vehicle, ops, e_bat_kwh))
     return {k: ca.vertcat(*out[k]) for k in TRACE_KEYS}
+
+
+def _accumulated(vehicle, ops, pl: Plant, p_base_w: ca.MX, e_bat_kwh) -> dict:
+    """:func:`chain` as an MX expression of the design: :func:`~evopt.model.thermal.advance` compiled
+    once as an SX step and accumulated over the cycle (``mapaccum``), a graph of a few nodes instead
+    of one copy of the step per sample (which takes minutes to build). The pack's efficiency enters
+    the step as a function of (power, temperature, capacity) and of whatever symbols it holds (a
+    smoothing width, a parameter's value)."""
+    cycle = vehicle.problem.cycle
+    p, t, e = ca.MX.sym("p_w"), ca.MX.sym("t_c"), ca.MX.sym("e_kwh")
+    eta = ca.MX(efficiency_function(vehicle, ops, e)(p, t))
+    free = [v for v in ca.symvar(eta) if not any(ca.is_equal(v, w) for w in (p, t, e))]
+    eta_fn = ca.Function("pack_efficiency", [p, t, e, *free], [eta]).expand()
+    x, u, e_sx = ca.SX.sym("x", len(STATE)), ca.SX.sym("u", 5), ca.SX.sym("e_kwh")
+    q = [ca.SX.sym(f"q{i}", v.sparsity()) for i, v in enumerate(free)]
+    s, y = advance(pl, dict(zip(STATE, ca.vertsplit(x))), *ca.vertsplit(u),
+                   lambda p_w, t_c: eta_fn(p_w, t_c, e_sx, *q))
+    step = ca.Function("thermal_step", [x, u, e_sx, *q], [ca.vertcat(*(s[k] for k in STATE)), ca.vertcat(*y)])
+    s0, n = initial_state(pl), cycle.n_samples
+    u_all = ca.vertcat(ca.DM(np.vstack([np.diff(cycle.time_s), pl.ambient_c[1:], pl.solar_w[1:], cycle.speed_ms[:-1]])),
+                       p_base_w[1:].T)
+    _, ys = step.mapaccum("thermal_steps", n - 1)(ca.DM([s0[k] for k in STATE]), u_all, e_bat_kwh, *free)
+    first = (s0["t_cab"], s0["t_bat"], 0.0, 0.0, eta_fn(p_base_w[0], s0["t_bat"], e_bat_kwh, *free))
+    out = {k: ca.vertcat(v0, ys[j, :].T) for j, (k, v0) in enumerate(zip(OUTPUT_KEYS, first))}
+    return {k: out[k] for k in TRACE_KEYS}
