@@ -2,11 +2,13 @@
 
 :func:`chain` is what the model calls. Numbers (one design, or many) step in plain Python floats
 (:func:`run_floats`: the same equations as :func:`~evopt.model.thermal.advance`, with only the
-branch taken computed, tens of times faster than the generic code on numbers); expressions of the
-design step through :func:`~evopt.model.thermal.run`, the graph the NLP differentiates. An HVAC
-without a battery loop does not see the pack, so the cabin's run is the same for every design: it
-is computed once per plant and cycle (:func:`design_free_run`) and only the pack's temperature,
-where it is modelled, is stepped per design after it (:func:`pack_run`).
+branch taken computed, tens of times faster than the generic code on numbers). An MX expression of
+the design (the per-step NLP) gets the generic step compiled once as an SX function and
+accumulated over the cycle (``mapaccum``: :func:`_accumulated`); an SX one a copy of the step per
+sample (:func:`~evopt.model.thermal.run`). An HVAC without a battery loop does not see the pack,
+so the cabin's run is the same for every design: it is computed once per plant and cycle
+(:func:`design_free_run`) and only the pack's temperature, where it is modelled, is stepped per
+design after it (:func:`pack_run`).
 """
 
 from __future__ import annotations
