@@ -25,11 +25,11 @@ def _sections(vehicle: str, names: tuple[str, ...]) -> str:
     return "\n".join(f"[{n}]\n" + re.search(rf"^\[{n}\]\n(.*?)(?=^\[|\Z)", text, re.S | re.M).group(1) for n in names)
 
 
-def winter(tmp_path, name: str, vehicle: str = "leaf", names=("cabin", "hvac")):
+def winter(tmp_path, name: str, vehicle: str = "leaf", names=("cabin", "hvac"), extra: str = ""):
     """A shipped problem at -7 °C with the cabin and HVAC (and more) of a FASTSim thermal vehicle."""
     path = tmp_path / f"{name}_{vehicle}.toml"
     text = (ROOT / "problems" / f"{name}.toml").read_text()
-    path.write_text(text + "\n[ambient]\ntemperature_c = -7.0\n\n" + _sections(vehicle, names))
+    path.write_text(text + "\n[ambient]\ntemperature_c = -7.0\n\n" + _sections(vehicle, names) + extra)
     return load_problem(path)
 
 
@@ -91,15 +91,19 @@ def short_cycle(tmp_path) -> str:
     return str(tmp_path / "short.csv")
 
 
-def test_battery_conditioning_graph_is_the_numeric_model(tmp_path):
-    # the per-step NLP's graph (one compiled step accumulated over the cycle) against the model on
-    # numbers: the value, and d(Wh/km)/d(E_bat, P_max, payload) against central finite differences
+@pytest.mark.parametrize("vehicle", ["bolt", "leaf"])
+def test_stepped_thermal_graph_is_the_numeric_model(tmp_path, vehicle):
+    # the per-step NLP's graph (one compiled step accumulated over the cycle: the Bolt's whole
+    # chain; the Leaf's pack under its cabin-only HVAC, with the Bolt's map read at the pack's
+    # temperature) against the model on numbers: the value, and d(Wh/km)/d(E_bat, P_max, payload)
+    # against central finite differences
     import casadi as ca
 
     from evopt.model.cycle import expressions
     from evopt.model.vehicle import Vehicle
 
-    problem = winter(tmp_path, "renault_zoe", "bolt", ("cabin", "hvac", "battery_thermal", "battery_map"))
+    problem = winter(tmp_path, "renault_zoe", vehicle, ("cabin", "hvac", "battery_thermal"), _sections("bolt", ("battery_map",)))
+    assert "design step by step" in condensed_reason(problem)
     problem = problem.with_overrides({"cycle.file": short_cycle(tmp_path)})
     x = ca.MX.sym("x", 3)
     wh = expressions(Vehicle(problem), x[0], x[1], x[2])["metrics"]["spec_wh_per_km"]

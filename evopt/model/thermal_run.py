@@ -221,7 +221,7 @@ def design_free_run(plant: Plant, time_s, speed_ms) -> dict:
     key = (constants, *(np.ascontiguousarray(a, dtype=float).tobytes() for a in (time_s, speed_ms, plant.ambient_c,
                                                                                 plant.solar_w)))
     if key not in _FIXED:
-        if len(_FIXED) >= 32:
+        if len(_FIXED) >= 16:
             _FIXED.pop(next(iter(_FIXED)))
         out = run_floats(plant, time_s, speed_ms, np.zeros(len(time_s)), lambda p_w, t_c: 1.0)
         _FIXED[key] = {k: v for k, v in out.items() if k != "eta_battery"}
@@ -300,7 +300,9 @@ def _cabin_only(vehicle, ops, pl: Plant, p_base_w, e_bat_kwh) -> dict:
         return _per_design(vehicle, p_base_w, e_bat_kwh, one)
     p_term = p_base_w + ca.DM(cab["p_hvac_w"])  # an expression of the design
     efficiency = efficiency_function(vehicle, ops, e_bat_kwh)
-    if modelled:
+    if modelled and isinstance(p_term, ca.MX) and n > 1:
+        t_bat, eta = _pack_accumulated(vehicle, ops, pl, cab["t_cabin_c"], p_term, e_bat_kwh)
+    elif modelled:
         temps, etas = pack_run(pl, time_s, cab["t_cabin_c"], [p_term[i] for i in range(n)], efficiency)
         t_bat, eta = ca.vertcat(*temps), ca.vertcat(*etas)
     else:
@@ -341,6 +343,30 @@ def chain(vehicle, ops, p_base_w, e_bat_kwh) -> dict:
     return {k: ca.vertcat(*out[k]) for k in TRACE_KEYS}
 
 
+def _efficiency_sx(vehicle, ops) -> tuple[ca.Function, list]:
+    """The pack's efficiency as an SX function of (power [W], temperature [°C], capacity [kWh], and
+    the symbols it holds: a smoothing width, a parameter's value), and those symbols."""
+    p, t, e = ca.MX.sym("p_w"), ca.MX.sym("t_c"), ca.MX.sym("e_kwh")
+    eta = ca.MX(efficiency_function(vehicle, ops, e)(p, t))
+    free = [v for v in ca.symvar(eta) if not any(ca.is_equal(v, w) for w in (p, t, e))]
+    return ca.Function("pack_efficiency", [p, t, e, *free], [eta]).expand(), free
+
+
+def _pack_accumulated(vehicle, ops, pl: Plant, t_cabin_c, p_term_w: ca.MX, e_bat_kwh) -> tuple:
+    """:func:`pack_run` as an MX expression of the design: one compiled step accumulated over the cycle."""
+    eta_fn, free = _efficiency_sx(vehicle, ops)
+    x, u, e = ca.SX.sym("x", 2), ca.SX.sym("u", 4), ca.SX.sym("e_kwh")  # (T_bat, loss); (dt, T_cab, T_amb, P_term)
+    q = [ca.SX.sym(f"q{i}", v.sparsity()) for i, v in enumerate(free)]
+    g_cab, g_amb = pl.battery_to_cabin_w_per_k, pl.battery_to_ambient_w_per_k
+    t_bat = x[0] + (x[1] + g_cab * (u[1] - x[0]) + g_amb * (u[2] - x[0])) / pl.battery_heat_capacity_j_per_k * u[0]
+    eta = eta_fn(u[3], t_bat, e, *q)
+    step = ca.Function("pack_step", [x, u, e, *q], [ca.vertcat(t_bat, ca.fabs(u[3]) * (1 - eta)), ca.vertcat(t_bat, eta)])
+    time_s, t0 = vehicle.problem.cycle.time_s, pl.battery_initial_c
+    u_all = ca.vertcat(ca.DM(np.vstack([np.diff(time_s), np.asarray(t_cabin_c)[1:], pl.ambient_c[1:]])), p_term_w[1:].T)
+    _, ys = step.mapaccum("pack_steps", len(time_s) - 1)(ca.DM([t0, 0.0]), u_all, e_bat_kwh, *free)
+    return ca.vertcat(t0, ys[0, :].T), ca.vertcat(eta_fn(p_term_w[0], t0, e_bat_kwh, *free), ys[1, :].T)
+
+
 def _accumulated(vehicle, ops, pl: Plant, p_base_w: ca.MX, e_bat_kwh) -> dict:
     """:func:`chain` as an MX expression of the design: :func:`~evopt.model.thermal.advance` compiled
     once as an SX step and accumulated over the cycle (``mapaccum``), a graph of a few nodes instead
@@ -348,10 +374,7 @@ def _accumulated(vehicle, ops, pl: Plant, p_base_w: ca.MX, e_bat_kwh) -> dict:
     the step as a function of (power, temperature, capacity) and of whatever symbols it holds (a
     smoothing width, a parameter's value)."""
     cycle = vehicle.problem.cycle
-    p, t, e = ca.MX.sym("p_w"), ca.MX.sym("t_c"), ca.MX.sym("e_kwh")
-    eta = ca.MX(efficiency_function(vehicle, ops, e)(p, t))
-    free = [v for v in ca.symvar(eta) if not any(ca.is_equal(v, w) for w in (p, t, e))]
-    eta_fn = ca.Function("pack_efficiency", [p, t, e, *free], [eta]).expand()
+    eta_fn, free = _efficiency_sx(vehicle, ops)
     x, u, e_sx = ca.SX.sym("x", len(STATE)), ca.SX.sym("u", 5), ca.SX.sym("e_kwh")
     q = [ca.SX.sym(f"q{i}", v.sparsity()) for i, v in enumerate(free)]
     s, y = advance(pl, dict(zip(STATE, ca.vertsplit(x))), *ca.vertsplit(u),
