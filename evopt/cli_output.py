@@ -62,6 +62,13 @@ def format_result(problem, r, overrides: list[str] = ()) -> str:
     req = [(n, c.value, c.limit, c.unit, c.margin, "yes" if c.active else "", "" if c.multiplier is None else c.multiplier)
            for n, c in r.constraints.items()]
     lines.append(tabulate(req, headers=("requirement", "value", "limit", "unit", "margin", "active", "EUR per unit"), floatfmt=".4g"))
+    if r.ageing:
+        a, eol = r.ageing, r.ageing["years_to_eol"]
+        warranty = f", {100 * a['soh_at_warranty']:.2f} % after {a['soh_years']:g} years" if "soh_at_warranty" in a else ""
+        lines.append(f"ageing: SoH {100 * a['soh_at_life']:.2f} % at the car's life ({a['life_years']:.2f} years, range"
+                     f" {a['range_at_life_km']:.1f} km){warranty}; {100 * a['eol_soh']:.0f} % after"
+                     f" {'more than 40' if eol is None else f'{eol:.2f}'} years; replacements {a['replacements']:+.3f};"
+                     f" DoD {a['stressors']['dod']:.3f} a day")
     if r.sensitivities:
         sens = sorted(r.sensitivities.items(), key=lambda kv: -abs(kv[1]))
         lines.append(tabulate(sens, headers=("parameter", "dJ*/dp [EUR per unit]"), floatfmt=".6g"))

@@ -21,7 +21,7 @@ from .cycles import shipped_cycles
 from .fields import Fraction, NonNegative, Positive, Text, Unit, _Section, doc
 from .maps import BatteryMap, MotorMap
 from .thermal_schema import Ambient, BatteryThermal, Cabin, Hvac, check_thermal
-from .validation import KeyedError, describe, show, validate
+from .validation import KEY_NEEDS, KeyedError, check_key_needs, describe, show, validate
 
 VARIABLE_LIMITS = {"battery_capacity_kwh": 1e4, "peak_power_kw": 1e5, "payload_kg": 1e5}  # kWh, kW, kg: beyond any vehicle
 MAX_CAPEX_TERM_EUR = 1e12  # a variable cost's rate x the largest change its bounds allow
@@ -382,8 +382,9 @@ class ProblemSpec(_Section):
         return self.cabin is not None
 
     @model_validator(mode="after")
-    def _thermal(self):
+    def _dependencies(self):  # of the optional sections and of the registered keys
         check_thermal(self)
+        check_key_needs(self)
         return self
 
     @model_validator(mode="after")
@@ -474,11 +475,15 @@ def _check_design_key(key: str, where: str) -> None:
     raise KeyedError(f'{where}."{key}"', f"is not a numeric design key{hint}")
 
 
-def add_number_key(section: str, name: str, unit: str, meaning: str, default: float, upper: float) -> None:
+def add_number_key(section: str, name: str, unit: str, meaning: str, default: float | None, upper: float,
+                   needs: tuple[str, ...] = ()) -> None:
     """Add a non-negative number ``section.name`` to the schema (a registered cost term's or
-    requirement's own key): files, ``--set``, ``evopt keys`` and the docs then know it."""
+    requirement's own key; ``default`` None: optional), given only with ``needs`` (:data:`KEY_NEEDS`):
+    files, ``--set``, ``evopt keys`` and the docs then know it."""
     model = ProblemSpec.model_fields[section].annotation
-    model.model_fields[name] = FieldInfo.from_annotated_attribute(NonNegative, doc(unit, meaning, default, le=upper))
+    kind = NonNegative if default is not None else NonNegative | None
+    model.model_fields[name] = FieldInfo.from_annotated_attribute(kind, doc(unit, meaning, default, le=upper))
+    KEY_NEEDS.update({f"{section}.{name}": needs} if needs else {})
     _rebuild(model)
 
 
@@ -486,6 +491,7 @@ def remove_key(section: str, name: str) -> None:
     """Take a key that :func:`add_number_key` added out of the schema again."""
     model = ProblemSpec.model_fields[section].annotation
     del model.model_fields[name]
+    KEY_NEEDS.pop(f"{section}.{name}", None)
     _rebuild(model)
 
 

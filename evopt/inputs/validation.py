@@ -38,6 +38,22 @@ class KeyedError(ValueError):
         return hash((type(self), self.key, self.problem, self.other))
 
 
+KEY_NEEDS: dict[str, tuple[str, ...]] = {}  # a registered key -> what a file must give with it (a section or a key)
+
+
+def check_key_needs(spec) -> None:
+    """A registered key given without what it needs (:data:`KEY_NEEDS`): one line naming both."""
+    for key, needs in KEY_NEEDS.items():
+        section, _, name = key.partition(".")
+        if getattr(getattr(spec, section), name, None) is None:
+            continue
+        for need in needs:
+            head, _, tail = need.partition(".")
+            if getattr(spec, head) is None or (tail and getattr(getattr(spec, head), tail) is None):
+                what = f"the key {need}" if tail else f"an [{need}] section"
+                raise KeyedError(key, f"needs {what}: add it, or leave {key} out")
+
+
 
 def field_info(root: type[BaseModel], path: list[str]):
     """The pydantic FieldInfo at ``path`` in the schema ``root``, or None (array indices are skipped)."""

@@ -23,6 +23,7 @@ the SoH reached at its start (BLAST-Lite's coupling of the DoD to the faded capa
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -122,6 +123,11 @@ class AgeingModel:
     @property
     def cell(self) -> Cell:
         return CELLS[self.spec.cell_model]
+
+    @cached_property
+    def functions(self) -> dict:
+        """Its compiled fade functions, by what they compute (:func:`_compiled`)."""
+        return {}
 
     @cached_property
     def drive_h(self) -> float:
@@ -315,19 +321,31 @@ class AgeingModel:
     def soh_of(self, range_km, years: tuple[float, ...]) -> list:
         """:meth:`soh` for numbers and numpy arrays, or for a CasADi range (SX or MX) through one
         compiled function per problem and ``years``: one call node in the NLP, exact derivatives."""
-        if not isinstance(range_km, (ca.SX, ca.MX)):
+        f = self.functions.get(("soh", years))
+        if f is not None and type(range_km) is float:  # one design again: the shortest path
+            return _values(f, range_km)
+        symbolic = isinstance(range_km, (ca.SX, ca.MX))
+        if not symbolic and np.size(range_km) > 1:
             return self.soh(NUMPY, range_km, years)
         f = _compiled(self, ("soh", tuple(years)), lambda r: ca.vertcat(*self.soh(CASADI, r, years)))
-        out = f(range_km)
-        return [out[i] for i in range(len(years))]
+        if symbolic:
+            out = f(range_km)
+            return [out[i] for i in range(len(years))]
+        values = _values(f, float(np.asarray(range_km).ravel()[0]))  # one design: the compiled VM
+        return [np.full(np.shape(range_km), v) if np.ndim(range_km) else v for v in values]
 
-    def soh_after_of(self, range_km, years):
+    def soh_after_of(self, range_km, years, horizon_years: float = YEARS_SYMBOLIC):
         """:meth:`soh_after` for numbers and arrays, or through one compiled function of (range,
-        years) when either is a CasADi expression."""
+        years) when either is a CasADi expression (a time that is an expression: taken at
+        ``horizon_years`` beyond it)."""
+        if type(range_km) is float and type(years) is float:  # one design at a known time (DIRECT's)
+            return self.soh_of(range_km, (years,))[0]
         symbolic = any(isinstance(v, (ca.SX, ca.MX)) for v in (range_km, years))
         if not symbolic and np.size(range_km) > 1:
             return self.soh_after(NUMPY, range_km, years)
-        f = _compiled(self, ("soh_after",), lambda r, t: self.soh_after(CASADI, r, t, YEARS_SYMBOLIC), 2)
+        if not isinstance(years, (ca.SX, ca.MX)) and np.size(years) == 1:  # a known time: integrated up to it only
+            return self.soh_of(range_km, (float(np.asarray(years).ravel()[0]),))[0]
+        f = _compiled(self, ("soh_after", horizon_years), lambda r, t: self.soh_after(CASADI, r, t, horizon_years), 2)
         return f(range_km, years) if symbolic else _numeric(f, range_km, years)
 
     def years_to_of(self, range_km, soh: float, horizon_years: float = 40.0):
@@ -340,18 +358,40 @@ class AgeingModel:
 
 
 _FUNCTIONS: dict = {}  # compiled fade functions by (problem's ageing inputs, what)
+_BUFFERS: dict = {}  # each compiled function's evaluation buffers, by (function, thread)
+
+
+def _values(f: ca.Function, *args: float) -> list[float]:
+    """The compiled function at numbers, through its evaluation buffer (one per thread): no
+    conversion of the arguments (DIRECT calls it once a design)."""
+    key = (id(f), threading.get_ident())
+    if key not in _BUFFERS:
+        buf, run = f.buffer()
+        ins, out = [np.zeros(1) for _ in range(f.n_in())], np.zeros(f.numel_out(0))
+        for i, a in enumerate(ins):
+            buf.set_arg(i, memoryview(a))
+        buf.set_res(0, memoryview(out))
+        _BUFFERS[key] = (buf, run, ins, out)
+    _, run, ins, out = _BUFFERS[key]
+    for a, v in zip(ins, args):
+        a[0] = v
+    run()
+    return out.tolist()
 
 
 def _numeric(f: ca.Function, *args):
     """One design through the compiled function (its virtual machine is faster than numpy's
     loop over the months for a single design), shaped as the range was."""
-    value = float(f(*(float(np.asarray(a).ravel()[0]) for a in args)))
+    value = _values(f, *(float(np.asarray(a).ravel()[0]) for a in args))[0]
     return np.full(np.shape(args[0]), value) if np.ndim(args[0]) else value
 
 
 def _compiled(model: AgeingModel, what: tuple, expression, inputs: int = 1) -> ca.Function:
-    key = (model.spec, model.cycle_km, model.cycle_h, model.distance_km, what)
-    if key not in _FUNCTIONS:
-        args = [ca.SX.sym("range_km"), ca.SX.sym("years")][:inputs]
-        _FUNCTIONS[key] = ca.Function("ageing_" + what[0], args, [expression(*args)])
-    return _FUNCTIONS[key]
+    own = model.functions  # the model's own first: the global key hashes the whole section
+    if what not in own:
+        key = (model.spec, model.cycle_km, model.cycle_h, model.distance_km, what)
+        if key not in _FUNCTIONS:
+            args = [ca.SX.sym("range_km"), ca.SX.sym("years")][:inputs]
+            _FUNCTIONS[key] = ca.Function("ageing_" + what[0], args, [expression(*args)])
+        own[what] = _FUNCTIONS[key]
+    return own[what]

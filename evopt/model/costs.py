@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from .ageing_terms import replacements
 from .param import Param, Registry
 
 CAPEX, OPEX = "capex", "opex"
@@ -34,6 +35,16 @@ def _variable_costs(case, x, metrics, prm):
     return _fold(parts) if parts else 0.0
 
 
+def _replacement(case, x, metrics, prm):
+    """``costs.replacement_eur_per_kwh``: the packs the fade uses up beyond the first, bought at
+    that price, fractional and smooth; negative (the first pack's residual value at the car's end
+    of life) where the first pack outlives the car (:func:`~evopt.model.ageing_terms.replacements`)."""
+    if case is None or case.spec.costs.replacement_eur_per_kwh is None:
+        return 0.0
+    count = replacements(case, metrics, prm["distance_km"])
+    return prm["replacement_eur_per_kwh"] * x["battery_capacity_kwh"] * count
+
+
 COST_TERMS = Registry((
     CostTerm("battery", CAPEX, lambda case, x, m, prm: prm["battery_eur_per_kwh"] * x["battery_capacity_kwh"],  # eq. 21
              (Param("battery_eur_per_kwh", "costs"),)),
@@ -43,6 +54,10 @@ COST_TERMS = Registry((
     CostTerm("electricity", OPEX,  # eq. 22
              lambda case, x, m, prm: prm["electricity_eur_per_kwh"] * m["spec_wh_per_km"] / 1000 * prm["distance_km"],
              (Param("electricity_eur_per_kwh", "costs"), Param("distance_km", "costs"))),
+    CostTerm("replacement", OPEX, _replacement,
+             (Param("replacement_eur_per_kwh", "costs", "EUR/kWh", "price of a replacement pack per kWh: the packs the fade"
+                    " uses up over the car's life beyond the first, fractional (below 1 pack: the residual value of the"
+                    " first, a credit; absent: no replacement cost)", None, 1e6, ("ageing",)),)),
 ))
 
 

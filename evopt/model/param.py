@@ -23,8 +23,9 @@ class Param:
     section: str | None = None
     unit: str = "-"
     meaning: str = ""
-    default: float = 0.0  # of a key the schema does not have yet
+    default: float | None = 0.0  # of a key the schema does not have yet (None: optional, absent unless given)
     upper: float = 1e12  # the largest value a file may give such a key
+    needs: tuple[str, ...] = ()  # what a file must also give with the key: a section ("ageing") or a dotted key
 
     @property
     def key(self) -> str | None:
@@ -50,7 +51,7 @@ class Registry(dict):
             raise ValueError(f"'{item.name}' is registered already")
         added = [p for p in item.params if p.section is not None and not p.in_schema()]
         for p in added:
-            add_number_key(p.section, p.name, p.unit, p.meaning, p.default, p.upper)
+            add_number_key(p.section, p.name, p.unit, p.meaning, p.default, p.upper, p.needs)
         self._added[item.name] = added
         self[item.name] = item
         return item

@@ -19,6 +19,7 @@ from ..inputs.case import Case
 from ..inputs.overrides import apply_overrides, dotted_key, lists
 from ..inputs.schema import VARIABLE_NAMES, ProblemSpec
 from ..inputs.validation import validate
+from .ageing_terms import check_horizon
 from .costs import COST_TERMS
 from .param import Param
 from .requirements import REQUIREMENTS
@@ -60,6 +61,7 @@ def param_values(problem: Case, changes: Mapping[str, float] | None = None, **al
         raise InputError("changes", key, "changes the model, not a parameter of the built NLP: load the problem"
                                          " with it (load_problem(..., overrides) or Problem.with_overrides)")
     values.update(new)
+    check_horizon(problem, values)
     return values
 
 
@@ -108,13 +110,13 @@ def nlp_parameter(key: str, problem: Case | None = None) -> str | None:
     """The NLP parameter a problem key (``section.key``) sets, so that a re-solve with another
     value reuses the built NLP; None for a key that changes the model (a rebuild; so are the
     bounds of a dotted decision variable). With ``problem``: a variable is a parameter only where
-    it is fixed (a number for a decision variable fixes it: a rebuild), and an optional
-    requirement's limit (``requirements.accel_time_s``) only where the problem sets it."""
+    it is fixed (a number for a decision variable fixes it: a rebuild), and an optional key
+    (``requirements.accel_time_s``, ``costs.replacement_eur_per_kwh``) only where the problem sets it."""
     section, _, name = key.partition(".")
     if section == "variables" and name in VARIABLE_NAMES:
         return name if problem is None or name not in problem.decision_names else None
     if section in PARAM_SECTIONS and name in {p.name for p in params() if p.section == section}:
-        if section == "requirements" and problem is not None and getattr(problem.spec.requirements, name) is None:
+        if problem is not None and getattr(getattr(problem.spec, section), name) is None:
             return None
         return name
     return None

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.case import Case
+from .ageing_terms import eol_range_km, soh_at
 from .param import Param, Registry
 
 QUADRATIC, LINEAR = "quadratic", "linear"
@@ -129,7 +130,36 @@ def _if(key: str, value_limit: Callable) -> Callable:
     return lambda case, x, m, prm: value_limit(case, x, m, prm) if key in m else None
 
 
+def _aged(key: str, value_limit: Callable) -> Callable:
+    """Where the problem sets ``requirements.<key>`` (an ageing requirement: the file has an [ageing] section)."""
+    return lambda case, x, m, prm: value_limit(case, x, m, prm) if getattr(case.spec.requirements, key) is not None else None
+
+
+def _eol_range(case: Case, x: dict, m: dict, prm: dict) -> tuple:
+    return eol_range_km(case, m, prm["distance_km"]), prm["range_eol_min_km"]
+
+
+def _warranty(case: Case, x: dict, m: dict, prm: dict) -> tuple:
+    return soh_at(case, m, prm["soh_years"]), prm["soh_min"]
+
+
 _P = Param
+_AGEING = ("ageing",)
+AGEING_REQUIREMENTS = (  # they need an [ageing] section (model/ageing_terms.py)
+    Requirement("range_eol", "km", 100.0, 1e-3, "range_eol_eur_per_km2", "range_eol_min_km", 1.0,
+                _aged("range_eol_min_km", _eol_range),
+                (_P("range_eol_min_km", "requirements", "km", "least range on the cycle with the capacity left at the car's"
+                    " end of life (ageing.life_years or costs.distance_km at ageing.km_per_day; absent: none)", None, 1e5, _AGEING),
+                 _P("range_eol_eur_per_km2", "penalties", "EUR/km²", "penalty weight of the squared end-of-life range"
+                    " shortfall", 1.0)),
+                shape=QUADRATIC),
+    Requirement("soh", "-", 0.1, 1e-5, "soh_eur", "soh_min", 0.01, _aged("soh_min", _warranty),
+                (_P("soh_min", "requirements", "-", "least state of health (capacity over new) after soh_years: a"
+                    " warranty (absent: none)", None, 1.0, _AGEING + ("requirements.soh_years",)),
+                 _P("soh_years", "requirements", "years", "the age at which soh_min holds (needs soh_min)", None, 40.0,
+                    _AGEING + ("requirements.soh_min",)),
+                 _P("soh_eur", "penalties", "EUR", "penalty per unit of state-of-health shortfall at soh_years", 100000.0))),
+)
 REQUIREMENTS = Registry((
     Requirement("range", "km", 100.0, 1e-3, "range_eur_per_km2", "range_min_km", 1.0,
                 lambda case, x, m, prm: (m["range_km"], prm["range_min_km"]),
@@ -161,6 +191,7 @@ REQUIREMENTS = Registry((
                 _if("top_speed_motor_rpm", lambda case, x, m, prm: (_max_rpm(case, x),
                                                                     m["top_speed_motor_rpm"] + prm["delta_motor_speed_rpm"])),
                 (_P("motor_speed_eur_per_rpm", "penalties"), _P("delta_motor_speed_rpm"))),
+    *AGEING_REQUIREMENTS,
 ))
 
 

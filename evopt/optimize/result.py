@@ -108,6 +108,13 @@ class SizingResult:
     sensitivities : dict or None
         dJ*/dp for every numeric key [EUR per unit of the key], by dotted key (with
         ``solve(..., sensitivities=True)``; :mod:`evopt.optimize.sensitivity`).
+    ageing : dict or None
+        With an ``[ageing]`` section: ``life_years`` (the car's), ``soh_at_life`` and
+        ``range_at_life_km`` (at the car's end of life), ``eol_soh``, ``years_to_eol`` (to it; None:
+        not within 40 years), ``replacements`` (fractional; below 0: the first pack's residual
+        life), ``soh_years`` and ``soh_at_warranty`` (where ``requirements.soh_years`` is set) and
+        ``stressors`` (``dod``, ``efc_per_day``, the C-rates, ``soc_mean``, ``temperature_mean_c``);
+        the new requirements' shadow prices are ``constraints["range_eol"]`` and ``["soh"]``.
 
     Examples
     --------
@@ -136,6 +143,7 @@ class SizingResult:
     wall_s: float
     nlp: str = ""
     sensitivities: dict[str, float] | None = None  # dJ*/dp [EUR per unit] by dotted key (solve(sensitivities=True))
+    ageing: dict | None = None  # the design's SoH, years to end of life, replacements, stressors ([ageing] only)
 
     @property
     def cost_eur(self) -> float:
@@ -156,6 +164,8 @@ class SizingResult:
         for name, c in self.constraints.items():
             row.update({f"constraints.{name}.{k}": getattr(c, k) for k in ("value", "limit", "margin", "active", "multiplier")})
         row.update({f"sensitivities.{k}": v for k, v in (self.sensitivities or {}).items()})
+        for k, v in (self.ageing or {}).items():
+            row.update({f"ageing.{k}.{s}": w for s, w in v.items()} if isinstance(v, dict) else {f"ageing.{k}": v})
         row.update(formulation=self.formulation, solver=self.solver, success=self.success, status=self.status,
                    solver_status=self.solver_status, message=" ".join(self.message.split()),
                    evaluations=self.evaluations, iterations=self.iterations)
@@ -174,10 +184,13 @@ class SizingResult:
         >>> SizingResult.from_flat(r.to_dict(flat=True)).x == r.x  # doctest: +SKIP
         True
         """
-        groups: dict[str, dict] = {"x": {}, "penalties": {}, "metrics": {}, "sensitivities": {}, "constraints": {}}
+        groups: dict[str, dict] = {"x": {}, "penalties": {}, "metrics": {}, "sensitivities": {}, "constraints": {},
+                                   "ageing": {}}
         for key, v in row.items():
             head, _, rest = key.partition(".")
-            if head == "constraints":
+            if head == "ageing" and rest.startswith("stressors."):
+                groups[head].setdefault("stressors", {})[rest.partition(".")[2]] = v
+            elif head == "constraints":
                 name, _, field = rest.rpartition(".")
                 groups[head].setdefault(name, {})[field] = v
             elif head in groups and rest:
@@ -187,7 +200,7 @@ class SizingResult:
         scalars = {f.name: row[f.name] for f in fields(cls) if f.name in row}
         return cls(**{**scalars, "x": groups["x"], "penalties": groups["penalties"], "metrics": groups["metrics"],
                       "constraints": constraints, "stages": (), "wall_s": 0.0,
-                      "sensitivities": groups["sensitivities"] or None})
+                      "sensitivities": groups["sensitivities"] or None, "ageing": groups["ageing"] or None})
 
     def to_frame(self):
         """A one-row ``pandas.DataFrame`` of :meth:`to_dict` ``(flat=True)`` (needs pandas)."""

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..errors import EvoptWarning, InputError
 from ..inputs.solvers import SolverConfig, load_solver
+from ..model.ageing_terms import ageing_result
 from ..model.parameters import param_values, split_changes
 from ..model.requirements import REQUIREMENTS, requirement_values
 from ..names import DEFAULT_FORMULATION, active, unmet
@@ -278,7 +279,7 @@ class Sizer:
             metrics=metrics, constraints=constraints, formulation=form.name, solver=self.config.label,
             success=bool(success), status=status, solver_status=solver_status, message=message, stages=stages,
             evaluations=sum(s.evaluations for s in stages), iterations=sum(s.iterations for s in stages),
-            wall_s=wall_s, nlp=next((r.nlp for r in runs if r.nlp), ""),
+            wall_s=wall_s, nlp=next((r.nlp for r in runs if r.nlp), ""), ageing=ageing_result(self.problem, metrics, prm),
         )
 
 
