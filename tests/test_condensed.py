@@ -12,7 +12,9 @@ from evopt.optimize.sizer import Sizer
 from .conftest import ROOT, ZOE
 
 PROBLEMS = sorted(p.stem for p in (ROOT / "problems").glob("*.toml"))
+SLOW = ("renault_zoe_ze50_ageing", "tesla_model3_rwd_ageing")  # per step with the fade: ~10 s a solve
 FALLBACK = {"renault_zoe_ze50": "a motor map", "tesla_model3_rwd": "a motor map",  # and battery losses
+            "renault_zoe_ze50_ageing": "a motor map", "tesla_model3_rwd_ageing": "a motor map",
             "renault_zoe_codesign": "decision variable", "performance_saloon": "decision variable"}  # co-design variables
 J_REL = 1e-7
 
@@ -36,7 +38,7 @@ def assert_same_optimum(a, b, x_rel):
 
 
 @pytest.mark.parametrize("formulation", ["constrained", "penalty"])
-@pytest.mark.parametrize("name", PROBLEMS)
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in PROBLEMS])
 def test_shipped_optima_agree(name, formulation):
     problem = load_problem(ROOT / "problems" / f"{name}.toml")
     a, b = both(problem, formulation)

@@ -153,7 +153,7 @@ AGEING_REQUIREMENTS = (  # they need an [ageing] section (model/ageing_terms.py)
                  _P("range_eol_eur_per_km2", "penalties", "EUR/km²", "penalty weight of the squared end-of-life range"
                     " shortfall", 1.0)),
                 shape=QUADRATIC),
-    Requirement("soh", "-", 0.1, 1e-5, "soh_eur", "soh_min", 0.01, _aged("soh_min", _warranty),
+    Requirement("soh", "-", 0.1, 1e-5, "soh_eur", "soh_min", 0.001, _aged("soh_min", _warranty),
                 (_P("soh_min", "requirements", "-", "least state of health (capacity over new) after soh_years: a"
                     " warranty (absent: none)", None, 1.0, _AGEING + ("requirements.soh_years",)),
                  _P("soh_years", "requirements", "years", "the age at which soh_min holds (needs soh_min)", None, 40.0,
