@@ -17,9 +17,11 @@ from pathlib import Path
 from .atomic import all_or_nothing
 from .errors import InputError
 from .report import paper as report
+from .report.ageing import write_ageing_report
 from .report.codesign import write_codesign_report
 from .report.figures import FigureFormat
 from .report.tables import write_rows
+from .studies.ageing import ageing_tables
 from .studies.codesign import codesign_tables
 from .studies.extensions import extension_tables
 from .studies.paper import FAST, FULL, VEHICLES, VehicleStudy, vehicle_study
@@ -112,6 +114,7 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
         ext = extension_tables(fast, progress)
         progress.say("co-design: sensitivities of every key, acceleration, gear ratio")
         ext.update(codesign_tables())
+        ext.update(ageing_tables(fast, progress))
         t2 = time.perf_counter()
     written = write_tables(out, {**vehicle_tables(vs), **ext, "run.csv": [{"key": "fast", "value": fast}]})
     progress.say("figures and reports from the CSVs")
@@ -126,10 +129,12 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
 
 
 def _reports(out: Path, fmt: FigureFormat) -> list[Path]:
-    """The co-design report first, so that the index lists its files too, then every other."""
+    """The co-design and ageing reports first, so that the index lists their files too, then every other."""
     codesign = write_codesign_report(out, fmt)
     figures = tuple((p, "co-design: see codesign_sensitivity_top5.md and the codesign_*.csv tables") for p in codesign[1:])
-    return codesign + report.write_reports(out, fmt, figures)
+    ageing = write_ageing_report(out, fmt)
+    figures += tuple((p, "battery ageing: see ageing.md and the ageing_*.csv tables") for p in ageing[1:])
+    return codesign + ageing + report.write_reports(out, fmt, figures)
 
 
 def report_only(out_dir: str | Path = "results", progress: Progress | None = None,

@@ -228,3 +228,23 @@ def test_report_only_rebuilds_the_same_files(run, tmp_path):
             assert p.read_text().replace(str(copy), str(run["out"])) == original.read_text()
         else:
             assert p.read_bytes() == original.read_bytes(), p
+
+
+def test_ageing_study_rows(run):
+    # expected: the ageing-aware optimum holds the end-of-life range the paper's optimum misses, and the
+    # cost of ignoring ageing is >= 0 (the ageing-aware penalty optimum minimises that J: optimality)
+    out = run["out"]
+    for name in ("ageing_km_per_day.csv", "ageing_climate.csv"):
+        table = rows(out / name)
+        assert table, name
+        for r in table:
+            assert r["success"] == "True" and r["eol_active"] == "True", r
+            assert float(r["e_ageing_kwh"]) > float(r["e_plain_kwh"]), r
+            assert float(r["eol_range_plain_km"]) < float(r["eol_range_min_km"]), r
+            assert float(r["cost_of_ignoring_eur"]) >= -1e-6 * float(r["penalty_j_ageing_eur"]), r
+    curves = rows(out / "data" / "ageing_soh.csv")
+    for car in ("zoe", "tesla"):
+        for optimum in ("without ageing", "with ageing"):
+            soh = [float(r["soh"]) for r in curves if r["car"] == car and r["optimum"] == optimum]
+            assert soh[0] == 1.0 and all(b < a for a, b in zip(soh, soh[1:])), (car, optimum)  # fades from new
+    assert (out / "ageing.md").is_file() and (out / "figures" / "ageing_battery.png").is_file()

@@ -125,6 +125,15 @@ class AgeingModel:
         return CELLS[self.spec.cell_model]
 
     @cached_property
+    def rates_function(self) -> ca.Function:
+        """:meth:`day_rates` as one SX function of (battery temperature [K], cycle range [km], the
+        faded pack's DoD): the fade integration calls it each month (far faster to build than
+        Python's operators on each month's expressions; the same expressions)."""
+        t_k, range_km, faded = (ca.SX.sym(n) for n in ("t_k", "range_km", "faded_dod"))
+        st = self.stressors(CASADI, range_km)
+        return ca.Function("day_rates", [t_k, range_km, faded], list(self.day_rates(CASADI, t_k, st["dod"], faded, st)))
+
+    @cached_property
     def functions(self) -> dict:
         """Its compiled fade functions, by what they compute (:func:`_compiled`)."""
         return {}
@@ -229,6 +238,10 @@ class AgeingModel:
         step's middle (extrapolated from the last step), once per distinct temperature."""
         st = self.stressors(lib, range_km)
         dod, cell = st["dod"], self.cell
+        if lib is CASADI:  # one call of the compiled day's rates a month and temperature (C++ builds the graph)
+            rates_at = lambda t_k, faded: self.rates_function(t_k, range_km, faded)  # noqa: E731
+        else:
+            rates_at = lambda t_k, faded: self.day_rates(lib, t_k, dod, faded, st)  # noqa: E731
         s_cal, s_cyc, q, slope = [0.0], [0.0], 1.0, 0.0
         months = 12 * math.ceil(years)
         for start, length in step_months(months):
@@ -239,7 +252,7 @@ class AgeingModel:
             for m in range(start, start + length):
                 t_k = float(self.temperature_k[m % 12])
                 if t_k not in rates:
-                    rates[t_k] = self.day_rates(lib, t_k, dod, faded, st)
+                    rates[t_k] = rates_at(t_k, faded)
                 days = MONTH_DAYS[m % 12]
                 s_cal.append(s_cal[-1] + rates[t_k][0] * days)
                 s_cyc.append(s_cyc[-1] + rates[t_k][1] * days)

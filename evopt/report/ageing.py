@@ -1,5 +1,6 @@
 """One design's ageing results as text and as a figure of its SoH against the years (``evopt
-simulate``); both read the plain dict of ``AgeingModel.summary``."""
+simulate``; both read the plain dict of ``AgeingModel.summary``), and the ageing study's report
+(``evopt reproduce``: ``ageing.md`` and its figures, from the study's CSVs)."""
 
 from __future__ import annotations
 
@@ -7,8 +8,10 @@ from pathlib import Path
 
 from tabulate import tabulate
 
-from ..atomic import check_output
+from ..atomic import check_output, write_text
 from .figures import FigureFormat, figure, save
+from .reading import read_csv
+from .tables import markdown_table
 
 SHOWN_YEARS = (1, 2, 3, 5, 8, 10, 12, 15, 20, 25, 30, 40)
 
@@ -51,3 +54,56 @@ def soh_figure(ageing: dict, name: str, sim, plot: Path, dpi: int, inputs: list)
     title = f"{name}: {ageing['cell_model']}, {ageing['stressors']['dod']:.3f} DoD a day"
     target = FigureFormat(path.suffix[1:].lower(), dpi).target(path)
     return soh_over_years({label: (ageing["years"], ageing["soh"])}, ageing["eol_soh"], ageing["life_years"], title, target)
+
+
+CARS = {"zoe": "Renault Zoe, NMC622 cell", "tesla": "Tesla Model 3, LFP cell"}
+STUDY = ("ageing_km_per_day.csv", "ageing_climate.csv", "data/ageing_soh.csv")  # :mod:`evopt.studies.ageing`
+COLUMNS = {"e_plain_kwh": "E_bat without ageing [kWh]", "e_ageing_kwh": "E_bat with ageing [kWh]",
+           "cost_ageing_eur": "CAPEX + OPEX with ageing [EUR]", "eol_multiplier_eur_per_km": "end-of-life range [EUR/km]",
+           "life_years": "car's life [years]", "eol_range_plain_km": "range at end of life without ageing [km]",
+           "soh_at_life_ageing": "SoH at end of life with ageing", "cost_of_ignoring_eur": "cost of ignoring ageing [EUR]"}
+
+
+def battery_figure(km: list[dict], climate: list[dict], path) -> Path:
+    """The optimal battery with and without ageing against km a day and against the climate."""
+    fig, axes = figure(1, 2, figsize=(10, 4.2), sharey=True)
+    for ax, rows, key, label in ((axes[0], km, "km_per_day", "km driven a day"),
+                                 (axes[1], climate, "mean_c", "mean ambient temperature [°C]")):
+        ok = [r for r in rows if r["success"]]
+        ax.plot([r[key] for r in ok], [r["e_ageing_kwh"] for r in ok], "o-", label="with ageing (end-of-life range)")
+        ax.plot([r[key] for r in ok], [r["e_plain_kwh"] for r in ok], "s--", color="0.4", label="without ageing")
+        ax.set_xlabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("optimal battery [kWh]")
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Renault Zoe (NMC622 cell): the battery that keeps 300 km to the car's end of life", fontsize=10)
+    return save(fig, path)
+
+
+def write_ageing_report(out: str | Path, fmt: FigureFormat = FigureFormat()) -> list[Path]:
+    """``ageing.md`` and its figures, read back from the ageing study's CSVs in ``out``."""
+    out = Path(out)
+    if not all((out / name).is_file() for name in STUDY):
+        return []  # a results folder from before the ageing study
+    text = ("car", "optimum")
+    km, climate, curves = (read_csv(out / name, text) for name in STUDY)
+    figures = out / "figures"
+    written = [battery_figure(km, climate, fmt.target(figures / "ageing_battery.png"))]
+    for car in dict.fromkeys(r["car"] for r in curves):
+        rows = [r for r in curves if r["car"] == car]
+        by = {f"{o} ({next(r['e_kwh'] for r in rows if r['optimum'] == o):.1f} kWh)":
+              ([r["years"] for r in rows if r["optimum"] == o], [r["soh"] for r in rows if r["optimum"] == o])
+              for o in dict.fromkeys(r["optimum"] for r in rows)}
+        title = f"{CARS.get(car, car)}: SoH of the optima over the years (50 km a day, central European climate)"
+        written.append(soh_over_years(by, rows[0]["eol_soh"], rows[0]["life_years"], title,
+                                      fmt.target(figures / f"ageing_soh_{car}.png")))
+    body = ("# Battery ageing in the sizing\n\nThe paper's Renault Zoe with an NMC622 cell's fade (BLAST-Lite's fit),"
+            " charged to 90 % each night, the pack 5 °C above ambient, and the 300 km range requirement held to the car's"
+            " end of life (its life: 150,000 km at the km a day). *Without ageing*: the paper's optimum. *With ageing*:"
+            " the constrained optimum with the end-of-life range. *The cost of ignoring ageing*: in the penalty"
+            " formulation (the end-of-life shortfall priced as the paper prices the range's, 1 EUR/km²), J of the"
+            " no-ageing optimum with the fade, less J of the ageing-aware optimum.\n\n## Against km driven a day"
+            " (central European climate)\n\n" + markdown_table(km, {"km_per_day": "km a day", **COLUMNS}, ",.5g")
+            + "\n\n## Against the climate (50 km a day, a constant mean ambient)\n\n"
+            + markdown_table(climate, {"mean_c": "mean ambient [°C]", **COLUMNS}, ",.5g") + "\n")
+    return [write_text(out / "ageing.md", body)] + written
