@@ -75,6 +75,12 @@ def test_the_replacement_cost_counts_the_packs_the_fade_uses_up():
     assert _fd(sizer, "costs.replacement_eur_per_kwh", 5.0) == pytest.approx(e_bat * a["replacements"], rel=1e-3)
 
 
+def test_the_lifetime_distance_reaches_the_fade_as_a_parameter(eol_sizer):
+    # dJ*/d(distance) through the car's life (an NLP parameter), against re-solves 1,000 km each way
+    r = eol_sizer.solve(sensitivities=True)
+    assert r.sensitivities["costs.distance_km"] == pytest.approx(_fd(eol_sizer, "costs.distance_km", 1000.0), rel=1e-4)
+
+
 def test_the_result_shows_the_ageing_in_its_row_and_json(eol_sizer, capsys):
     r = eol_sizer.solve()
     a = r.ageing
