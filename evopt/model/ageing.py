@@ -334,6 +334,7 @@ class AgeingModel:
     def soh_of(self, range_km, years: tuple[float, ...]) -> list:
         """:meth:`soh` for numbers and numpy arrays, or for a CasADi range (SX or MX) through one
         compiled function per problem and ``years``: one call node in the NLP, exact derivatives."""
+        years = tuple(years)
         f = self.functions.get(("soh", years))
         if f is not None and type(range_km) is float:  # one design again: the shortest path
             return _values(f, range_km)

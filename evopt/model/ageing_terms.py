@@ -18,13 +18,10 @@ import math
 from weakref import WeakKeyDictionary
 
 from ..errors import InputError
-
 from .ageing import NUMPY, AgeingModel
 
 HORIZON_YEARS = 40.0  # the years to end of life are looked for up to this (beyond: the horizon)
-
-
-_MODELS: "WeakKeyDictionary" = WeakKeyDictionary()  # each case's fade model (DIRECT asks for it at every design)
+_MODELS: WeakKeyDictionary = WeakKeyDictionary()  # each case's fade model (DIRECT asks for it at every design)
 
 
 def model_of(case) -> AgeingModel:
