@@ -164,10 +164,18 @@ def _python_max(case, x, m, prm):  # Python's max of a symbol raises
     return 10.0 * max(x["battery_capacity_kwh"] - 60.0, 0.0)
 
 
-@pytest.mark.parametrize("expression", [_as_floats, _python_max])
+_GRID = np.linspace(0.0, 1.0, 20_000)
+
+
+def _heavy(case, x, m, prm):  # 20,000 values a design: as SX 20,000 nodes, slower to build than to evaluate in numpy
+    return np.sum(np.sin(_GRID * x["battery_capacity_kwh"])) + 0.0 * x["peak_power_kw"]
+
+
+@pytest.mark.parametrize("expression", [_as_floats, _python_max, _heavy])
 def test_a_float_only_cost_term_is_not_compiled(zoe, expression):
     """A registered term written for numbers only (floats and numpy arrays, not CasADi symbols):
-    compiled, it would raise or differ from the dict-based objective, so DIRECT keeps that one."""
+    compiled, it would raise or differ from the dict-based objective, so DIRECT keeps that one;
+    so it does for a term of heavy arithmetic (its SX graph would not pay)."""
     COST_TERMS.register(CostTerm("float_only", CAPEX, expression))
     try:
         sizer, prm = Sizer(zoe, "direct"), param_values(zoe)

@@ -34,6 +34,7 @@ the clip acts too (the steps above P_max taken off per step, about 20 microsecon
 
 from __future__ import annotations
 
+import time
 from bisect import bisect_right
 
 import casadi as ca
@@ -296,6 +297,19 @@ def scalar_objective(case: Case, tables: Condensed, exact, prm: dict, fallback):
     return f
 
 
+COMPILE_BELOW = 25  # the dict-based objective's cost in table look-ups up to which compiling pays (~5: Python overhead)
+
+
+def _seconds(f, repeats: int = 5) -> float:
+    """The fastest of a few calls of ``f`` [s] (a ratio of two such is what is compared, not a time)."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
 class CompiledObjective:
     """:func:`scalar_objective` as one CasADi function of the decision values, the parameters and
     DIRECT's violation price, built once per tables and formulation from the same expressions
@@ -317,7 +331,13 @@ class CompiledObjective:
     def checked(cls, case: Case, tables: Condensed, exact, prm: dict, violation_eur: float, reference):
         """The compiled objective where it gives ``reference`` (the dict-based objective at ``prm``)
         bit for bit at a few designs across the bounds; None where a registered cost term or
-        requirement does not take CasADi SX (float-only code raises, or turns a symbol into NaN)."""
+        requirement does not take CasADi SX (float-only code raises, or turns a symbol into NaN),
+        and where ``reference`` costs more than :data:`COMPILE_BELOW` table look-ups (heavy
+        arithmetic, an ageing model's say: as SX it compiles for seconds and runs no faster)."""
+        names, centre = case.decision_names, np.array(case.bounds, dtype=float).mean(axis=1)
+        v = [centre[names.index(n)] if n in names else prm[n] for n in VARIABLE_NAMES]
+        if _seconds(lambda: reference(centre)) > COMPILE_BELOW * _seconds(lambda: tables.scalar_metrics(*v)):
+            return None
         try:
             compiled = cls(case, tables, exact, tuple(prm))
         except (RuntimeError, TypeError, NotImplementedError):
