@@ -28,8 +28,9 @@ it was built for. :meth:`Condensed.range_for` gives the range a parameter set ne
 payload or battery outside the file's bounds: the sizer builds wider tables) and
 :meth:`Condensed.eligible` whether a design is inside the exact region (the sizer re-solves per
 step when an optimum is not). :meth:`Condensed.scalar_metrics` evaluates one design from the
-same table in plain Python floats, DIRECT's objective at a few microseconds; it is exact where
-the clip acts too (the steps above P_max taken off per step, about 20 microseconds).
+same table in plain Python floats; it is exact where the clip acts too (the steps above P_max
+taken off per step, about 20 microseconds). DIRECT evaluates :class:`CompiledObjective`: the
+same operations as one CasADi SX function, about 3 microseconds a design, equal to the last bit.
 """
 
 from __future__ import annotations
@@ -281,7 +282,7 @@ def _table_reason(model: BatchModel, parts) -> str:
 
 def scalar_objective(case: Case, tables: Condensed, exact, prm: dict, fallback):
     """``f(x_dec) -> float``: ``exact(evaluation)`` (a formulation's exact objective) of one
-    design from the tables (plain floats, a few microseconds), ``fallback(x_dec)`` where the
+    design from the tables (plain floats, about 35 microseconds), ``fallback(x_dec)`` where the
     tables are not exact."""
     names = case.decision_names
     slots = [(names.index(n), 0.0) if n in names else (None, prm[n]) for n in VARIABLE_NAMES]
