@@ -28,12 +28,14 @@ it was built for. :meth:`Condensed.range_for` gives the range a parameter set ne
 payload or battery outside the file's bounds: the sizer builds wider tables) and
 :meth:`Condensed.eligible` whether a design is inside the exact region (the sizer re-solves per
 step when an optimum is not). :meth:`Condensed.scalar_metrics` evaluates one design from the
-same table in plain Python floats, DIRECT's objective at a few microseconds; it is exact where
-the clip acts too (the steps above P_max taken off per step, about 20 microseconds).
+same table in plain Python floats; it is exact where the clip acts too (the steps above P_max
+taken off per step, about 20 microseconds). DIRECT evaluates :class:`CompiledObjective`: the
+same operations as one CasADi SX function, about 3 microseconds a design, equal to the last bit.
 """
 
 from __future__ import annotations
 
+import time
 from bisect import bisect_right
 
 import casadi as ca
@@ -99,8 +101,11 @@ class Part:
         self.envelope = np.unique(np.column_stack([model._pa, model._pb, model._pc]), axis=0)  # [W]
         self.peak = np.column_stack([model._pa, model._pb, model._pc])  # the envelope's quadratic on each piece
         self._regen_ok = (lambda p_w: model._regen_eff * model._eta * p_w >= model._charge_w) if model._regen else None
-        self._lists = (self.bp.tolist(), self.energy.tolist(), self.regen.tolist() if self.regen is not None else None,
-                       self.peak.tolist())
+        rows = np.column_stack([self.peak, self.energy] + ([self.regen] if self.regen is not None else []))
+        self._bp, self._rows = self.bp.tolist(), rows.tolist()  # per piece: peak, energy (and regen) a, b, c
+        # piece j's row at j (an exact lookup: linear interpolation at a knot weighs the other by 0)
+        self._row_at = ca.interpolant("pieces", "linear", [np.arange(len(rows), dtype=float)], rows.ravel()) \
+            if len(rows) > 1 else None
         self._demand = (model._A, model._B, model._C, model._dt / (3600 * model._eta))  # for the clip
         self._scalar_constants()
 
@@ -124,20 +129,36 @@ class Part:
         p_w = 1000 * p_max_kw
         if not self.scalar_ok or not self.t_lo <= t <= self.t_hi or (self._regen_ok is not None and not self._regen_ok(p_w)):
             return None
-        bp, energy, regen, peak = self._lists
-        j = bisect_right(bp, t)
-        a, b, c = peak[j]
-        peak_w = (a * t + b) * t + c
-        a, b, c = energy[j]
-        energy_wh = (a * t + b) * t + c
+        peak_w, energy_wh, regen_wh = self._pieces(t, self._rows[bisect_right(self._bp, t)])
         if peak_w > p_w:  # the clip: a step that asks d > P_max draws P_max / eta_inv (eqs. 9-10), not d / eta_inv
             A, B, C, dt_per_eta = self._demand
             energy_wh -= float(np.maximum((A * t + B) * t + C - p_w, 0.0) @ dt_per_eta)
-        regen_wh = 0.0
-        if regen is not None:
-            a, b, c = regen[j]
-            regen_wh = (a * t + b) * t + c
         return self._metrics(e_bat_kwh, m, energy_wh, peak_w, min(peak_w, p_w), regen_wh)
+
+    def symbolic(self, e_bat_kwh, p_max_kw, m) -> tuple[dict, object]:
+        """:meth:`scalar` as CasADi SX expressions of the same operations, and ``ok``: 1 where
+        :meth:`scalar` gives these metrics (in range, regeneration not motor-limited, no clip)."""
+        t = m - self.m_ref
+        p_w = 1000 * p_max_kw
+        row = self._rows[0] if self._row_at is None else ca.vertsplit(self._row_at(ca.sum1(t >= ca.DM(self._bp))))
+        peak_w, energy_wh, regen_wh = self._pieces(t, row)  # (the sum is bisect_right(bp, t))
+        ok = float(self.scalar_ok) * (self.t_lo <= t) * (t <= self.t_hi) * (peak_w <= p_w)
+        if self._regen_ok is not None:
+            ok = ok * self._regen_ok(p_w)
+        return self._metrics(e_bat_kwh, m, energy_wh, peak_w, peak_w, regen_wh), ok
+
+    @staticmethod
+    def _pieces(t, row) -> tuple:
+        """(peak demand [W], energy [Wh], regenerated energy [Wh]) at t from a piece's ``row``."""
+        a, b, c = row[0:3]
+        peak_w = (a * t + b) * t + c
+        a, b, c = row[3:6]
+        energy_wh = (a * t + b) * t + c
+        regen_wh = 0.0
+        if len(row) > 6:
+            a, b, c = row[6:9]
+            regen_wh = (a * t + b) * t + c
+        return peak_w, energy_wh, regen_wh
 
     def _scalar_constants(self):
         """``cycle_metrics``' constants and the performance power as a quadratic in the mass (checked)."""
@@ -211,7 +232,7 @@ class Condensed:
     def scalar_metrics(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> dict | None:
         """The exact (combined) cycle results of one design; None outside the mass range or where
         the motor limits regeneration (:meth:`Part.scalar`)."""
-        mass_kg = self._m0 + self._kg_per_kwh * e_bat_kwh + m_load_kg  # Vehicle.mass_kg
+        mass_kg = self._mass_kg(e_bat_kwh, m_load_kg)
         per_cycle = []
         for p in self.parts:
             m = p.scalar(e_bat_kwh, p_max_kw, mass_kg)
@@ -222,10 +243,33 @@ class Condensed:
             return per_cycle[0]
         return combine_cycles(self.case, per_cycle, lambda values, unit: max(values))
 
+    def symbolic_metrics(self, e_bat_kwh, p_max_kw, m_load_kg) -> tuple[dict, object]:
+        """:meth:`scalar_metrics` as CasADi SX expressions, and ``ok`` (:meth:`Part.symbolic`) on every cycle."""
+        mass_kg = self._mass_kg(e_bat_kwh, m_load_kg)
+        per_cycle, ok = [], 1
+        for p in self.parts:
+            m, part_ok = p.symbolic(e_bat_kwh, p_max_kw, mass_kg)
+            per_cycle.append(m)
+            ok = ok * part_ok
+        if not self.case.is_mix:
+            return per_cycle[0], ok
+        return combine_cycles(self.case, per_cycle, lambda values, unit: _largest(values)), ok
+
+    def _mass_kg(self, e_bat_kwh, m_load_kg):
+        return self._m0 + self._kg_per_kwh * e_bat_kwh + m_load_kg  # Vehicle.mass_kg
+
     def eligible(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> bool:
         """True where the NLP's tables are exact: in range, no clip, regeneration not motor-limited."""
         metrics = self.scalar_metrics(e_bat_kwh, p_max_kw, m_load_kg)
         return metrics is not None and metrics["peak_power_kw"] <= p_max_kw
+
+
+def _largest(values):
+    """max(values) of SX values, as Python's max of floats picks it."""
+    out = values[0]
+    for v in values[1:]:
+        out = ca.if_else(v > out, v, out)
+    return out
 
 
 def _table_reason(model: BatchModel, parts) -> str:
@@ -238,7 +282,7 @@ def _table_reason(model: BatchModel, parts) -> str:
 
 def scalar_objective(case: Case, tables: Condensed, exact, prm: dict, fallback):
     """``f(x_dec) -> float``: ``exact(evaluation)`` (a formulation's exact objective) of one
-    design from the tables (plain floats, a few microseconds), ``fallback(x_dec)`` where the
+    design from the tables (plain floats, about 35 microseconds), ``fallback(x_dec)`` where the
     tables are not exact."""
     names = case.decision_names
     slots = [(names.index(n), 0.0) if n in names else (None, prm[n]) for n in VARIABLE_NAMES]
@@ -252,3 +296,75 @@ def scalar_objective(case: Case, tables: Condensed, exact, prm: dict, fallback):
         return exact(evaluate(case, dict(zip(VARIABLE_NAMES, v)), metrics, prm))
 
     return f
+
+
+COMPILE_BELOW = 25  # the dict-based objective's cost in table look-ups up to which compiling pays (~5: Python overhead)
+
+
+def _seconds(f, repeats: int = 5) -> float:
+    """The fastest of a few calls of ``f`` [s] (a ratio of two such is what is compared, not a time)."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+class CompiledObjective:
+    """:func:`scalar_objective` as one CasADi function of the decision values, the parameters and
+    DIRECT's violation price, built once per tables and formulation from the same expressions
+    (the registered cost terms and requirements, :func:`~evopt.model.evaluation.evaluate` and
+    the formulation's exact objective) and called through buffers: about 3 microseconds a design
+    against 35 for the dict-based evaluation, the same value (:meth:`checked`)."""
+
+    def __init__(self, case: Case, tables: Condensed, exact, prm_names: tuple[str, ...]):
+        names = case.decision_names
+        x_dec, p, violation_eur = ca.SX.sym("x", len(names)), ca.SX.sym("p", len(prm_names)), ca.SX.sym("violation_eur")
+        prm = dict(zip(prm_names, ca.vertsplit(p)))
+        v = [x_dec[names.index(n)] if n in names else prm[n] for n in VARIABLE_NAMES]
+        metrics, ok = tables.symbolic_metrics(*v)
+        value = exact(evaluate(case, dict(zip(VARIABLE_NAMES, v)), metrics, prm), violation_eur)
+        self.prm_names = prm_names
+        self._function = ca.Function("direct_objective", [x_dec, p, violation_eur], [ca.vertcat(ok, value)])
+
+    @classmethod
+    def checked(cls, case: Case, tables: Condensed, exact, prm: dict, violation_eur: float, reference):
+        """The compiled objective where it gives ``reference`` (the dict-based objective at ``prm``)
+        bit for bit at a few designs across the bounds; None where a registered cost term or
+        requirement does not take CasADi SX (float-only code raises, or turns a symbol into NaN),
+        and where ``reference`` costs more than :data:`COMPILE_BELOW` table look-ups (heavy
+        arithmetic, an ageing model's say: as SX it compiles for seconds and runs no faster)."""
+        names, centre = case.decision_names, np.array(case.bounds, dtype=float).mean(axis=1)
+        v = [centre[names.index(n)] if n in names else prm[n] for n in VARIABLE_NAMES]
+        if _seconds(lambda: reference(centre)) > COMPILE_BELOW * _seconds(lambda: tables.scalar_metrics(*v)):
+            return None
+        try:
+            compiled = cls(case, tables, exact, tuple(prm))
+        except (RuntimeError, TypeError, NotImplementedError):
+            return None
+        f = compiled.bind(prm, violation_eur, reference)
+        lo, hi = np.array(case.bounds, dtype=float).T
+        designs = [lo + q * (hi - lo) for q in (0.5, 0.1, 0.3, 0.7, 0.9)]
+        same = all(np.array_equal(f(x), reference(x), equal_nan=True) for x in designs)
+        return compiled if same else None
+
+    def bind(self, prm: dict, violation_eur: float, fallback):
+        """``f(x_dec) -> float`` at ``prm``: the compiled value where the tables are exact without
+        the clip (``ok``), ``fallback(x_dec)`` elsewhere."""
+        buffer, run = self._function.buffer()
+        x = np.zeros(self._function.nnz_in(0))
+        inputs = (x, np.array([prm[n] for n in self.prm_names], dtype=float), np.array([float(violation_eur)]))
+        out = np.zeros(2)
+        for i, a in enumerate(inputs):
+            buffer.set_arg(i, memoryview(a))
+        buffer.set_res(0, memoryview(out))
+
+        def f(x_dec) -> float:
+            x[:] = x_dec
+            run()
+            ok, value = out.tolist()
+            return value if ok else fallback(x_dec)
+
+        f.buffers = (buffer, inputs, out)  # alive while f is: the function reads and writes them
+        return f
