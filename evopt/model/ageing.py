@@ -230,9 +230,10 @@ class AgeingModel:
         return cal, per_day * ((fresh_swing - dod) / 2 * k_drive ** (1 / cell.p_cyc)
                                + (fresh_swing + dod) / 2 * k_charge ** (1 / cell.p_cyc))
 
-    def integrals(self, lib, range_km, years: float) -> tuple[list, list]:
+    def integrals(self, lib, range_km, years: float, monthly: bool = True) -> tuple[list, list]:
         """The cumulative fade integrals (sum k_cal^(1/p) days, sum k_cyc^(1/p) EFC) at the
-        start of each month up to ``years``: two lists of ``12 x ceil(years) + 1``.
+        start of each month up to ``years``: two lists of ``12 x ceil(years) + 1`` (``monthly``
+        False: at the months of :meth:`rate_bounds` only).
 
         The rates of each month of a step (:func:`step_months`) are taken at the SoH of the
         step's middle (extrapolated from the last step), once per distinct temperature."""
@@ -249,16 +250,33 @@ class AgeingModel:
             faded = dod / (lib.pos(q_mid - Q_FLOOR) + Q_FLOOR)  # the swing grows as the pack fades
             q_start = q
             rates = {}
-            for m in range(start, start + length):
-                t_k = float(self.temperature_k[m % 12])
+            for t_k, days, _ in self.runs(start, length, monthly):
                 if t_k not in rates:
                     rates[t_k] = rates_at(t_k, faded)
-                days = MONTH_DAYS[m % 12]
                 s_cal.append(s_cal[-1] + rates[t_k][0] * days)
                 s_cyc.append(s_cyc[-1] + rates[t_k][1] * days)
             q = 1 - s_cal[-1] ** cell.p_cal - s_cyc[-1] ** cell.p_cyc
             slope = (q - q_start) / length
         return s_cal, s_cyc
+
+    def runs(self, start: int, length: int, monthly: bool = True) -> list[tuple[float, float, int]]:
+        """(battery temperature [K], days, first month) of each month of the step of ``length``
+        months from ``start``, or (``monthly`` False) of each run of its months at one
+        temperature: the integrals grow linearly in time across a run (one rate)."""
+        out = []
+        for m in range(start, start + length):
+            t_k, days = float(self.temperature_k[m % 12]), float(MONTH_DAYS[m % 12])
+            if not monthly and out and out[-1][0] == t_k:
+                out[-1] = (t_k, out[-1][1] + days, out[-1][2])
+            else:
+                out.append((t_k, days, m))
+        return out
+
+    def rate_bounds(self, months: int) -> list[int]:
+        """The months (0 to ``months``) at which the rates of :meth:`integrals` change: where a
+        step or a run of :meth:`runs` starts. A time then selects one of these few stretches
+        rather than one of the months (the same interpolation, a fraction of the NLP's nodes)."""
+        return [m for start, length in step_months(months) for _, _, m in self.runs(start, length, False)] + [months]
 
     def soh(self, lib, range_km, years) -> list:
         """The state of health q (capacity over new) at each of ``years`` (expressions or arrays)."""
@@ -316,13 +334,14 @@ class AgeingModel:
 
     def soh_after(self, lib, range_km, years, horizon_years: float = 40.0):
         """The SoH after ``years`` when the time itself is an expression or an array (a car's
-        life from the NLP's lifetime distance): the month is selected by comparisons, the SoH
-        inside it follows the month's constant rates; ``years`` beyond ``horizon_years`` are
-        taken at the horizon."""
+        life from the NLP's lifetime distance): the stretch of months with one rate
+        (:meth:`rate_bounds`) is selected by comparisons, the SoH inside it follows its constant
+        rates; ``years`` beyond ``horizon_years`` are taken at the horizon."""
         if not isinstance(years, (ca.SX, ca.MX)):  # a known time: integrate up to it only
             horizon_years = min(horizon_years, max(1.0, math.ceil(float(np.max(years)))))
-        s_cal, s_cyc = (stack(lib, v) for v in self.integrals(lib, range_km, horizon_years))
-        starts = np.array(month_start_years(s_cal.shape[0])).reshape((-1,) + (1,) * (len(s_cal.shape) - 1))
+        s_cal, s_cyc = (stack(lib, v) for v in self.integrals(lib, range_km, horizon_years, monthly=False))
+        bounds = self.rate_bounds(12 * math.ceil(horizon_years))
+        starts = np.array(month_start_years(bounds[-1] + 1))[bounds].reshape((-1,) + (1,) * (len(s_cal.shape) - 1))
         starts = ca.DM(starts) if lib is CASADI else starts
         t = horizon_years - lib.pos(horizon_years - years)  # at most the horizon
         pick = (starts[:-1] <= t) * ((starts[1:] > t) + (starts[1:] >= horizon_years))  # 1 for t's month
@@ -406,6 +425,8 @@ def _compiled(model: AgeingModel, what: tuple, expression, inputs: int = 1) -> c
         key = (model.spec, model.cycle_km, model.cycle_h, model.distance_km, what)
         if key not in _FUNCTIONS:
             args = [ca.SX.sym("range_km"), ca.SX.sym("years")][:inputs]
-            _FUNCTIONS[key] = ca.Function("ageing_" + what[0], args, [expression(*args)])
+            # cse: each step's rates repeat the range's own terms; shared, IPOPT's Hessian of the
+            # fade costs a third (the same operations, the same numbers to the bit)
+            _FUNCTIONS[key] = ca.Function("ageing_" + what[0], args, [expression(*args)], {"cse": True})
         own[what] = _FUNCTIONS[key]
     return own[what]
