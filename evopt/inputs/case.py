@@ -9,6 +9,10 @@ or the name of one cycle of the mix (a file's cycle is named by its stem). The w
 of the distance driven: positive, normalised to sum to 1. Each cycle appears once; ``mix`` is an
 alternative to ``name`` and ``file``. Errors name the entry from 0: ``cycle.mix[1].weight``.
 What the model makes of a mix: ``evopt.model.mix.combine_cycles``.
+
+Scenarios (``[[scenarios]]``, :mod:`evopt.inputs.scenarios`): ``Case.scenarios`` holds one
+:class:`ScenarioCase` per scenario, its own problem (the base one with its overrides) and its
+normalised weight; what the model makes of them: :mod:`evopt.model.scenarios`.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import numpy as np
 from ..errors import InputError
 from .cycles import Cycle, load_cycle_file, load_shipped
 from .overrides import apply_with_keys, lists, relocate
+from .scenarios import scenario_data, scenario_key
 from .schema import VARIABLE_NAMES, CycleRef, MixEntry, ProblemSpec, key_value
 from .shipped import problem_file
 from .toml import parse_toml, read_text
@@ -42,6 +47,7 @@ class Case:
     cycle: Cycle
     source: str = "<dict>"
     mix: tuple[Cycle, ...] = ()
+    scenarios: tuple["ScenarioCase", ...] = ()  # [[scenarios]], in the file's order
 
     @property
     def is_mix(self) -> bool:
@@ -168,6 +174,30 @@ class Case:
         return build(type(self), data, self.source, self.base_dir, overridden=keys, given_by=source)
 
 
+@dataclass(frozen=True)
+class ScenarioCase:
+    """One scenario: its name, its normalised share of the lifetime distance, its problem (the
+    base one with the scenario's overrides and limits) and the [requirements] keys it gives."""
+
+    name: str
+    weight: float
+    case: Case
+    requirement_keys: tuple[str, ...]
+
+
+def _scenarios(cls: type[Case], spec: ProblemSpec, source: str, base_dir: Path) -> tuple[ScenarioCase, ...]:
+    if spec.scenarios is None:
+        return ()
+    total = math.fsum(s.weight for s in spec.scenarios)
+    out = []
+    for s in spec.scenarios:
+        try:
+            case = build(cls, scenario_data(spec, s), source, base_dir)
+        except InputError as err:  # a scenario's cycle file
+            raise InputError(source, scenario_key(s.name, err.key or ""), err.problem) from None
+        out.append(ScenarioCase(s.name, s.weight / total, case, tuple(s.requirements or ())))
+    return tuple(out)
+
 
 def build(cls: type[Case], data: dict, source: str, base_dir: Path, text: str | None = None,
           overridden: Iterable[str] = (), given_by: str = "overrides") -> Case:
@@ -177,11 +207,13 @@ def build(cls: type[Case], data: dict, source: str, base_dir: Path, text: str | 
         spec = validate(ProblemSpec, data, source, prefer=overridden)
         if spec.cycle.mix is not None:
             mix = tuple(_load_cycle(entry, source, base_dir, f"cycle.mix[{i}]") for i, entry in enumerate(spec.cycle.mix))
-            return cls(spec, _back_to_back(mix), source, mix)
-        cycle = _load_cycle(spec.cycle, source, base_dir)
+            cycle = _back_to_back(mix)
+        else:
+            mix, cycle = (), _load_cycle(spec.cycle, source, base_dir)
+        scenarios = _scenarios(cls, spec, source, base_dir)
     except InputError as err:
         raise relocate(err, source, text, overridden, given_by) from None
-    return cls(spec, cycle, source)
+    return cls(spec, cycle, source, mix, scenarios)
 
 
 def _back_to_back(cycles: tuple[Cycle, ...]) -> Cycle:

@@ -22,10 +22,11 @@ from difflib import get_close_matches
 from functools import cache
 
 from ..errors import InputError
+from .scenarios import Scenario, nearest_scenario
 from .schema import VARIABLE_NAMES, ProblemSpec
 from .toml import MAX_NESTING
 from .toml import depth as nesting_depth
-from .validation import field_info, inner_model, is_section, is_string, unknown
+from .validation import field_info, inner_model, is_section, is_string, lists, unknown  # noqa: F401 (lists: re-exported)
 
 MAX_VALUE_CHARS = 100_000
 
@@ -78,6 +79,8 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
             raise InputError(source, dotted or repr(key), "malformed key: expected section.key")
         model: Any = ProblemSpec
         node = data
+        if parts[0] == "scenarios" and len(parts) > 1:
+            node, model, parts = _scenario_node(data, parts, source, dotted)
         for depth, part in enumerate(parts):
             fields = model.model_fields
             last = depth == len(parts) - 1
@@ -113,6 +116,27 @@ def apply_with_keys(data: dict, overrides, source: str = "--set") -> tuple[dict,
             data["cycle"].pop("range_on", None)
     return data, keys
 
+
+
+def _scenario_node(data: dict, parts: list[str], source: str, dotted: str) -> tuple[dict, Any, list[str]]:
+    """Where ``scenarios.NAME.KEY...`` points: (the table, its schema, the rest of the key), the
+    scenario's section tables made where missing; an unknown scenario or key names the nearest."""
+    entries = data.get("scenarios") if isinstance(data.get("scenarios"), list) else []
+    names = [e.get("name") for e in entries if isinstance(e, dict)]
+    if parts[1] not in names:
+        raise InputError(source, dotted, nearest_scenario(parts[1], [n for n in names if isinstance(n, str)]))
+    entry = entries[names.index(parts[1])]
+    rest = parts[2:]
+    if not rest:
+        raise InputError(source, dotted, f"is a scenario: set one of its keys, e.g. {dotted}.weight=0.5")
+    if rest[0] not in Scenario.model_fields:
+        raise InputError(source, dotted, unknown(rest[0], Scenario, ["scenarios"], section=len(rest) > 1, root=ProblemSpec))
+    if len(rest) == 1 or rest[0] in ("name", "weight"):
+        return entry, Scenario, rest
+    section = ProblemSpec.model_fields[rest[0]].annotation
+    if not isinstance(entry.get(rest[0]), dict):
+        entry[rest[0]] = {}
+    return entry[rest[0]], inner_model(section), rest[1:]
 
 
 @cache
@@ -204,11 +228,4 @@ def _locate(text: str, path: list[str]) -> int | None:
             return found[tuple(path[:i])]
     return None
 
-
-
-def lists(data: Any) -> Any:
-    """A spec's ``model_dump`` as problem-file data: tuples (bounds) as lists, None values dropped."""
-    if isinstance(data, dict):
-        return {k: lists(v) for k, v in data.items() if v is not None}
-    return list(data) if isinstance(data, tuple) else data
 

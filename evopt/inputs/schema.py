@@ -20,6 +20,7 @@ from .ageing import Ageing
 from .cycles import shipped_cycles
 from .fields import Fraction, NonNegative, Positive, Text, Unit, _Section, doc
 from .maps import BatteryMap, MotorMap
+from .scenarios import Scenario, check_scenarios
 from .thermal_schema import Ambient, BatteryThermal, Cabin, Hvac, check_thermal
 from .validation import KeyedError, describe, show, validate
 
@@ -375,6 +376,8 @@ class ProblemSpec(_Section):
     cabin: Cabin | None = doc("-", "lumped cabin thermal model (optional section; absent: no thermal models)", None)
     hvac: Hvac | None = doc("-", "HVAC of the cabin and optionally the battery (optional section, needs [cabin])", None)
     battery_thermal: BatteryThermal | None = doc("-", "lumped battery thermal model (optional section, needs [cabin])", None)
+    scenarios: list[Scenario] | None = doc("-", "operating scenarios, [[scenarios]] tables: name, weight, overrides and"
+                                           " requirements (absent: the base conditions alone)", None)
 
     @property
     def thermal(self) -> bool:
@@ -384,6 +387,7 @@ class ProblemSpec(_Section):
     @model_validator(mode="after")
     def _thermal(self):
         check_thermal(self)
+        check_scenarios(self)
         return self
 
     @model_validator(mode="after")

@@ -39,6 +39,13 @@ class KeyedError(ValueError):
 
 
 
+def lists(data: Any) -> Any:
+    """A spec's ``model_dump`` as problem-file data: tuples (bounds) as lists, None values dropped."""
+    if isinstance(data, dict):
+        return {k: lists(v) for k, v in data.items() if v is not None}
+    return [lists(v) for v in data] if isinstance(data, (tuple, list)) else data
+
+
 def field_info(root: type[BaseModel], path: list[str]):
     """The pydantic FieldInfo at ``path`` in the schema ``root``, or None (array indices are skipped)."""
     model: Any = root
