@@ -16,6 +16,7 @@ from .mapped import MappedModel
 from .performance import performance_keys
 from .evaluation import Evaluation, evaluate
 from .parameters import param_values
+from .scenarios import combine_scenarios
 
 
 class Evaluator:
@@ -29,6 +30,7 @@ class Evaluator:
             self.performance = MappedModel(problem, cycle=False) if performance_keys(problem) else None
         else:
             self.model, self.performance = MappedModel(problem), None
+        self.scenarios = tuple(Evaluator(s.case) for s in problem.scenarios)  # each scenario's own problem
 
     def full(self, X, prm: dict | None = None) -> np.ndarray:
         """(n, k) decision values -> (n, len(variable_keys)) designs, the fixed paper variables
@@ -42,12 +44,13 @@ class Evaluator:
         return np.column_stack(cols)
 
     def metrics(self, X_full) -> dict[str, np.ndarray]:
-        """The exact metrics of full designs (columns ``variable_keys``)."""
-        if not self.problem.is_classic:
-            return self.model.metrics(X_full)
+        """The exact metrics of full designs (columns ``variable_keys``); with scenarios, combined
+        (:func:`~evopt.model.scenarios.combine_scenarios`)."""
         metrics = self.model.metrics(X_full)
-        if self.performance is not None:
+        if self.problem.is_classic and self.performance is not None:
             metrics = {**metrics, **self.performance.metrics(X_full)}
+        if self.scenarios:
+            metrics = combine_scenarios(self.problem, metrics, [ev.metrics(X_full) for ev in self.scenarios])
         return metrics
 
     def evaluate(self, X, prm: dict | None = None, full: bool = False) -> Evaluation:

@@ -21,7 +21,7 @@ from ..inputs.schema import VARIABLE_NAMES, ProblemSpec
 from ..inputs.validation import validate
 from .costs import COST_TERMS
 from .param import Param
-from .requirements import REQUIREMENTS
+from .requirements import REQUIREMENTS, scenario_params
 
 PARAM_SECTIONS = ("costs", "requirements", "penalties")  # their keys that a cost term or requirement reads are parameters
 
@@ -31,9 +31,11 @@ def params() -> tuple[Param, ...]:
     return tuple(p for reg in (COST_TERMS, REQUIREMENTS) for item in reg.values() for p in item.params)
 
 
-def param_names() -> tuple[str, ...]:
-    """The NLP parameters: the fixed variables' values, then :func:`params`."""
-    return VARIABLE_NAMES + tuple(p.name for p in params())
+def param_names(problem: Case | None = None) -> tuple[str, ...]:
+    """The NLP parameters: the fixed variables' values, then :func:`params`; with ``problem``, its
+    scenarios' own limits and tightenings (by flat key) last."""
+    own = tuple(scenario_params(problem)) if problem is not None else ()
+    return VARIABLE_NAMES + tuple(p.name for p in params()) + own
 
 
 def tightenings() -> tuple[str, ...]:
@@ -54,6 +56,7 @@ def param_values(problem: Case, changes: Mapping[str, float] | None = None, **al
     for section in PARAM_SECTIONS:
         values.update({k: float(v or 0.0) for k, v in getattr(s, section).model_dump().items() if k in keyed})
     values.update({p.name: p.default for p in every if p.name not in values})  # tightenings; keys added since the load
+    values.update(scenario_params(problem))
     rebuild, new = split_changes(problem, {**(changes or {}), **aliases})
     if rebuild:
         key = next(iter(rebuild))
@@ -111,6 +114,8 @@ def nlp_parameter(key: str, problem: Case | None = None) -> str | None:
     it is fixed (a number for a decision variable fixes it: a rebuild), and an optional
     requirement's limit (``requirements.accel_time_s``) only where the problem sets it."""
     section, _, name = key.partition(".")
+    if section == "scenarios":  # a scenario's limit, where the scenario holds that requirement
+        return key if problem is not None and key in scenario_params(problem) else None
     if section == "variables" and name in VARIABLE_NAMES:
         return name if problem is None or name not in problem.decision_names else None
     if section in PARAM_SECTIONS and name in {p.name for p in params() if p.section == section}:

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..inputs.case import Case
+from ..inputs.case import Case, ScenarioCase
+from ..inputs.scenarios import scenario_key
 from .param import Param, Registry
 
 QUADRATIC, LINEAR = "quadratic", "linear"
@@ -69,6 +70,7 @@ class Requirement:
     slack_scale: float | None = None  # the slack's unit (default: scale)
     slack_first: bool = False  # its slack rows come first (the per-step peaks)
     slack_ok: bool = True  # False: the slack formulation refuses a problem that sets it
+    reads: tuple[str, ...] = ()  # the [requirements] keys its metrics read beyond its parameters (a scenario's)
 
     def penalty(self, weight, pos_violation):
         return weight * pos_violation ** 2 if self.shape == QUADRATIC else weight * pos_violation
@@ -141,7 +143,7 @@ REQUIREMENTS = Registry((
                 rows=lambda c, scale: _peaks([pt["traces"]["demand_w"] for pt in c.parts], c.prm, c.x, scale), slack=_power_slack, slack_first=True),
     Requirement("perf", "kW", 100.0, 1e-3, "perf_eur_per_kw", "delta_perf_kw", 1.0,
                 lambda case, x, m, prm: (x["peak_power_kw"], m["perf_power_kw"] + prm["delta_perf_kw"]),
-                (_P("perf_eur_per_kw", "penalties"), _P("delta_perf_kw"))),
+                (_P("perf_eur_per_kw", "penalties"), _P("delta_perf_kw")), reads=("perf_grade", "perf_speed_kmh")),
     Requirement("c_rate", "kW", 100.0, 1e-3, "c_rate_eur_per_kw", "delta_c_rate_kw", 1.0,
                 lambda case, x, m, prm: (prm["c_rate_max_per_h"] * x["battery_capacity_kwh"],
                                          x["peak_power_kw"] / _eta_inv(case, x) + prm["delta_c_rate_kw"]),
@@ -152,27 +154,89 @@ REQUIREMENTS = Registry((
                 rows=_soc_rows, slack=_on_every_cycle("soc"), slack_scale=1.0),
     Requirement("accel", "s", 1.0, 1e-5, "accel_eur_per_s", "delta_accel_s", 0.1,  # the allowed time against the design's
                 _if("accel_time_s", lambda case, x, m, prm: (prm["accel_time_s"], m["accel_time_s"] + prm["delta_accel_s"])),
-                (_P("accel_time_s", "requirements"), _P("accel_eur_per_s", "penalties"), _P("delta_accel_s"))),
+                (_P("accel_time_s", "requirements"), _P("accel_eur_per_s", "penalties"), _P("delta_accel_s")),
+                reads=("accel_speed_kmh",)),
     Requirement("top_speed", "kW", 100.0, 1e-3, "top_speed_eur_per_kw", "delta_top_speed_kw", 1.0,
                 _if("top_speed_power_kw", lambda case, x, m, prm: (x["peak_power_kw"],
                                                                    m["top_speed_power_kw"] + prm["delta_top_speed_kw"])),
-                (_P("top_speed_eur_per_kw", "penalties"), _P("delta_top_speed_kw"))),
+                (_P("top_speed_eur_per_kw", "penalties"), _P("delta_top_speed_kw")), reads=("top_speed_kmh",)),
     Requirement("motor_speed", "rpm", 1000.0, 1e-2, "motor_speed_eur_per_rpm", "delta_motor_speed_rpm", 10.0,
                 _if("top_speed_motor_rpm", lambda case, x, m, prm: (_max_rpm(case, x),
                                                                     m["top_speed_motor_rpm"] + prm["delta_motor_speed_rpm"])),
-                (_P("motor_speed_eur_per_rpm", "penalties"), _P("delta_motor_speed_rpm"))),
+                (_P("motor_speed_eur_per_rpm", "penalties"), _P("delta_motor_speed_rpm")), reads=("top_speed_kmh",)),
 ))
 
 
 def requirement_values(case: Case, x: dict, metrics: dict, prm: dict) -> dict[str, tuple]:
     """(value, limit) of each requirement the problem sets, in its own unit (met: value >= limit);
-    ``x`` may also hold spec values by dotted key (symbols of an NLP)."""
+    ``x`` may also hold spec values by dotted key (symbols of an NLP). A scenario's requirements
+    follow, as ``scenarios.NAME.REQUIREMENT``, on its metrics (``scenarios.NAME.KEY`` of ``metrics``)
+    and its limits (:func:`scenario_prm`)."""
     out = {}
     for name, req in REQUIREMENTS.items():
         pair = req.value_limit(case, x, metrics, prm)
         if pair is not None:
             out[name] = pair
+    for s in case.scenarios:
+        prefix = scenario_key(s.name, "") + "."
+        sub = {k[len(prefix):]: v for k, v in metrics.items() if k.startswith(prefix)}
+        sprm = scenario_prm(s, prm)
+        for name in held(s):
+            pair = REQUIREMENTS[name].value_limit(s.case, x, sub, sprm)
+            if pair is not None:
+                out[scenario_key(s.name, name)] = pair
     return out
+
+
+def requirement_keys(req: Requirement) -> tuple[str, ...]:
+    """The [requirements] keys of a requirement: its limits and what its metrics read."""
+    return tuple(p.name for p in req.params if p.section == "requirements") + req.reads
+
+
+def held(scenario: ScenarioCase) -> tuple[str, ...]:
+    """The requirements that hold in a scenario: those whose keys its ``requirements`` give."""
+    return tuple(n for n, r in REQUIREMENTS.items() if set(requirement_keys(r)) & set(scenario.requirement_keys))
+
+
+def requirement_of(row: str) -> Requirement:
+    """The requirement of a row name: ``range``, or a scenario's ``scenarios.winter.range``."""
+    return REQUIREMENTS[row.rpartition(".")[2]]
+
+
+def _scoped(scenario: str, p: Param) -> str:
+    """A scenario's own parameter: ``scenarios.winter.requirements.range_min_km``, ``scenarios.winter.delta_perf_kw``."""
+    return scenario_key(scenario, p.key or p.name)
+
+
+def _own(req: Requirement) -> tuple[Param, ...]:
+    """The parameters a scenario has its own of: the limits and the tightening (the penalty weight is shared)."""
+    return tuple(p for p in req.params if p.section in ("requirements", None))
+
+
+def scenario_params(case: Case) -> dict[str, float]:
+    """Each scenario's own parameters (NLP parameters by their flat key) and their values."""
+    out = {}
+    for s in case.scenarios:
+        for name in held(s):
+            for p in _own(REQUIREMENTS[name]):
+                given = getattr(s.case.spec.requirements, p.name) if p.section else None
+                out[_scoped(s.name, p)] = float(given or 0.0) if p.section else p.default
+    return out
+
+
+def scenario_prm(scenario: ScenarioCase, prm: dict) -> dict:
+    """``prm`` with a scenario's own limits and tightenings in place of the base ones."""
+    own = {p.name: prm[_scoped(scenario.name, p)] for n in held(scenario) for p in _own(REQUIREMENTS[n])}
+    return {**prm, **own}
+
+
+def shadow_param(row: str) -> str:
+    """The NLP parameter whose multiplier is a row's shadow price (a scenario's own one for its rows)."""
+    req = requirement_of(row)
+    if not row.startswith("scenarios."):
+        return req.shadow_param
+    p = next(p for p in req.params if p.name == req.shadow_param)
+    return _scoped(row.split(".")[1], p)
 
 
 def violations(case: Case, x: dict, metrics: dict, prm: dict) -> dict:
@@ -185,8 +249,8 @@ def penalty_terms(viol: dict, prm: dict, pos) -> dict:
     rest). ``pos(name, violation)`` is (.)_+ for that requirement (exact, or smoothed in the NLPs)."""
     out = {}
     for name, v in viol.items():
-        req = REQUIREMENTS[name]
-        out[name] = req.penalty(prm[req.penalty_key], pos(name, v))
+        req = requirement_of(name)
+        out[name] = req.penalty(prm[req.penalty_key], pos(req.name, v))
     return out
 
 

@@ -58,6 +58,8 @@ def condensed_reason(case: Case) -> str:
     other = [n for n in case.decision_names if n not in CONDENSABLE]
     if other:
         return f"decision variable {other[0]} is not one of {', '.join(CONDENSABLE)}"
+    if case.scenarios:
+        return "scenarios are solved per step (each scenario's own problem)"
     if s.thermal:
         return "the thermal models depend on the design step by step (the battery's heat comes from its own losses)"
     if s.motor_map is not None:

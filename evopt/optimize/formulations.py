@@ -56,10 +56,12 @@ from ..inputs.case import Case
 from ..inputs.schema import VARIABLE_NAMES
 from ..model.costs import capex_opex, cost_terms
 from ..model.evaluation import Evaluation, evaluate
-from ..model.mix import mix_expressions, mix_weights
+from ..model.mix import mix_weights
 from ..model.ops import Exact, Smooth, UpperBattery
 from ..model.performance import performance_keys
-from ..model.requirements import REQUIREMENTS, RowContext, SlackContext, exact_pos, penalty_terms, violations
+from ..model.requirements import (REQUIREMENTS, RowContext, SlackContext, exact_pos, held, penalty_terms, requirement_of,
+                                  scenario_prm, violations)
+from ..model.scenarios import scenario_expressions
 from ..model.vehicle import Vehicle
 from ..objective import total_eur
 
@@ -100,11 +102,31 @@ def model_values(x: dict) -> dict:
 
 
 def _expressions(case: Case, x: dict, ops, model=None) -> dict:
-    """The cycle's expressions: per step (mix_expressions), or from ``model`` (the condensed
-    tables, which cover the three classic variables only)."""
+    """The cycle's expressions: per step (scenario_expressions: a cycle, a mix, scenarios), or
+    from ``model`` (the condensed tables, which cover the three classic variables only)."""
     if model is not None:
         return model(case, *(x[n] for n in VARIABLE_NAMES), ops)
-    return mix_expressions(case, *(x[n] for n in VARIABLE_NAMES), ops, model_values(x))
+    return scenario_expressions(case, *(x[n] for n in VARIABLE_NAMES), ops, model_values(x))
+
+
+def _row_context(case: Case, x: dict, prm: dict, viol: dict, parts: list) -> RowContext:
+    value = Vehicle(case, model_values(x)).value
+    usable_wh = x["battery_capacity_kwh"] * value("battery.usable_fraction") * 1000
+    return RowContext(case, x, prm, viol, parts, value, usable_wh, _energy_scale_wh(case))
+
+
+def _constrained_rows(case: Case, x: dict, prm: dict, ex: dict) -> dict[str, list]:
+    """Each requirement's rows, then each scenario's own (``scenarios.NAME.REQUIREMENT``: on its
+    problem, parts and limits)."""
+    viol = violations(case, x, ex["metrics"], prm)
+    base = {n: v for n, v in viol.items() if n in REQUIREMENTS}
+    ctx = _row_context(case, x, prm, base, ex["parts"])
+    rows = {name: REQUIREMENTS[name].constrained_rows(ctx) for name in base}
+    for s in case.scenarios:
+        own = {n: viol[f"scenarios.{s.name}.{n}"] for n in held(s) if f"scenarios.{s.name}.{n}" in viol}
+        sctx = _row_context(s.case, x, scenario_prm(s, prm), own, ex["scenarios"][s.name]["parts"])
+        rows.update({f"scenarios.{s.name}.{n}": REQUIREMENTS[n].constrained_rows(sctx) for n in own})
+    return rows
 
 
 class Formulation:
@@ -154,23 +176,19 @@ class Constrained(Formulation):
     sensitivity_build = names.CONSTRAINED
 
     def build(self, case: Case, x: dict, prm: dict, width, model=None) -> Built:
-        value = Vehicle(case, model_values(x)).value
         ex = _expressions(case, x, UpperBattery(width), model)
-        metrics, parts = ex["metrics"], ex["parts"]
-        usable_wh = x["battery_capacity_kwh"] * value("battery.usable_fraction") * 1000
-        ctx = RowContext(case, x, prm, violations(case, x, metrics, prm), parts, value, usable_wh, _energy_scale_wh(case))
-        rows = {name: REQUIREMENTS[name].constrained_rows(ctx) for name in ctx.violations}
+        rows = _constrained_rows(case, x, prm, ex)
         g_index, start = {}, 0
         for name, block in rows.items():
             size = sum(r.numel() for r in block)
             g_index[name] = list(range(start, start + size))
             start += size
         g = ca.vertcat(*[r for block in rows.values() for r in block])
-        return Built(f=_scaled(case, x, metrics, prm), g=g, g_index=g_index)
+        return Built(f=_scaled(case, x, ex["metrics"], prm), g=g, g_index=g_index)
 
     def exact(self, ev: Evaluation, violation_eur: float):
         """CAPEX + OPEX + ``violation_eur`` per scaled unit of violation (an exact L1 penalty)."""
-        excess = sum(exact_pos(r, v) / REQUIREMENTS[r].scale for r, v in ev.violations.items())
+        excess = sum(exact_pos(r, v) / requirement_of(r).scale for r, v in ev.violations.items())
         return total_eur(ev.capex_eur, ev.opex_eur, violation_eur * excess)
 
     def goal(self, result) -> float:
@@ -243,6 +261,9 @@ class Slack(Formulation):
         """Its battery-power slacks stand for max(demand / eta_inv, 0): no regeneration, motor map,
         battery losses or thermal models; and each requirement the problem sets must have a slack."""
         s = case.spec
+        if case.scenarios:
+            return InputError(case.source, "scenarios", "the slack formulation does not take scenarios (its slack chains"
+                              " are the base cycle's); use the penalty or constrained formulation")
         if s.regen.enabled:
             return InputError(
                 case.source, "regen.enabled",

@@ -91,7 +91,7 @@ class NLP:
         self.lb, self.ub = bounds[:, 0], bounds[:, 1]
         k = len(self.names)
         z = SYM.sym("z", k)
-        names = param_names()
+        names = param_names(case)
         p = SYM.sym("p", len(names) + len(model_params))
         width = SYM.sym("width_w")
         self.param_names = names + tuple(model_params)

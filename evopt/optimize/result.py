@@ -145,16 +145,19 @@ class SizingResult:
     def to_dict(self, flat: bool = False) -> dict:
         """Every field, nested; ``flat=True``: one row of dotted keys (``x.payload_kg``,
         ``metrics.range_km``, ``constraints.range.margin``, ...) without the stages and the wall
-        time, so that rows of equal problems are equal."""
+        time, so that rows of equal problems are equal. A scenario's metrics and requirements are
+        ``scenarios.NAME.METRIC`` and ``scenarios.NAME.REQUIREMENT.FIELD`` (``scenarios.winter.range.multiplier``)."""
         if not flat:
             return asdict(self)
         row = {f"x.{k}": v for k, v in self.x.items()}
         row.update(objective_eur=self.objective_eur, capex_eur=self.capex_eur, opex_eur=self.opex_eur,
                    penalty_eur=self.penalty_eur, cost_eur=self.cost_eur)
         row.update({f"penalties.{k}": v for k, v in self.penalties.items()})
-        row.update({f"metrics.{k}": v for k, v in self.metrics.items()})
+        row.update({f"metrics.{k}": v for k, v in self.metrics.items() if not k.startswith(SCENARIOS)})
         for name, c in self.constraints.items():
-            row.update({f"constraints.{name}.{k}": getattr(c, k) for k in ("value", "limit", "margin", "active", "multiplier")})
+            head = "" if name.startswith(SCENARIOS) else "constraints."
+            row.update({f"{head}{name}.{k}": getattr(c, k) for k in ("value", "limit", "margin", "active", "multiplier")})
+        row.update({k: v for k, v in self.metrics.items() if k.startswith(SCENARIOS)})
         row.update({f"sensitivities.{k}": v for k, v in (self.sensitivities or {}).items()})
         row.update(formulation=self.formulation, solver=self.solver, success=self.success, status=self.status,
                    solver_status=self.solver_status, message=" ".join(self.message.split()),
@@ -177,17 +180,34 @@ class SizingResult:
         groups: dict[str, dict] = {"x": {}, "penalties": {}, "metrics": {}, "sensitivities": {}, "constraints": {}}
         for key, v in row.items():
             head, _, rest = key.partition(".")
-            if head == "constraints":
+            if head == "scenarios" and rest.count(".") == 2:  # scenarios.NAME.REQUIREMENT.FIELD
+                name, _, field = key.rpartition(".")
+                groups["constraints"].setdefault(name, {})[field] = v
+            elif head == "scenarios":  # scenarios.NAME.METRIC
+                groups["metrics"][key] = v
+            elif head == "constraints":
                 name, _, field = rest.rpartition(".")
                 groups[head].setdefault(name, {})[field] = v
             elif head in groups and rest:
                 groups[head][rest] = v
-        constraints = {n: Requirement(c["value"], c["limit"], REQUIREMENTS[n].unit if n in REQUIREMENTS else "", c["margin"],
+        constraints = {n: Requirement(c["value"], c["limit"], _unit(n), c["margin"],
                                       bool(c["active"]), c["multiplier"]) for n, c in groups["constraints"].items()}
         scalars = {f.name: row[f.name] for f in fields(cls) if f.name in row}
         return cls(**{**scalars, "x": groups["x"], "penalties": groups["penalties"], "metrics": groups["metrics"],
                       "constraints": constraints, "stages": (), "wall_s": 0.0,
                       "sensitivities": groups["sensitivities"] or None})
+
+    @property
+    def scenarios(self) -> dict[str, dict]:
+        """Each scenario's results at x: ``{name: {"metrics": {...}, "constraints": {...}}}`` (its
+        metrics and requirements, kept in ``metrics`` and ``constraints`` as ``scenarios.NAME.KEY``)."""
+        out: dict[str, dict] = {}
+        for group in ("metrics", "constraints"):
+            for key, v in getattr(self, group).items():
+                if key.startswith(SCENARIOS):
+                    name, _, rest = key[len(SCENARIOS):].partition(".")
+                    out.setdefault(name, {"metrics": {}, "constraints": {}})[group][rest] = v
+        return out
 
     def to_frame(self):
         """A one-row ``pandas.DataFrame`` of :meth:`to_dict` ``(flat=True)`` (needs pandas)."""
@@ -201,6 +221,8 @@ class SizingResult:
         binding = [n if c.multiplier is None else f"{n} ({c.multiplier:,.4g} EUR per {c.unit})"
                    for n, c in self.constraints.items() if c.active]
         lines = [head, f"  x: {design}", f"  {cost}", f"  binding: {', '.join(binding) or 'none'}"]
+        lines += [f"  scenario {n}: " + ", ".join(f"{k} = {s['metrics'][k]:.4g}" for k in _SHOWN if k in s["metrics"])
+                  for n, s in self.scenarios.items()]
         return "\n".join(lines + ([f"  {self.message}"] if self.message else []))
 
     def _repr_html_(self) -> str:
@@ -213,6 +235,16 @@ class SizingResult:
                 f"<table><tr><th>variable</th><th>optimum</th></tr>{rows}</table>"
                 "<table><tr><th>requirement</th><th>value</th><th>limit</th><th>unit</th><th>active</th>"
                 f"<th>EUR per unit</th></tr>{req}</table>")
+
+
+SCENARIOS = "scenarios."  # the head of a scenario's metric or requirement (scenarios.winter.range_km)
+_SHOWN = ("spec_wh_per_km", "range_km", "soc_end")  # a scenario's line in a result's repr
+
+
+def _unit(row: str) -> str:
+    """A requirement row's unit (``range``, ``scenarios.winter.range``); '' for one not registered."""
+    name = row.rpartition(".")[2]
+    return REQUIREMENTS[name].unit if name in REQUIREMENTS else ""
 
 
 def result_row(r: SizingResult, **extra) -> dict:

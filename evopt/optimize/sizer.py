@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import EvoptWarning, InputError
 from ..inputs.solvers import SolverConfig, load_solver
 from ..model.parameters import param_values, split_changes
-from ..model.requirements import REQUIREMENTS, requirement_values
+from ..model.requirements import requirement_of, requirement_values, shadow_param
 from ..names import DEFAULT_FORMULATION, active, unmet
 from ..problem import Problem, load_problem
 from .condensed import Condensed, condensed_reason, scalar_objective
@@ -262,8 +262,8 @@ class Sizer:
         lam = final.lam_p if form.has_multipliers else None
         constraints = {}
         for name, (value, limit) in requirement_values(self.problem, x, metrics, prm).items():
-            value, limit, req = scalar(value), scalar(limit), REQUIREMENTS[name]
-            mult = None if lam is None else -float(lam[req.shadow_param])  # IPOPT's lam_p is -dJ*/dp
+            value, limit, req = scalar(value), scalar(limit), requirement_of(name)
+            mult = None if lam is None else -float(lam[shadow_param(name)])  # IPOPT's lam_p is -dJ*/dp
             constraints[name] = Requirement(value, limit, req.unit, value - limit, active(limit, value - limit), mult)
         missed = [n for n, c in constraints.items() if unmet(c.limit, c.margin)]
         if missed and form.enforces_requirements and (success or solver_status in INFEASIBLE_IPOPT):
