@@ -76,7 +76,7 @@ def cmd_keys(args) -> int:
 
     problem = _load(args) if args.problem else None
     rows = []
-    for r in key_rows():
+    for r in key_rows(problem.spec if problem is not None else None):
         row = {"key": r["key"], "unit": r["unit"]}
         if problem is not None:
             row["value"] = value_of(problem.spec, r["key"])

@@ -62,6 +62,11 @@ def format_result(problem, r, overrides: list[str] = ()) -> str:
     req = [(n, c.value, c.limit, c.unit, c.margin, "yes" if c.active else "", "" if c.multiplier is None else c.multiplier)
            for n, c in r.constraints.items()]
     lines.append(tabulate(req, headers=("requirement", "value", "limit", "unit", "margin", "active", "EUR per unit"), floatfmt=".4g"))
+    if r.scenarios:
+        weights = {s.name: s.weight for s in problem.scenarios}
+        rows = [(n, weights.get(n), g["metrics"]["spec_wh_per_km"], g["metrics"]["range_km"], g["metrics"]["soc_end"])
+                for n, g in r.scenarios.items()]
+        lines.append(tabulate(rows, headers=("scenario", "share", "Wh/km", "range [km]", "end SoC"), floatfmt=".4g"))
     if r.sensitivities:
         sens = sorted(r.sensitivities.items(), key=lambda kv: -abs(kv[1]))
         lines.append(tabulate(sens, headers=("parameter", "dJ*/dp [EUR per unit]"), floatfmt=".6g"))

@@ -11,6 +11,7 @@ from typing import Annotated, Any, Literal, get_args, get_origin
 from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
+from .scenarios import OVERRIDE_SECTIONS, Scenario
 from .schema import MixEntry, ProblemSpec
 from .validation import field_bounds, inner_model, is_section
 
@@ -43,8 +44,10 @@ def section_of(annotation: Any) -> type[BaseModel] | None:
 
 def _type(annotation: Any) -> str:
     text = str(annotation)
-    if "MixEntry" in text:
+    if "MixEntry" in text or "Scenario" in text:
         return "array of tables"
+    if "dict[" in text:
+        return "table"
     if "tuple[float, float]" in text:
         return "number or [lower, upper]"
     if annotation is bool:
@@ -79,19 +82,44 @@ def _rows(model: type[BaseModel], prefix: str) -> list[dict]:
                      "default": _default(info), "range": _range(info), "meaning": info.description or ""})
         if inner_model(info.annotation) is MixEntry:
             rows += [{**r, "key": f"{key}[i].{r['key'].split('.', 1)[1]}"} for r in _rows(MixEntry, "entry.")]
+        if inner_model(info.annotation) is Scenario:
+            rows += _rows(Scenario, f"{key}.NAME.")
+            rows.append({"key": f"{key}.NAME.SECTION.KEY", "type": "the key's", "unit": "the key's", "default": "the base's",
+                         "range": "the key's", "meaning": "a scenario's value of a key of requirements or an overridden"
+                         " section, as a flat key (--set, changes=, sweeps): scenarios.winter.ambient.temperature_c"})
     dotted = getattr(model, "DOTTED_KEY", None)  # a section that also takes quoted dotted keys
     if dotted:
         rows.append({"key": f'{prefix}"section.key"', "default": "none", "range": "", **dotted})
     return rows
 
 
-def key_rows() -> list[dict]:
-    """One row per key of a problem file: key, type, unit, default, range, meaning."""
-    return _rows(ProblemSpec, "")
+def key_rows(spec: ProblemSpec | None = None) -> list[dict]:
+    """One row per key of a problem file: key, type, unit, default, range, meaning; with
+    ``spec``, each scenario's keys (``scenarios.NAME.*``) by its name, and each key it changes."""
+    rows = _rows(ProblemSpec, "")
+    if spec is None or not spec.scenarios:
+        return rows
+    by_key = {r["key"]: r for r in rows}
+    out = [r for r in rows if not r["key"].startswith("scenarios.NAME.")]
+    for s in spec.scenarios:
+        out += [{**by_key[f"scenarios.NAME.{f}"], "key": f"scenarios.{s.name}.{f}"} for f in ("name", "weight")]
+        for section in ("requirements",) + OVERRIDE_SECTIONS:
+            out += [{**by_key[f"{section}.{k}"], "key": f"scenarios.{s.name}.{section}.{k}"}
+                    for k in (getattr(s, section) or {}) if f"{section}.{k}" in by_key]
+    return out
 
 
 def value_of(spec: ProblemSpec, key: str):
-    """A key's value in a validated spec (None where it is not set)."""
+    """A key's value in a validated spec (None where it is not set); a scenario's by its flat key."""
+    if key == "scenarios" and spec.scenarios:
+        return ", ".join(s.name for s in spec.scenarios)
+    if key.startswith("scenarios.") and spec.scenarios:
+        _, name, *rest = key.split(".")
+        node = next((s for s in spec.scenarios if s.name == name), None)
+        if node is None or not rest:
+            return None
+        node = getattr(node, rest[0], None)
+        return node.get(rest[1]) if isinstance(node, dict) and len(rest) == 2 else node if len(rest) == 1 else None
     node: Any = spec
     for part in key.split("."):
         if "[" in part or node is None:
@@ -117,8 +145,8 @@ def markdown() -> str:
         if not mine:
             continue
         info = ProblemSpec.model_fields[section]
-        model = section_of(info.annotation)
-        title = "Top level" if section == "name" else f"[{section}]"
+        model = section_of(info.annotation) or (Scenario if inner_model(info.annotation) is Scenario else None)
+        title = "Top level" if section == "name" else f"[[{section}]]" if model is Scenario else f"[{section}]"
         doc = (model.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ") if model else ""
         optional = " Optional section." if model and not info.is_required() else ""
         out += [f"## {title}", ""] + ([doc + optional, ""] if doc or optional else [])

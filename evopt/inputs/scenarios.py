@@ -35,7 +35,13 @@ def _table(meaning: str):
 
 
 class Scenario(_Section):
-    """One operating scenario: its name, weight, overrides and requirements (module docstring)."""
+    """Operating scenarios, one ``[[scenarios]]`` table each: a name, a weight (the share of the
+    lifetime distance: OPEX and the consumption are the weighted mean of the scenarios' Wh/km),
+    overrides of the base sections and the requirements that hold in it, each with its own limit
+    and shadow price (the top-level [requirements] hold in the base conditions). Example:
+    ``name = "winter"``, ``weight = 0.25``, ``ambient = {temperature_c = -7.0}``,
+    ``requirements = {range_min_km = 200.0}``. A requirement without a [requirements] key (the
+    cycle's peak power) holds in the base conditions only."""
 
     name: Text = doc("-", "the scenario's name in keys and results (letters, digits, underscore; unique)")
     weight: NonNegative = doc("-", "its share of the lifetime distance (OPEX): normalised over the scenarios", le=1e6)

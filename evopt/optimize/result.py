@@ -143,12 +143,19 @@ class SizingResult:
         return total_eur(self.capex_eur, self.opex_eur)
 
     def to_dict(self, flat: bool = False) -> dict:
-        """Every field, nested; ``flat=True``: one row of dotted keys (``x.payload_kg``,
+        """Every field, nested (with scenarios, each one's ``metrics`` and ``constraints`` under
+        ``scenarios.NAME``); ``flat=True``: one row of dotted keys (``x.payload_kg``,
         ``metrics.range_km``, ``constraints.range.margin``, ...) without the stages and the wall
         time, so that rows of equal problems are equal. A scenario's metrics and requirements are
         ``scenarios.NAME.METRIC`` and ``scenarios.NAME.REQUIREMENT.FIELD`` (``scenarios.winter.range.multiplier``)."""
         if not flat:
-            return asdict(self)
+            out = asdict(self)
+            if self.scenarios:  # a scenario's metrics and requirements grouped under its name
+                out["metrics"] = {k: v for k, v in out["metrics"].items() if not k.startswith(SCENARIOS)}
+                out["constraints"] = {k: v for k, v in out["constraints"].items() if not k.startswith(SCENARIOS)}
+                out["scenarios"] = {n: {"metrics": g["metrics"], "constraints": {k: asdict(c) for k, c in g["constraints"].items()}}
+                                    for n, g in self.scenarios.items()}
+            return out
         row = {f"x.{k}": v for k, v in self.x.items()}
         row.update(objective_eur=self.objective_eur, capex_eur=self.capex_eur, opex_eur=self.opex_eur,
                    penalty_eur=self.penalty_eur, cost_eur=self.cost_eur)
