@@ -23,7 +23,7 @@ import numpy as np
 from ..inputs.schema import VARIABLE_NAMES
 from ..inputs.solvers import load_solver
 from ..model.parameters import param_values
-from ..model.requirements import REQUIREMENTS
+from ..model.requirements import REQUIREMENTS, requirement_of, shadow_param
 from ..names import CONSTRAINED, PENALTY
 from ..optimize.formulations import FORMULATIONS
 from ..optimize.resolve import resolve, warm_config
@@ -220,15 +220,16 @@ def shadow_prices(problem: Problem, base: SizingResult, sizer: Sizer | None = No
                   progress: Progress = QUIET) -> list[dict]:
     """Each requirement's multiplier (EUR per unit of tightening) against the central finite
     difference (C(p + h) - C(p - h)) / 2h of re-solved constrained optima (warm-started); the
-    parameter and the step h of each requirement come from ``model.requirements.REQUIREMENTS``."""
-    names = [n for n in REQUIREMENTS if n in base.constraints]  # the requirements the problem sets
+    parameter and the step h of each requirement come from ``model.requirements.REQUIREMENTS``
+    (a scenario's requirement: its own parameter, ``scenarios.NAME.requirements.range_min_km``)."""
+    names = [n for n in base.constraints if n.rpartition(".")[2] in REQUIREMENTS]  # the requirements the problem sets
     progress.say(f"{problem.spec.name}: shadow prices, {2 * len(names)} re-solves")
     cold, warm = sizers(problem, sizer)
     prm0 = param_values(problem)
     x0 = decision(problem, base)
     rows = []
     for name in names:
-        param, h = REQUIREMENTS[name].shadow_param, REQUIREMENTS[name].fd_step
+        param, h = shadow_param(name), requirement_of(name).fd_step
         plus, _ = resolve(cold, warm, CONSTRAINED, x0, {param: prm0[param] + h})
         minus, _ = resolve(cold, warm, CONSTRAINED, x0, {param: prm0[param] - h})
         fd = (plus.cost_eur - minus.cost_eur) / (2 * h)

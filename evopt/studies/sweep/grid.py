@@ -14,9 +14,10 @@ import numpy as np
 
 from ...errors import InputError
 from ...inputs.overrides import apply_overrides, dotted_key, join_key, lists, split_key
+from ...inputs.scenarios import Scenario
 from ...inputs.schema import VARIABLE_NAMES, ProblemSpec
 from ...inputs.validation import field_info, validate
-from ...model.parameters import PARAM_SECTIONS, param_names
+from ...model.parameters import PARAM_SECTIONS, nlp_parameter, param_names
 from ...problem import Problem
 
 DEFAULT_CHAIN = 10  # points per warm-start chain (the first of each is solved cold)
@@ -73,6 +74,8 @@ def axis(problem: Problem, key: str, values, source: str) -> Axis:
     if not parts or not all(parts):
         raise InputError(source, str(key), "expected section.key, " + SPEC_EXAMPLE)
     key = dotted_key(join_key(parts), source)  # a short name: its dotted key
+    if split_key(key)[0] == "scenarios":
+        return _scenario_axis(problem, key, values, source)
     apply_overrides({}, {key: 0.0}, source)  # unknown section or key: InputError with the nearest name
     parts = split_key(key)  # variable_costs."transmission.gear_ratio": two parts
     if len(parts) != 2:
@@ -86,6 +89,22 @@ def axis(problem: Problem, key: str, values, source: str) -> Axis:
             raise InputError(source, key, f"the problem has no [{section}] section: add it to the problem file to vary its keys")
         current = getattr(holder, name, None)
         raise InputError(source, key, f"is not a numeric key (it holds {current!r}); vary a number, {SPEC_EXAMPLE}")
+    is_param = section == "variables" or (section in PARAM_SECTIONS and name in param_names())
+    return Axis(key, _values(key, values, source), name if is_param else None)
+
+
+def _scenario_axis(problem: Problem, key: str, values, source: str) -> Axis:
+    """A scenario's key (``scenarios.winter.ambient.temperature_c``): a scenario's limit is an NLP
+    parameter (``nlp_parameter``), any other key rebuilds the problem at each point."""
+    apply_overrides(lists(problem.spec.model_dump(mode="python")), {key: 0.0}, source)  # unknown scenario or key
+    parts = split_key(key)
+    info = field_info(Scenario, parts[2:]) if len(parts) == 3 else field_info(ProblemSpec, parts[2:])
+    if not _is_number(info):
+        raise InputError(source, key, f"is not a numeric key; vary a number, {SPEC_EXAMPLE}")
+    return Axis(key, _values(key, values, source), nlp_parameter(key, problem))
+
+
+def _values(key: str, values, source: str) -> tuple[float, ...]:
     try:
         vals = tuple(float(v) for v in np.asarray(values, dtype=float).ravel())
     except (TypeError, ValueError):
@@ -94,8 +113,7 @@ def axis(problem: Problem, key: str, values, source: str) -> Axis:
         raise InputError(source, key, "needs at least one value")
     if not all(math.isfinite(v) for v in vals):
         raise InputError(source, key, "values must be finite")
-    is_param = section == "variables" or (section in PARAM_SECTIONS and name in param_names())
-    return Axis(key, vals, name if is_param else None)
+    return vals
 
 
 def _is_number(info) -> bool:
