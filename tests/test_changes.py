@@ -170,11 +170,30 @@ def _cases() -> list:
             cases.append(("renault_zoe", key, [{"name": "udds", "weight": 1.0}]))
         elif key == "cycle.range_on":
             cases.append(("renault_zoe_multicycle", key, "udds"))
+        elif key == "scenarios" or key.startswith("scenarios.NAME."):
+            cases.append(_scenario_case(key))
         elif key == "motor_map":
             cases.append(("renault_zoe", key, {}))  # a section: refused as a key everywhere
         else:
             cases.append(("renault_zoe", key, _changed(zoe, key, field_info(ProblemSpec, key.split(".")))))
     return cases
+
+
+SCENARIOS = str(Path(__file__).resolve().parent / "bad_inputs" / "scenarios_base.toml")  # a valid scenarios problem
+SCENARIO_CHANGES = {  # a scenario's key: its winter scenario's (thermal sections without [cabin]: refused)
+    "name": "cold", "weight": 0.5, "requirements": {"range_min_km": 250.0}, "ambient": {"temperature_c": -7.0},
+    "cycle": {"name": "udds"}, "vehicle": {"curb_mass_kg": 1700.0}, "powertrain": {"aux_power_w": 3000.0},
+    "battery": {"usable_fraction": 0.85}, "regen": {"enabled": True}, "transmission": {"efficiency": 0.97},
+    "cabin": {"length_m": 5.0}, "hvac": {"set_point_c": 20.0}, "battery_thermal": {"heat_capacity_j_per_k": 1e5}}
+
+
+def _scenario_case(key: str) -> tuple:
+    if key == "scenarios":
+        return ("renault_zoe", key, [{"name": "mild", "weight": 1.0}])
+    field = key.removeprefix("scenarios.NAME.")
+    if field == "SECTION.KEY":
+        return (SCENARIOS, "scenarios.winter.powertrain.aux_power_w", 3000.0)
+    return (SCENARIOS, f"scenarios.winter.{field}", SCENARIO_CHANGES[field])
 
 
 def _toml(value) -> str:

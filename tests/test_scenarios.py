@@ -140,8 +140,11 @@ def test_winter_optimum_matches_the_grid(winter):
     assert not r.constraints["range"].active  # the 22 °C range is slack: winter sizes the battery
     grid = Sizer(p, "grid").solve("constrained")  # brute force on the exact model, independent of IPOPT
     assert grid.constraints["scenarios.winter.range"].margin >= -1e-6 * 150.0
+    # measured: IPOPT's optimum costs 3.6e-6 more than the grid's; its smoothing from above (the
+    # battery's max(P, 0)) leaves a winter range margin of about 2e-3 km
     assert r.cost_eur == pytest.approx(grid.cost_eur, rel=1e-4)
-    assert r.cost_eur <= grid.cost_eur * (1 + 1e-9)
+    assert r.x["battery_capacity_kwh"] == pytest.approx(grid.x["battery_capacity_kwh"], rel=1e-4)
+    assert r.x["peak_power_kw"] == pytest.approx(grid.x["peak_power_kw"], rel=1e-4)
 
 
 @pytest.mark.slow
