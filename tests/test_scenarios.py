@@ -64,6 +64,19 @@ def test_scenarios_of_cycles_reproduce_the_mix_optimum(solved):
     assert ours.scenarios["city"]["metrics"]["range_km"] == pytest.approx(mix.metrics["range_km[udds]"], rel=1e-6)
 
 
+@pytest.mark.parametrize("formulation", ["constrained", "penalty"])
+def test_condensed_scenarios_agree_with_the_per_step_nlp(seasons, formulation):
+    # the per-step NLP (every step of every scenario's cycle) is the reference of the tables
+    from .test_condensed import assert_same_optimum, per_step
+
+    a, b = Sizer(seasons).solve(formulation), Sizer(seasons, per_step()).solve(formulation)
+    assert a.nlp == "condensed" and b.nlp.startswith("per_step")
+    assert_same_optimum(a, b, 1e-7 if formulation == "constrained" else 2e-6)
+    if formulation == "constrained":
+        for k, c in a.constraints.items():
+            assert c.multiplier == pytest.approx(b.constraints[k].multiplier, rel=1e-4, abs=1e-4), k
+
+
 def test_results_show_each_scenario(solved):
     r = solved
     row = r.to_dict(flat=True)

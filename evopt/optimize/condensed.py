@@ -44,6 +44,7 @@ from ..inputs.schema import VARIABLE_NAMES
 from ..model.batch import BatchModel
 from ..model.cycle import cycle_metrics
 from ..model.mix import combine_cycles
+from ..model.scenarios import combine_scenarios
 from ..model.evaluation import evaluate
 from ..model.vehicle import Vehicle
 
@@ -58,8 +59,6 @@ def condensed_reason(case: Case) -> str:
     other = [n for n in case.decision_names if n not in CONDENSABLE]
     if other:
         return f"decision variable {other[0]} is not one of {', '.join(CONDENSABLE)}"
-    if case.scenarios:
-        return "scenarios are solved per step (each scenario's own problem)"
     if s.thermal:
         return "the thermal models depend on the design step by step (the battery's heat comes from its own losses)"
     if s.motor_map is not None:
@@ -179,7 +178,8 @@ def _select(t, bp, coef):
 class Condensed:
     """The condensed tables of one problem (every cycle of a mix) over a mass range [kg]."""
 
-    def __init__(self, case: Case, mass_range_kg: tuple[float, float] | None, model: BatchModel | None = None):
+    def __init__(self, case: Case, mass_range_kg: tuple[float, float] | None, model: BatchModel | None = None,
+                 prm: dict | None = None, scenario_models: tuple[BatchModel, ...] = ()):
         self.case = case
         model = model if model is not None else BatchModel(case, mass_range_kg=mass_range_kg)
         self.mass_range_kg = model.mass_range_kg
@@ -187,6 +187,23 @@ class Condensed:
         self.reason = condensed_reason(case) or _table_reason(model, parts)
         self.parts = tuple(Part(p) for p in parts) if not self.reason else ()
         self._m0, self._kg_per_kwh = model.vehicle.empty_mass_kg, model.vehicle.kg_per_kwh
+        self.scenarios = self._scenarios(prm, scenario_models) if not self.reason else ()
+
+    def _scenarios(self, prm: dict | None, models: tuple[BatchModel, ...]) -> tuple["Condensed", ...]:
+        """Each scenario's own tables (over the masses ``prm`` allows it; ``models``: the batch
+        models of the scenarios' problems, where given); a scenario's reason is the problem's."""
+        out = []
+        for i, s in enumerate(self.case.scenarios):
+            self.reason = condensed_reason(s.case) and f"scenario {s.name}: {condensed_reason(s.case)}"
+            if self.reason:
+                return ()
+            own = models[i] if i < len(models) else BatchModel(s.case)
+            key = Condensed.range_for(s.case, prm, own.mass_range_kg) if prm is not None else None
+            out.append(Condensed(s.case, key, own if key is None else None))
+            self.reason = out[-1].reason and f"scenario {s.name}: {out[-1].reason}"
+            if self.reason:
+                return ()
+        return tuple(out)
 
     @staticmethod
     def range_for(case: Case, prm: dict, model_range_kg: tuple[float, float]) -> tuple[float, float] | None:
@@ -204,10 +221,15 @@ class Condensed:
         """As :func:`~evopt.model.mix.mix_expressions`, from the tables."""
         parts = [p.expressions(e_bat_kwh, p_max_kw, m_load_kg, ops) for p in self.parts]
         if not case.is_mix:
-            return {"metrics": parts[0]["metrics"], "parts": parts}
-        metrics = combine_cycles(case, [p["metrics"] for p in parts],
-                                 lambda values, unit: ops.max_all(ca.vertcat(*values), unit))
-        return {"metrics": metrics, "parts": parts}
+            base = {"metrics": parts[0]["metrics"], "parts": parts}
+        else:
+            base = {"metrics": combine_cycles(case, [p["metrics"] for p in parts],
+                                              lambda values, unit: ops.max_all(ca.vertcat(*values), unit)), "parts": parts}
+        if not case.scenarios:
+            return base
+        subs = {s.name: t.expressions(s.case, e_bat_kwh, p_max_kw, m_load_kg, ops) for s, t in zip(case.scenarios, self.scenarios)}
+        metrics = combine_scenarios(case, base["metrics"], [subs[s.name]["metrics"] for s in case.scenarios])
+        return {**base, "metrics": metrics, "scenarios": subs}
 
     def scalar_metrics(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> dict | None:
         """The exact (combined) cycle results of one design; None outside the mass range or where
@@ -219,14 +241,18 @@ class Condensed:
             if m is None:
                 return None
             per_cycle.append(m)
-        if not self.case.is_mix:
-            return per_cycle[0]
-        return combine_cycles(self.case, per_cycle, lambda values, unit: max(values))
+        base = per_cycle[0] if not self.case.is_mix else combine_cycles(self.case, per_cycle, lambda values, unit: max(values))
+        if not self.case.scenarios:
+            return base
+        subs = [t.scalar_metrics(e_bat_kwh, p_max_kw, m_load_kg) for t in self.scenarios]
+        return None if any(m is None for m in subs) else combine_scenarios(self.case, base, subs)
 
     def eligible(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> bool:
-        """True where the NLP's tables are exact: in range, no clip, regeneration not motor-limited."""
+        """True where the NLP's tables are exact: in range, no clip, regeneration not motor-limited
+        (in every scenario too)."""
         metrics = self.scalar_metrics(e_bat_kwh, p_max_kw, m_load_kg)
-        return metrics is not None and metrics["peak_power_kw"] <= p_max_kw
+        peaks = [k for k in (metrics or {}) if k == "peak_power_kw" or k.startswith("scenarios.") and k.endswith(".peak_power_kw")]
+        return metrics is not None and all(metrics[k] <= p_max_kw for k in peaks)
 
 
 def _table_reason(model: BatchModel, parts) -> str:
