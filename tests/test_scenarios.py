@@ -77,6 +77,18 @@ def test_condensed_scenarios_agree_with_the_per_step_nlp(seasons, formulation):
             assert c.multiplier == pytest.approx(b.constraints[k].multiplier, rel=1e-4, abs=1e-4), k
 
 
+def test_penalty_and_slack_penalise_each_scenario_row(sizer):
+    # the slack formulation is the penalty J reformulated exactly (as tests/test_solve.py's
+    # tolerance): the same optimum, each scenario's range shortfall penalised on its own
+    a, b = sizer.solve("penalty"), sizer.solve("slack")
+    assert a.success and b.success
+    assert a.objective_eur == pytest.approx(b.objective_eur, rel=2e-5)
+    for k in a.x:
+        assert a.x[k] == pytest.approx(b.x[k], rel=1e-3, abs=1e-2)
+    short = 300.0 - b.scenarios["city"]["metrics"]["range_km"]  # the paper's quadratic penalty, 1 EUR/km²
+    assert short > 1.0 and b.penalties["scenarios.city.range"] == pytest.approx(short ** 2, rel=1e-12)
+
+
 def test_results_show_each_scenario(solved):
     r = solved
     row = r.to_dict(flat=True)
@@ -123,8 +135,6 @@ def test_keys_that_name_no_scenario_are_refused(seasons):
         solve(seasons, changes={"scenarios.cty.weight": 1.0})
     with pytest.raises(InputError, match="scenarios.city.requirements.range_mn_km"):
         seasons.with_overrides({"scenarios.city.requirements.range_mn_km": 250.0})
-    with pytest.raises(InputError, match="scenarios"):
-        Sizer(seasons).solve("slack")
 
 
 def test_a_scenario_changes_only_its_own_problem():

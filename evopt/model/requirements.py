@@ -167,24 +167,32 @@ REQUIREMENTS = Registry((
 ))
 
 
-def requirement_values(case: Case, x: dict, metrics: dict, prm: dict) -> dict[str, tuple]:
+def requirement_values(case: Case, x: dict, metrics: dict, prm: dict, with_scenarios: bool = True) -> dict[str, tuple]:
     """(value, limit) of each requirement the problem sets, in its own unit (met: value >= limit);
     ``x`` may also hold spec values by dotted key (symbols of an NLP). A scenario's requirements
     follow, as ``scenarios.NAME.REQUIREMENT``, on its metrics (``scenarios.NAME.KEY`` of ``metrics``)
-    and its limits (:func:`scenario_prm`)."""
+    and its limits (:func:`scenario_prm`); ``with_scenarios=False``: the base conditions' alone."""
     out = {}
     for name, req in REQUIREMENTS.items():
         pair = req.value_limit(case, x, metrics, prm)
         if pair is not None:
             out[name] = pair
-    for s in case.scenarios:
+    for s in case.scenarios if with_scenarios else ():
         prefix = scenario_key(s.name, "") + "."
         sub = {k[len(prefix):]: v for k, v in metrics.items() if k.startswith(prefix)}
-        sprm = scenario_prm(s, prm)
-        for name in held(s):
-            pair = REQUIREMENTS[name].value_limit(s.case, x, sub, sprm)
-            if pair is not None:
-                out[scenario_key(s.name, name)] = pair
+        out.update({scenario_key(s.name, n): pair for n, pair in scenario_values(s, x, sub, prm).items()})
+    return out
+
+
+def scenario_values(scenario: ScenarioCase, x: dict, metrics: dict, prm: dict) -> dict[str, tuple]:
+    """(value, limit) of each requirement that holds in a scenario, by requirement name, on the
+    scenario's own ``metrics`` and limits."""
+    sprm = scenario_prm(scenario, prm)
+    out = {}
+    for name in held(scenario):
+        pair = REQUIREMENTS[name].value_limit(scenario.case, x, metrics, sprm)
+        if pair is not None:
+            out[name] = pair
     return out
 
 
@@ -239,9 +247,10 @@ def shadow_param(row: str) -> str:
     return _scoped(row.split(".")[1], p)
 
 
-def violations(case: Case, x: dict, metrics: dict, prm: dict) -> dict:
+def violations(case: Case, x: dict, metrics: dict, prm: dict, with_scenarios: bool = True) -> dict:
     """Each requirement's violation, limit - value, in its own unit (positive: not met)."""
-    return {name: limit - value for name, (value, limit) in requirement_values(case, x, metrics, prm).items()}
+    pairs = requirement_values(case, x, metrics, prm, with_scenarios)
+    return {name: limit - value for name, (value, limit) in pairs.items()}
 
 
 def penalty_terms(viol: dict, prm: dict, pos) -> dict:

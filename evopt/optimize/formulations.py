@@ -60,7 +60,7 @@ from ..model.mix import mix_weights
 from ..model.ops import Exact, Smooth, UpperBattery
 from ..model.performance import performance_keys
 from ..model.requirements import (REQUIREMENTS, RowContext, SlackContext, exact_pos, held, penalty_terms, requirement_of,
-                                  scenario_prm, violations)
+                                  scenario_prm, scenario_values, violations)
 from ..model.scenarios import scenario_expressions
 from ..model.vehicle import Vehicle
 from ..objective import total_eur
@@ -202,68 +202,53 @@ class Slack(Formulation):
     sensitivity_build = names.PENALTY  # the penalty J reformulated exactly: the same J up to its smoothing
 
     def build(self, case: Case, x: dict, prm: dict, width, model=None) -> Built:
-        """The cycle always per step (``model`` is not used)."""
+        """The cycle always per step (``model`` is not used); a scenario's cycles get their own
+        chains, and its requirements their own slacks."""
         refusal = self.refuses(case)
         if refusal is not None:
             raise refusal
-        value = Vehicle(case, model_values(x)).value
         ex = _expressions(case, x, Exact)
-        parts = ex["parts"]
-        eta = value("powertrain.inverter_efficiency")
-        usable_wh = x["battery_capacity_kwh"] * value("battery.usable_fraction") * 1000
-        perf = {k: ex["metrics"][k] for k in ("perf_power_kw",) + performance_keys(case)}
-        single = len(parts) == 1
-        demands, bs, cs, steps_kwh, cycle_metrics = [], [], [], [], []
-        for i, (pt, sub) in enumerate(zip(parts, case.per_cycle())):
-            demand = pt["traces"]["demand_w"]
-            tag = "" if single else str(i)
-            b = SYM.sym("b" + tag, demand.numel())  # battery power / B_SCALE_W >= max(P_dc, 0)
-            c = SYM.sym("c" + tag, demand.numel())  # cumulative battery energy [kWh]: a chain keeps every row sparse
-            dt = ca.DM(Vehicle(sub).steps["dt_s"])
-            steps_kwh.append((b * B_SCALE_W + value("powertrain.aux_power_w")) * dt / 3.6e6)
-            energy_wh, dist = 1000 * c[-1], sub.cycle.distance_km
-            demands.append(demand)
-            bs.append(b)
-            cs.append(c)
-            cycle_metrics.append({"spec_wh_per_km": energy_wh / dist, "range_km": usable_wh * dist / energy_wh,
-                                  "soc_end": value("battery.soc_initial") - energy_wh / usable_wh,
-                                  "peak_power_kw": 0, **perf})
-        spec_mix = sum(w * m["spec_wh_per_km"] for w, m in zip(mix_weights(case, model_values(x)), cycle_metrics))
-        metrics = cycle_metrics[0] if single else {**cycle_metrics[0], "spec_wh_per_km": spec_mix}
-        viols = [violations(case, x, m, prm) for m in cycle_metrics]
+        chains = _Chains(x)
+        per_cycle = chains.add(case, ex["parts"], ex["metrics"], "")
+        viols = [violations(case, x, m, prm, with_scenarios=False) for m in per_cycle]
         names_ = list(viols[0])  # the requirements the problem sets, in registry order
-        reqs = [REQUIREMENTS[n] for n in names_]
-        scale = {r.name: r.scale if r.slack_scale is None else r.slack_scale for r in reqs}
+        contexts = {n: SlackContext(case, x, prm, viols, list(chains.demands)) for n in names_}
+        spec = 0 if case.scenarios else _mixed(case, x, per_cycle)  # OPEX's Wh/km: the scenarios' weighted
+        for s in case.scenarios:
+            head = f"scenarios.{s.name}."
+            own = {k[len(head):]: v for k, v in ex["metrics"].items() if k.startswith(head)}
+            first = len(chains.demands)
+            sub = chains.add(s.case, ex["scenarios"][s.name]["parts"], own, s.name)
+            spec = spec + s.weight * _mixed(s.case, x, sub)
+            sviols = [{n: lim - val for n, (val, lim) in scenario_values(s, x, m, prm).items()} for m in sub]
+            sctx = SlackContext(s.case, x, scenario_prm(s, prm), sviols, list(chains.demands[first:]))
+            contexts.update({f"scenarios.{s.name}.{n}": sctx for n in sviols[0]})
+            names_ += [f"scenarios.{s.name}.{n}" for n in sviols[0]]
+        reqs = {n: requirement_of(n) for n in names_}
+        scale = {n: r.scale if r.slack_scale is None else r.slack_scale for n, r in reqs.items()}
         s_all = SYM.sym("s", len(names_))
         sl = dict(zip(names_, ca.vertsplit(s_all)))  # each violation / its scale
-        ctx = SlackContext(case, x, prm, viols, demands)
         blocks, needs = {}, []
-        for r in reqs:
-            blocks[r.name], need = r.slack_rows(ctx, scale[r.name])
-            needs.append(need if need is not None else blocks[r.name][0] if len(blocks[r.name]) == 1
-                         else ca.mmax(ca.vertcat(*blocks[r.name])))
-        first = sorted(names_, key=lambda n: not REQUIREMENTS[n].slack_first)  # the per-step peaks first
+        for n, r in reqs.items():
+            blocks[n], need = r.slack_rows(contexts[n], scale[n])
+            needs.append(need if need is not None else blocks[n][0] if len(blocks[n]) == 1 else ca.mmax(ca.vertcat(*blocks[n])))
+        first = sorted(names_, key=lambda n: not reqs[n].slack_first)  # the per-step peaks first
         rows = [row - sl[n] for n in first for row in blocks[n]]
-        g = ca.vertcat(*[c - ca.vertcat(0, c[:-1]) - k for c, k in zip(cs, steps_kwh)],  # == 0
-                       *[(d / eta) / B_SCALE_W - b for d, b in zip(demands, bs)], *rows)
+        g = ca.vertcat(*chains.rows(), *rows)
         pen = penalty_terms({n: scale[n] * sl[n] for n in names_}, prm, lambda name, v: v)
-        bc = ca.vertcat(*[v for b, c in zip(bs, cs) for v in (b, c)])
-        n_all, n_s = sum(d.numel() for d in demands), len(names_)
+        n_all, n_s = sum(d.numel() for d in chains.demands), len(names_)
         return Built(
-            f=_scaled(case, x, metrics, prm, sum(pen.values())), g=g,
+            f=_scaled(case, x, {**per_cycle[0], "spec_wh_per_km": spec}, prm, sum(pen.values())), g=g,
             lbg=np.concatenate([np.zeros(n_all), np.full(g.numel() - n_all, -np.inf)]),
-            extra=ca.vertcat(bc, s_all), lbw=np.zeros(2 * n_all + n_s), ubw=np.full(2 * n_all + n_s, np.inf),
-            guess=_slack_guess(bc, bs, demands, ca.vertcat(*needs), steps_kwh, eta), smoothed=False,
+            extra=ca.vertcat(chains.bc(), s_all), lbw=np.zeros(2 * n_all + n_s), ubw=np.full(2 * n_all + n_s, np.inf),
+            guess=_slack_guess(chains.bc(), chains.bs, chains.demands, ca.vertcat(*needs), chains.steps_kwh, chains.etas),
+            smoothed=False,
         )
-
 
     def refuses(self, case: Case) -> InputError | None:
         """Its battery-power slacks stand for max(demand / eta_inv, 0): no regeneration, motor map,
         battery losses or thermal models; and each requirement the problem sets must have a slack."""
         s = case.spec
-        if case.scenarios:
-            return InputError(case.source, "scenarios", "the slack formulation does not take scenarios (its slack chains"
-                              " are the base cycle's); use the penalty or constrained formulation")
         if s.regen.enabled:
             return InputError(
                 case.source, "regen.enabled",
@@ -280,15 +265,61 @@ class Slack(Formulation):
         return None
 
 
+class _Chains:
+    """The slack formulation's chains, one per cycle (of the base conditions and of each
+    scenario): battery-power slacks b (>= max(P_dc, 0) / B_SCALE_W) and cumulative energies c."""
+
+    def __init__(self, x: dict):
+        self.x = x
+        self.demands, self.bs, self.cs, self.steps_kwh, self.etas = [], [], [], [], []
+
+    def add(self, case: Case, parts: list, metrics: dict, tag: str) -> list[dict]:
+        """The chains of ``case``'s cycles (``parts``: their expressions); each cycle's metrics."""
+        value = Vehicle(case, model_values(self.x)).value
+        usable_wh = self.x["battery_capacity_kwh"] * value("battery.usable_fraction") * 1000
+        perf = {k: metrics[k] for k in ("perf_power_kw",) + performance_keys(case)}
+        out = []
+        for i, (pt, sub) in enumerate(zip(parts, case.per_cycle())):
+            demand = pt["traces"]["demand_w"]
+            name = tag + ("" if len(parts) == 1 and not self.bs else str(len(self.bs)))
+            b = SYM.sym("b" + name, demand.numel())  # battery power / B_SCALE_W >= max(P_dc, 0)
+            c = SYM.sym("c" + name, demand.numel())  # cumulative battery energy [kWh]: a chain keeps every row sparse
+            dt = ca.DM(Vehicle(sub).steps["dt_s"])
+            self.steps_kwh.append((b * B_SCALE_W + value("powertrain.aux_power_w")) * dt / 3.6e6)
+            energy_wh, dist = 1000 * c[-1], sub.cycle.distance_km
+            self.demands.append(demand)
+            self.etas.append(value("powertrain.inverter_efficiency"))
+            self.bs.append(b)
+            self.cs.append(c)
+            out.append({"spec_wh_per_km": energy_wh / dist, "range_km": usable_wh * dist / energy_wh,
+                        "soc_end": value("battery.soc_initial") - energy_wh / usable_wh, "peak_power_kw": 0, **perf})
+        return out
+
+    def rows(self) -> list:
+        """The chains' equalities (== 0), then b >= demand / eta_inv (<= 0)."""
+        return ([c - ca.vertcat(0, c[:-1]) - k for c, k in zip(self.cs, self.steps_kwh)]
+                + [(d / eta) / B_SCALE_W - b for d, b, eta in zip(self.demands, self.bs, self.etas)])
+
+    def bc(self):
+        return ca.vertcat(*[v for b, c in zip(self.bs, self.cs) for v in (b, c)])
+
+
+def _mixed(case: Case, x: dict, per_cycle: list[dict]):
+    """The Wh/km of a case's cycles, weighted by their shares (one cycle: its own)."""
+    if len(per_cycle) == 1:
+        return per_cycle[0]["spec_wh_per_km"]
+    return sum(w * m["spec_wh_per_km"] for w, m in zip(mix_weights(case, model_values(x)), per_cycle))
+
+
 def _sets(case: Case, req) -> bool:
     """Whether the problem sets ``req``: none of its [requirements] keys is absent."""
     return all(getattr(case.spec.requirements, p.name) is not None for p in req.params if p.section == "requirements")
 
 
-def _slack_guess(bc, bs, demands, need, steps_kwh, eta):
+def _slack_guess(bc, bs, demands, need, steps_kwh, etas):
     """Slack values at z: each slack at the exact value it stands for."""
     guesses = []
-    for b, demand, step_kwh in zip(bs, demands, steps_kwh):
+    for b, demand, step_kwh, eta in zip(bs, demands, steps_kwh, etas):
         b0 = ca.fmax(demand / eta, 0) / B_SCALE_W
         guesses += [b0, ca.cumsum(ca.substitute(step_kwh, b, b0))]
     bc0 = ca.vertcat(*guesses)
