@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import InputError
 from .cycles import Cycle, load_cycle_file, load_shipped
 from .overrides import apply_with_keys, lists, relocate
-from .scenarios import scenario_data, scenario_key
+from .scenarios import overridden, scenario_data, scenario_key
 from .schema import VARIABLE_NAMES, CycleRef, MixEntry, ProblemSpec, key_value
 from .shipped import problem_file
 from .toml import parse_toml, read_text
@@ -183,6 +183,7 @@ class ScenarioCase:
     weight: float
     case: Case
     requirement_keys: tuple[str, ...]
+    overridden: tuple[str, ...] = ()  # the dotted keys of the base sections it overrides
 
 
 def _scenarios(cls: type[Case], spec: ProblemSpec, source: str, base_dir: Path) -> tuple[ScenarioCase, ...]:
@@ -195,7 +196,7 @@ def _scenarios(cls: type[Case], spec: ProblemSpec, source: str, base_dir: Path) 
             case = build(cls, scenario_data(spec, s), source, base_dir)
         except InputError as err:  # a scenario's cycle file
             raise InputError(source, scenario_key(s.name, err.key or ""), err.problem) from None
-        out.append(ScenarioCase(s.name, s.weight / total, case, tuple(s.requirements or ())))
+        out.append(ScenarioCase(s.name, s.weight / total, case, tuple(s.requirements or ()), overridden(s)))
     return tuple(out)
 
 

@@ -98,7 +98,15 @@ def check_scenarios(spec) -> None:
         raise KeyedError(f"scenarios.{names[0]}.weight", "the scenarios' weights sum to 0: at least one must be"
                                                          " positive (each is a share of the lifetime distance)")
     for s in spec.scenarios:
+        for key in overridden(s):
+            if key in spec.variables.dotted:
+                raise KeyedError(scenario_key(s.name, key), f"is a decision variable ([variables]): a scenario cannot set it")
         scenario_spec(spec, s)
+
+
+def overridden(scenario: Scenario) -> tuple[str, ...]:
+    """The dotted keys of the base sections a scenario overrides (``ambient.temperature_c``)."""
+    return tuple(f"{section}.{k}" for section in OVERRIDE_SECTIONS for k in (getattr(scenario, section) or {}))
 
 
 def scenario_data(spec, scenario: Scenario) -> dict:

@@ -38,12 +38,18 @@ def combine_scenarios(case: Case, base: dict, per_scenario: list[dict]) -> dict:
     return out
 
 
+def _own(scenario, values: dict | None) -> dict:
+    """The symbols of spec values that reach a scenario's problem: not those it overrides (its own
+    value holds there; a sensitivity build's dJ*/dp of such a key counts the other scenarios)."""
+    return {k: v for k, v in (values or {}).items() if k not in scenario.overridden}
+
+
 def scenario_expressions(case: Case, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact, values=None) -> dict:
     """:func:`mix_expressions` of the base conditions, with ``scenarios`` (name -> each scenario's
     own ``metrics`` and ``parts``) and the combined ``metrics``; without scenarios the base's alone."""
     base = mix_expressions(case, e_bat_kwh, p_max_kw, m_load_kg, ops, values)
     if not case.scenarios:
         return base
-    subs = {s.name: mix_expressions(s.case, e_bat_kwh, p_max_kw, m_load_kg, ops, values) for s in case.scenarios}
+    subs = {s.name: mix_expressions(s.case, e_bat_kwh, p_max_kw, m_load_kg, ops, _own(s, values)) for s in case.scenarios}
     metrics = combine_scenarios(case, base["metrics"], [subs[s.name]["metrics"] for s in case.scenarios])
     return {**base, "metrics": metrics, "scenarios": subs}

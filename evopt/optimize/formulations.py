@@ -24,6 +24,12 @@ peak, the SoC penalty on the smallest end SoC. Constrained: one range constraint
 holds on, one peak constraint per step of every cycle, one SoC constraint per cycle. Slack: the
 slack chains per cycle, each penalty slack bounding the violation on every cycle.
 
+Scenarios (``[[scenarios]]``, :mod:`evopt.model.scenarios`): OPEX uses the scenarios' Wh/km
+weighted by their shares; each scenario requirement (``scenarios.NAME.REQUIREMENT``) is built as
+its requirement is, on the scenario's own problem, parts and limits: its own rows (constrained,
+with its own multiplier), its own penalty (penalty) and its own slack, on chains of its own
+cycles (slack).
+
 The acceleration, top-speed and motor-speed requirements (where a problem sets them) are one
 scaled row each in the constrained formulation, one linear penalty each in the others. Decision
 variables by dotted key, and a sensitivity build's parameters, reach the model as symbols

@@ -8,7 +8,7 @@ powertrain, battery, transmission and requirement value the model reads (as symb
 :meth:`~evopt.model.vehicle.Vehicle.value`). The build is solved once more from the optimum x*
 (a few iterations) and its multipliers give the derivatives, in EUR per unit of each key.
 
-A mix's cycle weights are keys ``cycle.mix[i].weight`` (the shares are normalised, so a change
+A scenario's limits are keys ``scenarios.NAME.requirements.KEY``. A mix's cycle weights are keys ``cycle.mix[i].weight`` (the shares are normalised, so a change
 of one weight moves all shares). Keys left out: the decision variables' own keys (they are
 optimised), optional keys the file leaves out, text and tables (the motor map, the cycles). A ``[variable_costs]`` rate enters J
 linearly: its derivative is x* - the file's value. The slack formulation, the penalty J
@@ -22,6 +22,7 @@ import numpy as np
 from ..inputs.schema import PARAMETER_SECTIONS, VARIABLE_NAMES, key_value, numeric_keys
 from ..model.mix import weight_key
 from ..model.parameters import PARAM_SECTIONS, param_names
+from ..model.requirements import scenario_params
 from .nlp import NLP
 
 
@@ -40,13 +41,14 @@ def parameter_keys(problem) -> dict[str, str]:
             out[f"variables.{name}"] = name
     if problem.is_mix:
         out.update({weight_key(i): weight_key(i) for i in range(len(problem.cycles))})
+    out.update({key: key for key in scenario_params(problem)})  # a scenario's own limits (NLP parameters)
     return out
 
 
 
 def model_parameters(problem) -> tuple[str, ...]:
     """The dotted keys a sensitivity build adds as NLP parameters (read by the model)."""
-    return tuple(p for p in parameter_keys(problem).values() if "." in p)
+    return tuple(p for p in parameter_keys(problem).values() if "." in p and not p.startswith("scenarios."))
 
 
 def sensitivities(problem, nlp: NLP, x: dict, prm: dict, widths_w) -> dict[str, float]:
