@@ -137,6 +137,22 @@ def test_keys_that_name_no_scenario_are_refused(seasons):
         seasons.with_overrides({"scenarios.city.requirements.range_mn_km": 250.0})
 
 
+def test_simulate_shows_each_scenario():
+    # the batch evaluator (every reported optimum) is the reference of the one-design simulation
+    from evopt import simulate
+
+    p = load_problem(Path(__file__).resolve().parent / "bad_inputs" / "scenarios_base.toml")
+    sim = simulate(p, {"battery_capacity_kwh": 60.0, "peak_power_kw": 120.0, "payload_kg": 100.0})
+    ev = p.evaluator.evaluate(np.array([[60.0, 120.0, 100.0]]))
+    assert set(sim.scenarios) == {"mild", "winter"} and sim.metrics.keys() == ev.metrics.keys()
+    for k, v in sim.metrics.items():
+        assert v == pytest.approx(float(ev.metrics[k][0]), rel=1e-10), k
+    # the winter heater (2.5 kW more auxiliary power) costs its energy over the cycle's duration
+    extra_wh = 2000.0 * float(p.cycle.time_s[-1] - p.cycle.time_s[0]) / 3600
+    assert sim.scenarios["winter"].metrics["energy_wh"] - sim.scenarios["mild"].metrics["energy_wh"] == pytest.approx(
+        extra_wh, rel=0.02)
+
+
 def test_a_scenario_changes_only_its_own_problem():
     p = load_problem(LEAF)
     winter = {s.name: s for s in p.scenarios}["winter"]

@@ -34,7 +34,7 @@ def combine_scenarios(case: Case, base: dict, per_scenario: list[dict]) -> dict:
         spec = term if spec is None else spec + term
     out = {**base, "spec_wh_per_km": spec, "energy_wh": spec * base["distance_km"]}
     for s, m in zip(case.scenarios, per_scenario):
-        out.update({scenario_key(s.name, k): m[k] for k in scenario_metric_keys(s.case)})
+        out.update({scenario_key(s.name, k): m[k] for k in scenario_metric_keys(s.case) if k in m})
     return out
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from difflib import get_close_matches
 
 import casadi as ca
@@ -18,6 +18,7 @@ from .cycle import expressions, trace_keys
 from .mix import metric_keys, mix_expressions
 from .ops import Exact, NumpyExact
 from .performance import performance_metrics
+from .scenarios import combine_scenarios
 from .vehicle import Vehicle
 
 
@@ -32,13 +33,16 @@ class Simulation:
 
     For a mix: ``parts`` holds each cycle's own Simulation; ``traces`` are theirs back to back
     (time and distance continue, the SoC restarts at each cycle; ``cycle_index`` tells the
-    cycle of each sample) and ``metrics`` the combined results (model docstring).
+    cycle of each sample) and ``metrics`` the combined results (model docstring). With
+    scenarios: ``scenarios`` holds each scenario's own Simulation by name, ``traces`` are the base
+    conditions' and ``metrics`` the combined results (:mod:`evopt.model.scenarios`).
     """
 
     design: dict[str, float]
     traces: dict[str, np.ndarray]
     metrics: dict[str, float]
     parts: tuple["Simulation", ...] = ()
+    scenarios: dict[str, "Simulation"] = field(default_factory=dict)
 
     def to_frame(self):
         """The traces as a ``pandas.DataFrame``: one row per time step, units in the column names."""
@@ -96,6 +100,7 @@ class Simulator:
         self.vehicle = self.parts[0].vehicle if self.parts else Vehicle(problem)  # mass, performance: one per design
         self.trace_keys = trace_keys(problem)
         self.numeric = problem.spec.thermal or any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
+        self.scenarios = tuple(Simulator(s.case) for s in problem.scenarios)
         self._metrics = None  # the compiled Function, built by the first metrics() call
 
     def _compiled(self) -> ca.Function:
@@ -107,6 +112,12 @@ class Simulator:
         return self._metrics
 
     def metrics(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> dict[str, float]:
+        base = self._metrics_of(e_bat_kwh, p_max_kw, m_load_kg)
+        if not self.scenarios:
+            return base
+        return combine_scenarios(self.problem, base, [s.metrics(e_bat_kwh, p_max_kw, m_load_kg) for s in self.scenarios])
+
+    def _metrics_of(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> dict[str, float]:
         check_design(e_bat_kwh, p_max_kw, m_load_kg)
         if self.numeric:
             me = mix_expressions(self.problem, float(e_bat_kwh), float(p_max_kw), float(m_load_kg), Exact)["metrics"]
@@ -115,6 +126,14 @@ class Simulator:
         return {k: float(v) for k, v in zip(self.metric_keys, out)}
 
     def simulate(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> Simulation:
+        base = self._simulate(e_bat_kwh, p_max_kw, m_load_kg)
+        if not self.scenarios:
+            return base
+        own = {s.name: sim.simulate(e_bat_kwh, p_max_kw, m_load_kg) for s, sim in zip(self.problem.scenarios, self.scenarios)}
+        metrics = combine_scenarios(self.problem, base.metrics, [own[s.name].metrics for s in self.problem.scenarios])
+        return replace(base, metrics=metrics, scenarios=own)
+
+    def _simulate(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> Simulation:
         check_design(e_bat_kwh, p_max_kw, m_load_kg)
         x = [float(e_bat_kwh), float(p_max_kw), float(m_load_kg)]
         design = dict(zip(("battery_capacity_kwh", "peak_power_kw", "payload_kg"), x))
