@@ -56,8 +56,9 @@ class Problem(Case):
         variables = ", ".join(f"{n} in [{lo:g}, {hi:g}]" for n, (lo, hi) in zip(self.decision_names, self.bounds))
         fixed = ", ".join(f"{n} = {self.span(n)[0]:g}" for n in VARIABLE_NAMES if n not in self.decision_names)
         cycles = " + ".join(self.cycle_names)
+        scenarios = ", ".join(f"{s.name} ({s.weight:.3g})" for s in self.scenarios)
         return (f"Problem({self.spec.name!r}, {self.source})\n  cycle: {cycles}; decision: {variables or 'none'}"
-                + (f"; fixed: {fixed}" if fixed else ""))
+                + (f"; fixed: {fixed}" if fixed else "") + (f"; scenarios: {scenarios}" if scenarios else ""))
 
     def _repr_html_(self) -> str:
         rows = "".join(f"<tr><td>{n}</td><td>{lo:g}</td><td>{hi:g}</td></tr>" for n, (lo, hi) in

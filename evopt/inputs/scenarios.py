@@ -100,7 +100,7 @@ def check_scenarios(spec) -> None:
     for s in spec.scenarios:
         for key in overridden(s):
             if key in spec.variables.dotted:
-                raise KeyedError(scenario_key(s.name, key), f"is a decision variable ([variables]): a scenario cannot set it")
+                raise KeyedError(scenario_key(s.name, key), "is a decision variable ([variables]): a scenario cannot set it")
         scenario_spec(spec, s)
 
 

@@ -59,6 +59,7 @@ import numpy as np
 from .. import names
 from ..errors import InputError
 from ..inputs.case import Case
+from ..inputs.scenarios import scenario_key
 from ..inputs.schema import VARIABLE_NAMES
 from ..model.costs import capex_opex, cost_terms
 from ..model.evaluation import Evaluation, evaluate
@@ -129,9 +130,9 @@ def _constrained_rows(case: Case, x: dict, prm: dict, ex: dict) -> dict[str, lis
     ctx = _row_context(case, x, prm, base, ex["parts"])
     rows = {name: REQUIREMENTS[name].constrained_rows(ctx) for name in base}
     for s in case.scenarios:
-        own = {n: viol[f"scenarios.{s.name}.{n}"] for n in held(s) if f"scenarios.{s.name}.{n}" in viol}
+        own = {n: viol[scenario_key(s.name, n)] for n in held(s) if scenario_key(s.name, n) in viol}
         sctx = _row_context(s.case, x, scenario_prm(s, prm), own, ex["scenarios"][s.name]["parts"])
-        rows.update({f"scenarios.{s.name}.{n}": REQUIREMENTS[n].constrained_rows(sctx) for n in own})
+        rows.update({scenario_key(s.name, n): REQUIREMENTS[n].constrained_rows(sctx) for n in own})
     return rows
 
 
@@ -221,15 +222,15 @@ class Slack(Formulation):
         contexts = {n: SlackContext(case, x, prm, viols, list(chains.demands)) for n in names_}
         spec = 0 if case.scenarios else _mixed(case, x, per_cycle)  # OPEX's Wh/km: the scenarios' weighted
         for s in case.scenarios:
-            head = f"scenarios.{s.name}."
+            head = scenario_key(s.name, "") + "."
             own = {k[len(head):]: v for k, v in ex["metrics"].items() if k.startswith(head)}
             first = len(chains.demands)
             sub = chains.add(s.case, ex["scenarios"][s.name]["parts"], own, s.name)
             spec = spec + s.weight * _mixed(s.case, x, sub)
             sviols = [{n: lim - val for n, (val, lim) in scenario_values(s, x, m, prm).items()} for m in sub]
             sctx = SlackContext(s.case, x, scenario_prm(s, prm), sviols, list(chains.demands[first:]))
-            contexts.update({f"scenarios.{s.name}.{n}": sctx for n in sviols[0]})
-            names_ += [f"scenarios.{s.name}.{n}" for n in sviols[0]]
+            contexts.update({scenario_key(s.name, n): sctx for n in sviols[0]})
+            names_ += [scenario_key(s.name, n) for n in sviols[0]]
         reqs = {n: requirement_of(n) for n in names_}
         scale = {n: r.scale if r.slack_scale is None else r.slack_scale for n, r in reqs.items()}
         s_all = SYM.sym("s", len(names_))
