@@ -22,7 +22,7 @@ from difflib import get_close_matches
 from functools import cache
 
 from ..errors import InputError
-from .scenarios import Scenario, nearest_scenario
+from .scenarios import NOT_A_SCENARIOS, NOT_A_SCENARIOS_PROBLEM, Scenario, nearest_scenario
 from .schema import VARIABLE_NAMES, ProblemSpec
 from .toml import MAX_NESTING
 from .toml import depth as nesting_depth
@@ -129,6 +129,8 @@ def _scenario_node(data: dict, parts: list[str], source: str, dotted: str) -> tu
     rest = parts[2:]
     if not rest:
         raise InputError(source, dotted, f"is a scenario: set one of its keys, e.g. {dotted}.weight=0.5")
+    if rest[0] in NOT_A_SCENARIOS:
+        raise InputError(source, dotted, NOT_A_SCENARIOS_PROBLEM)
     if rest[0] not in Scenario.model_fields:
         raise InputError(source, dotted, unknown(rest[0], Scenario, ["scenarios"], section=len(rest) > 1, root=ProblemSpec))
     if len(rest) == 1 or rest[0] in ("name", "weight"):

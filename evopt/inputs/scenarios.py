@@ -27,6 +27,10 @@ NAME_PATTERN = re.compile(r"[A-Za-z0-9_]+")
 # the sections a scenario may change (the design's conditions, not the prices, bounds or variables)
 OVERRIDE_SECTIONS = ("ambient", "cycle", "vehicle", "powertrain", "battery", "regen", "transmission", "cabin", "hvac",
                      "battery_thermal")
+NOT_A_SCENARIOS = ("costs", "penalties", "variables", "variable_costs", "ageing", "model", "motor_map", "battery_map")
+NOT_A_SCENARIOS_PROBLEM = ("is not a scenario's to change: a scenario changes the conditions (" + ", ".join(OVERRIDE_SECTIONS)
+                           + ") and its requirements, not the prices, penalties, bounds or variables (an extra load:"
+                           " vehicle = {curb_mass_kg = ...})")
 CYCLE_CHOICES = ("name", "file", "mix")  # alternatives: a scenario's one replaces the base's
 
 
@@ -69,6 +73,8 @@ class Scenario(_Section):
             got = "no name" if name is None else describe(name)
             raise KeyedError("scenarios.name", f"each scenario needs a name of letters, digits and underscores, got {got}")
         for key, value in data.items():
+            if key in NOT_A_SCENARIOS:
+                raise KeyedError(f"scenarios.{name}.{key}", NOT_A_SCENARIOS_PROBLEM)
             if key not in cls.model_fields:
                 near = get_close_matches(key, list(cls.model_fields), n=1, cutoff=0.5)
                 hint = f" (did you mean '{near[0]}'?)" if near else f" (valid: {', '.join(cls.model_fields)})"
