@@ -153,6 +153,16 @@ def test_simulate_shows_each_scenario():
         extra_wh, rel=0.02)
 
 
+def test_a_scenario_cycle_file_is_read_beside_the_problem():
+    base = Path(__file__).resolve().parent / "bad_inputs" / "scenarios_base.toml"
+    p = load_problem(base, {"scenarios.winter.cycle.file": "cycles/ok.csv"})
+    assert {s.name: s for s in p.scenarios}["winter"].case.cycle.name == "ok"
+    assert base.parent / "cycles" / "ok.csv" in p.input_files()
+    with pytest.raises(InputError) as err:
+        load_problem(base, {"scenarios.winter.cycle.file": "cycles/none.csv"})
+    assert err.value.key == "scenarios.winter.cycle.file" and "file not found" in err.value.problem
+
+
 def test_a_scenario_changes_only_its_own_problem():
     p = load_problem(LEAF)
     winter = {s.name: s for s in p.scenarios}["winter"]

@@ -163,10 +163,11 @@ class Case:
         return source.parent if source.is_file() else Path.cwd()
 
     def input_files(self) -> list[Path]:
-        """The files this case was read from: the problem file and its cycle CSVs."""
+        """The files this case was read from: the problem file and its (and its scenarios') cycle CSVs."""
         files = [Path(self.source)] if Path(self.source).is_file() else []
         refs = self.spec.cycle.mix or (self.spec.cycle,)
-        return files + [_cycle_path(r.file, self.base_dir) for r in refs if r.file]
+        own = [_cycle_path(r.file, self.base_dir) for r in refs if r.file]
+        return list(dict.fromkeys(files + own + [f for s in self.scenarios for f in s.case.input_files()]))
 
     def with_overrides(self, overrides: list[str] | dict, source: str = "overrides"):
         """This case with ``overrides`` applied (as ``from_file``'s); errors name ``source``."""
