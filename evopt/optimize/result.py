@@ -108,6 +108,10 @@ class SizingResult:
     sensitivities : dict or None
         dJ*/dp for every numeric key [EUR per unit of the key], by dotted key (with
         ``solve(..., sensitivities=True)``; :mod:`evopt.optimize.sensitivity`).
+    scenarios : dict
+        With ``[[scenarios]]`` (a property): each scenario's own ``metrics`` and ``constraints``
+        by its name, kept in ``metrics`` and ``constraints`` as ``scenarios.NAME.KEY``;
+        ``metrics["spec_wh_per_km"]`` is then the scenarios' Wh/km weighted by their shares.
 
     Examples
     --------
