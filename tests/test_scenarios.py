@@ -164,8 +164,11 @@ def test_a_scenario_cycle_file_is_read_beside_the_problem():
 
 
 def test_a_scenario_changes_only_its_own_problem():
+    from evopt.model.scenarios import same_as_base
+
     p = load_problem(LEAF)
     winter = {s.name: s for s in p.scenarios}["winter"]
+    assert [same_as_base(p, s) for s in p.scenarios] == [True, False, False]  # mild: the base's results
     assert winter.case.spec.ambient.temperature_c == -7.0 and p.spec.ambient.temperature_c == 22.0
     assert winter.case.spec.requirements.range_min_km == 150.0 and p.spec.requirements.range_min_km == 200.0
     assert [s.weight for s in p.scenarios] == pytest.approx([0.6, 0.25, 0.15], rel=1e-15)

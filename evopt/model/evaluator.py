@@ -16,7 +16,7 @@ from .mapped import MappedModel
 from .performance import performance_keys
 from .evaluation import Evaluation, evaluate
 from .parameters import param_values
-from .scenarios import combine_scenarios
+from .scenarios import combine_scenarios, same_as_base
 
 
 class Evaluator:
@@ -30,7 +30,8 @@ class Evaluator:
             self.performance = MappedModel(problem, cycle=False) if performance_keys(problem) else None
         else:
             self.model, self.performance = MappedModel(problem), None
-        self.scenarios = tuple(Evaluator(s.case) for s in problem.scenarios)  # each scenario's own problem
+        # each scenario's own problem (None: the base conditions' results)
+        self.scenarios = tuple(None if same_as_base(problem, s) else Evaluator(s.case) for s in problem.scenarios)
 
     def full(self, X, prm: dict | None = None) -> np.ndarray:
         """(n, k) decision values -> (n, len(variable_keys)) designs, the fixed paper variables
@@ -50,7 +51,8 @@ class Evaluator:
         if self.problem.is_classic and self.performance is not None:
             metrics = {**metrics, **self.performance.metrics(X_full)}
         if self.scenarios:
-            metrics = combine_scenarios(self.problem, metrics, [ev.metrics(X_full) for ev in self.scenarios])
+            own = [metrics if ev is None else ev.metrics(X_full) for ev in self.scenarios]
+            metrics = combine_scenarios(self.problem, metrics, own)
         return metrics
 
     def evaluate(self, X, prm: dict | None = None, full: bool = False) -> Evaluation:

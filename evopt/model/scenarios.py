@@ -9,6 +9,9 @@ a mix). :func:`combine_scenarios` puts them together with the base conditions' r
 - every other key: the base conditions' (the top-level [requirements] hold there);
 - ``scenarios.NAME.KEY``: each scenario's own results (its metric keys and performance metrics),
   on which its requirements are evaluated (:func:`~evopt.model.requirements.requirement_values`).
+
+A scenario that changes nothing but limits (:func:`same_as_base`) takes the base conditions'
+results, computed once.
 """
 
 from __future__ import annotations
@@ -17,7 +20,19 @@ from ..inputs.case import Case
 from ..inputs.scenarios import scenario_key
 from .mix import metric_keys, mix_expressions
 from .ops import Exact
+from .parameters import params
 from .performance import performance_keys
+
+
+def same_as_base(case: Case, scenario) -> bool:
+    """A scenario whose results are the base conditions' (no overrides, and its requirements change
+    only limits that are NLP parameters): its results are the base's, computed once."""
+    if scenario.overridden:
+        return False
+    limits = {p.name for p in params() if p.section == "requirements"}
+    base, own = case.spec.requirements, scenario.case.spec.requirements
+    return performance_keys(case) == performance_keys(scenario.case) and all(
+        getattr(base, k) == getattr(own, k) for k in type(base).model_fields if k not in limits)
 
 
 def scenario_metric_keys(sub: Case) -> tuple[str, ...]:
@@ -50,6 +65,7 @@ def scenario_expressions(case: Case, e_bat_kwh, p_max_kw, m_load_kg, ops=Exact, 
     base = mix_expressions(case, e_bat_kwh, p_max_kw, m_load_kg, ops, values)
     if not case.scenarios:
         return base
-    subs = {s.name: mix_expressions(s.case, e_bat_kwh, p_max_kw, m_load_kg, ops, _own(s, values)) for s in case.scenarios}
+    subs = {s.name: base if same_as_base(case, s) else mix_expressions(s.case, e_bat_kwh, p_max_kw, m_load_kg, ops, _own(s, values))
+            for s in case.scenarios}
     metrics = combine_scenarios(case, base["metrics"], [subs[s.name]["metrics"] for s in case.scenarios])
     return {**base, "metrics": metrics, "scenarios": subs}

@@ -18,7 +18,7 @@ from .cycle import expressions, trace_keys
 from .mix import metric_keys, mix_expressions
 from .ops import Exact, NumpyExact
 from .performance import performance_metrics
-from .scenarios import combine_scenarios
+from .scenarios import combine_scenarios, same_as_base
 from .vehicle import Vehicle
 
 
@@ -100,7 +100,7 @@ class Simulator:
         self.vehicle = self.parts[0].vehicle if self.parts else Vehicle(problem)  # mass, performance: one per design
         self.trace_keys = trace_keys(problem)
         self.numeric = problem.spec.thermal or any(c.n_samples >= LONG_CYCLE_STEPS for c in problem.cycles)
-        self.scenarios = tuple(Simulator(s.case) for s in problem.scenarios)
+        self.scenarios = tuple(None if same_as_base(problem, s) else Simulator(s.case) for s in problem.scenarios)
         self._metrics = None  # the compiled Function, built by the first metrics() call
 
     def _compiled(self) -> ca.Function:
@@ -115,7 +115,8 @@ class Simulator:
         base = self._metrics_of(e_bat_kwh, p_max_kw, m_load_kg)
         if not self.scenarios:
             return base
-        return combine_scenarios(self.problem, base, [s.metrics(e_bat_kwh, p_max_kw, m_load_kg) for s in self.scenarios])
+        own = [base if s is None else s.metrics(e_bat_kwh, p_max_kw, m_load_kg) for s in self.scenarios]
+        return combine_scenarios(self.problem, base, own)
 
     def _metrics_of(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> dict[str, float]:
         check_design(e_bat_kwh, p_max_kw, m_load_kg)
@@ -129,7 +130,8 @@ class Simulator:
         base = self._simulate(e_bat_kwh, p_max_kw, m_load_kg)
         if not self.scenarios:
             return base
-        own = {s.name: sim.simulate(e_bat_kwh, p_max_kw, m_load_kg) for s, sim in zip(self.problem.scenarios, self.scenarios)}
+        own = {s.name: base if sim is None else sim.simulate(e_bat_kwh, p_max_kw, m_load_kg)
+               for s, sim in zip(self.problem.scenarios, self.scenarios)}
         metrics = combine_scenarios(self.problem, base.metrics, [own[s.name].metrics for s in self.problem.scenarios])
         return replace(base, metrics=metrics, scenarios=own)
 

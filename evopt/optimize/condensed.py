@@ -44,7 +44,7 @@ from ..inputs.schema import VARIABLE_NAMES
 from ..model.batch import BatchModel
 from ..model.cycle import cycle_metrics
 from ..model.mix import combine_cycles
-from ..model.scenarios import combine_scenarios
+from ..model.scenarios import combine_scenarios, same_as_base
 from ..model.evaluation import evaluate
 from ..model.vehicle import Vehicle
 
@@ -192,12 +192,15 @@ class Condensed:
     def _scenarios(self, prm: dict | None, models: tuple[BatchModel, ...]) -> tuple["Condensed", ...]:
         """Each scenario's own tables (over the masses ``prm`` allows it; ``models``: the batch
         models of the scenarios' problems, where given); a scenario's reason is the problem's."""
-        out = []
+        out: list = []
         for i, s in enumerate(self.case.scenarios):
+            if same_as_base(self.case, s):
+                out.append(None)  # the base conditions' tables
+                continue
             self.reason = condensed_reason(s.case) and f"scenario {s.name}: {condensed_reason(s.case)}"
             if self.reason:
                 return ()
-            own = models[i] if i < len(models) else BatchModel(s.case)
+            own = models[i] if i < len(models) and models[i] is not None else BatchModel(s.case)
             key = Condensed.range_for(s.case, prm, own.mass_range_kg) if prm is not None else None
             out.append(Condensed(s.case, key, own if key is None else None))
             self.reason = out[-1].reason and f"scenario {s.name}: {out[-1].reason}"
@@ -227,7 +230,8 @@ class Condensed:
                                               lambda values, unit: ops.max_all(ca.vertcat(*values), unit)), "parts": parts}
         if not case.scenarios:
             return base
-        subs = {s.name: t.expressions(s.case, e_bat_kwh, p_max_kw, m_load_kg, ops) for s, t in zip(case.scenarios, self.scenarios)}
+        subs = {s.name: base if t is None else t.expressions(s.case, e_bat_kwh, p_max_kw, m_load_kg, ops)
+                for s, t in zip(case.scenarios, self.scenarios)}
         metrics = combine_scenarios(case, base["metrics"], [subs[s.name]["metrics"] for s in case.scenarios])
         return {**base, "metrics": metrics, "scenarios": subs}
 
@@ -244,7 +248,7 @@ class Condensed:
         base = per_cycle[0] if not self.case.is_mix else combine_cycles(self.case, per_cycle, lambda values, unit: max(values))
         if not self.case.scenarios:
             return base
-        subs = [t.scalar_metrics(e_bat_kwh, p_max_kw, m_load_kg) for t in self.scenarios]
+        subs = [base if t is None else t.scalar_metrics(e_bat_kwh, p_max_kw, m_load_kg) for t in self.scenarios]
         return None if any(m is None for m in subs) else combine_scenarios(self.case, base, subs)
 
     def eligible(self, e_bat_kwh: float, p_max_kw: float, m_load_kg: float) -> bool:

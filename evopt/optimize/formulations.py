@@ -68,7 +68,7 @@ from ..model.ops import Exact, Smooth, UpperBattery
 from ..model.performance import performance_keys
 from ..model.requirements import (REQUIREMENTS, RowContext, SlackContext, exact_pos, held, penalty_terms, requirement_of,
                                   scenario_prm, scenario_values, violations)
-from ..model.scenarios import scenario_expressions
+from ..model.scenarios import same_as_base, scenario_expressions
 from ..model.vehicle import Vehicle
 from ..objective import total_eur
 
@@ -219,16 +219,18 @@ class Slack(Formulation):
         per_cycle = chains.add(case, ex["parts"], ex["metrics"], "")
         viols = [violations(case, x, m, prm, with_scenarios=False) for m in per_cycle]
         names_ = list(viols[0])  # the requirements the problem sets, in registry order
-        contexts = {n: SlackContext(case, x, prm, viols, list(chains.demands)) for n in names_}
+        base_demands = list(chains.demands)
+        contexts = {n: SlackContext(case, x, prm, viols, base_demands) for n in names_}
         spec = 0 if case.scenarios else _mixed(case, x, per_cycle)  # OPEX's Wh/km: the scenarios' weighted
         for s in case.scenarios:
             head = scenario_key(s.name, "") + "."
             own = {k[len(head):]: v for k, v in ex["metrics"].items() if k.startswith(head)}
             first = len(chains.demands)
-            sub = chains.add(s.case, ex["scenarios"][s.name]["parts"], own, s.name)
+            same = same_as_base(case, s)  # its chains: the base conditions'
+            sub = per_cycle if same else chains.add(s.case, ex["scenarios"][s.name]["parts"], own, s.name)
             spec = spec + s.weight * _mixed(s.case, x, sub)
             sviols = [{n: lim - val for n, (val, lim) in scenario_values(s, x, m, prm).items()} for m in sub]
-            sctx = SlackContext(s.case, x, scenario_prm(s, prm), sviols, list(chains.demands[first:]))
+            sctx = SlackContext(s.case, x, scenario_prm(s, prm), sviols, base_demands if same else chains.demands[first:])
             contexts.update({scenario_key(s.name, n): sctx for n in sviols[0]})
             names_ += [scenario_key(s.name, n) for n in sviols[0]]
         reqs = {n: requirement_of(n) for n in names_}

@@ -112,7 +112,7 @@ class Sizer:
         model = self.evaluator.model
         key = Condensed.range_for(self.problem, prm, model.mass_range_kg)
         if key not in self._tables:
-            own = tuple(ev.model for ev in self.evaluator.scenarios) if key is None else ()  # the scenarios' batch models
+            own = tuple(ev and ev.model for ev in self.evaluator.scenarios) if key is None else ()  # the scenarios' batch models
             self._tables[key] = Condensed(self.problem, key, model if key is None else None, prm, own)
         t = self._tables[key]
         return None if t.reason else t
