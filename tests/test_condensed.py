@@ -5,7 +5,10 @@ import pytest
 
 from evopt import load_problem
 from evopt.inputs.solvers import load_solver
+from evopt.model.costs import CAPEX, COST_TERMS, CostTerm
 from evopt.model.parameters import param_values
+from evopt.optimize.condensed import CompiledObjective, scalar_objective
+from evopt.optimize.formulations import FORMULATIONS
 from evopt.optimize.resolve import resolve, warm_config
 from evopt.optimize.sizer import Sizer
 
@@ -127,10 +130,63 @@ def test_direct_one_design_path_equals_the_batch_evaluator(name, regen, formulat
     bounds = np.array(problem.bounds)
     bounds[1, 1] = 150.0  # P_max in [20, 150] kW: many designs below the peak demand
     X = np.random.default_rng(3).uniform(bounds[:, 0], bounds[:, 1], (200, 3))
-    f, tables = sizer.scalar_exact(formulation, prm), sizer.tables(prm)
+    f, tables = sizer.direct_exact(formulation, prm), sizer.tables(prm)
     clipped = [x for x in X if (m := tables.scalar_metrics(*x)) is not None and m["peak_power_kw"] > x[1]]
     assert (regen or len(clipped) > 10) and not any(tables.eligible(*x) for x in clipped)  # (regen: few, P_max small)
     np.testing.assert_allclose([f(x) for x in X], sizer.exact(X, formulation, prm), rtol=1e-12)
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+@pytest.mark.parametrize("name", ["renault_zoe", "tesla_model3_multicycle"])
+def test_compiled_direct_objective_is_the_evaluation_bit_for_bit(name, formulation):
+    """DIRECT's compiled objective against the formulation's exact objective of the dict-based
+    Evaluation from the same tables (the same operations: equal to the last bit), over designs
+    in and out of the tables' exact region (clipped ones fall back to the Evaluation)."""
+    problem = load_problem(ROOT / "problems" / f"{name}.toml", {"variables.peak_power_kw": [20.0, 500.0]})
+    sizer, prm = Sizer(problem), param_values(problem, range_min_km=330.0)
+    tables, form = sizer.tables(prm), FORMULATIONS[formulation]
+    violation_eur = sizer.config.direct.violation_eur
+    by_evaluation = scalar_objective(problem, tables, lambda ev: form.exact(ev, violation_eur), prm, lambda x: np.nan)
+    fallbacks = []
+    compiled = CompiledObjective(problem, tables, form.exact, tuple(prm)).bind(
+        prm, violation_eur, lambda x: fallbacks.append(x) or by_evaluation(x))
+    X = np.random.default_rng(5).uniform(*np.array(problem.bounds).T, (400, 3))
+    inside = sum(tables.eligible(*x) for x in X)
+    assert [compiled(x) for x in X] == [by_evaluation(x) for x in X]
+    assert 100 < inside < len(X) and len(fallbacks) == len(X) - inside  # the clipped ones fall back
+
+
+def _as_floats(case, x, m, prm):  # np.asarray(symbol, dtype=float) is NaN, silently
+    return 10.0 * np.asarray(x["battery_capacity_kwh"], dtype=float)
+
+
+def _python_max(case, x, m, prm):  # Python's max of a symbol raises
+    return 10.0 * max(x["battery_capacity_kwh"] - 60.0, 0.0)
+
+
+_GRID = np.linspace(0.0, 1.0, 20_000)
+
+
+def _heavy(case, x, m, prm):  # 20,000 values a design: as SX 20,000 nodes, slower to build than to evaluate in numpy
+    return np.sum(np.sin(_GRID * x["battery_capacity_kwh"])) + 0.0 * x["peak_power_kw"]
+
+
+@pytest.mark.parametrize("expression", [_as_floats, _python_max, _heavy])
+def test_a_float_only_cost_term_is_not_compiled(zoe, expression):
+    """A registered term written for numbers only (floats and numpy arrays, not CasADi symbols):
+    compiled, it would raise or differ from the dict-based objective, so DIRECT keeps that one;
+    so it does for a term of heavy arithmetic (its SX graph would not pay)."""
+    COST_TERMS.register(CostTerm("float_only", CAPEX, expression))
+    try:
+        sizer, prm = Sizer(zoe, "direct"), param_values(zoe)
+        form, reference = FORMULATIONS["constrained"], sizer.scalar_exact("constrained", prm)
+        assert CompiledObjective.checked(zoe, sizer.tables(prm), form.exact, prm, 1e6, reference) is None
+        x = np.array([60.0, 120.0, 300.0])
+        assert sizer.direct_exact("constrained", prm)(x) == reference(x)
+        r = sizer.solve("constrained")  # DIRECT alone, on the dict-based objective
+        assert r.costs["float_only"] == pytest.approx(float(expression(zoe, r.x, r.metrics, prm)), rel=1e-12)
+    finally:
+        COST_TERMS.unregister("float_only")
 
 
 def test_warm_resolve_uses_the_condensed_nlp(zoe):
