@@ -274,16 +274,23 @@ class Condensed:
         return None if any(m is None for m in subs) else combine_scenarios(self.case, base, subs)
 
     def symbolic_metrics(self, e_bat_kwh, p_max_kw, m_load_kg) -> tuple[dict, object]:
-        """:meth:`scalar_metrics` as CasADi SX expressions, and ``ok`` (:meth:`Part.symbolic`) on every cycle."""
+        """:meth:`scalar_metrics` as CasADi SX expressions, and ``ok`` (:meth:`Part.symbolic`) on every cycle
+        (of every scenario too)."""
         mass_kg = self._mass_kg(e_bat_kwh, m_load_kg)
         per_cycle, ok = [], 1
         for p in self.parts:
             m, part_ok = p.symbolic(e_bat_kwh, p_max_kw, mass_kg)
             per_cycle.append(m)
             ok = ok * part_ok
-        if not self.case.is_mix:
-            return per_cycle[0], ok
-        return combine_cycles(self.case, per_cycle, lambda values, unit: _largest(values)), ok
+        base = per_cycle[0] if not self.case.is_mix else combine_cycles(self.case, per_cycle, lambda values, unit: _largest(values))
+        if not self.case.scenarios:
+            return base, ok
+        subs = []
+        for t in self.scenarios:
+            m, own_ok = (base, 1) if t is None else t.symbolic_metrics(e_bat_kwh, p_max_kw, m_load_kg)
+            subs.append(m)
+            ok = ok * own_ok
+        return combine_scenarios(self.case, base, subs), ok
 
     def _mass_kg(self, e_bat_kwh, m_load_kg):
         return self._m0 + self._kg_per_kwh * e_bat_kwh + m_load_kg  # Vehicle.mass_kg
