@@ -9,6 +9,10 @@ or the name of one cycle of the mix (a file's cycle is named by its stem). The w
 of the distance driven: positive, normalised to sum to 1. Each cycle appears once; ``mix`` is an
 alternative to ``name`` and ``file``. Errors name the entry from 0: ``cycle.mix[1].weight``.
 What the model makes of a mix: ``evopt.model.mix.combine_cycles``.
+
+Scenarios (``[[scenarios]]``, :mod:`evopt.inputs.scenarios`): ``Case.scenarios`` holds one
+:class:`ScenarioCase` per scenario, its own problem (the base one with its overrides) and its
+normalised weight; what the model makes of them: :mod:`evopt.model.scenarios`.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import numpy as np
 from ..errors import InputError
 from .cycles import Cycle, load_cycle_file, load_shipped
 from .overrides import apply_with_keys, lists, relocate
+from .scenarios import overridden, scenario_data, scenario_key
 from .schema import VARIABLE_NAMES, CycleRef, MixEntry, ProblemSpec, key_value
 from .shipped import problem_file
 from .toml import parse_toml, read_text
@@ -42,6 +47,7 @@ class Case:
     cycle: Cycle
     source: str = "<dict>"
     mix: tuple[Cycle, ...] = ()
+    scenarios: tuple["ScenarioCase", ...] = ()  # [[scenarios]], in the file's order
 
     @property
     def is_mix(self) -> bool:
@@ -157,16 +163,42 @@ class Case:
         return source.parent if source.is_file() else Path.cwd()
 
     def input_files(self) -> list[Path]:
-        """The files this case was read from: the problem file and its cycle CSVs."""
+        """The files this case was read from: the problem file and its (and its scenarios') cycle CSVs."""
         files = [Path(self.source)] if Path(self.source).is_file() else []
         refs = self.spec.cycle.mix or (self.spec.cycle,)
-        return files + [_cycle_path(r.file, self.base_dir) for r in refs if r.file]
+        own = [_cycle_path(r.file, self.base_dir) for r in refs if r.file]
+        return list(dict.fromkeys(files + own + [f for s in self.scenarios for f in s.case.input_files()]))
 
     def with_overrides(self, overrides: list[str] | dict, source: str = "overrides"):
         """This case with ``overrides`` applied (as ``from_file``'s); errors name ``source``."""
         data, keys = apply_with_keys(lists(self.spec.model_dump(mode="python")), overrides, source)
         return build(type(self), data, self.source, self.base_dir, overridden=keys, given_by=source)
 
+
+@dataclass(frozen=True)
+class ScenarioCase:
+    """One scenario: its name, its normalised share of the lifetime distance, its problem (the
+    base one with the scenario's overrides and limits) and the [requirements] keys it gives."""
+
+    name: str
+    weight: float
+    case: Case
+    requirement_keys: tuple[str, ...]
+    overridden: tuple[str, ...] = ()  # the dotted keys of the base sections it overrides
+
+
+def _scenarios(cls: type[Case], spec: ProblemSpec, source: str, base_dir: Path) -> tuple[ScenarioCase, ...]:
+    if spec.scenarios is None:
+        return ()
+    total = math.fsum(s.weight for s in spec.scenarios)
+    out = []
+    for s in spec.scenarios:
+        try:
+            case = build(cls, scenario_data(spec, s), source, base_dir)
+        except InputError as err:  # a scenario's cycle file
+            raise InputError(source, scenario_key(s.name, err.key or ""), err.problem) from None
+        out.append(ScenarioCase(s.name, s.weight / total, case, tuple(s.requirements or ()), overridden(s)))
+    return tuple(out)
 
 
 def build(cls: type[Case], data: dict, source: str, base_dir: Path, text: str | None = None,
@@ -177,11 +209,13 @@ def build(cls: type[Case], data: dict, source: str, base_dir: Path, text: str | 
         spec = validate(ProblemSpec, data, source, prefer=overridden)
         if spec.cycle.mix is not None:
             mix = tuple(_load_cycle(entry, source, base_dir, f"cycle.mix[{i}]") for i, entry in enumerate(spec.cycle.mix))
-            return cls(spec, _back_to_back(mix), source, mix)
-        cycle = _load_cycle(spec.cycle, source, base_dir)
+            cycle = _back_to_back(mix)
+        else:
+            mix, cycle = (), _load_cycle(spec.cycle, source, base_dir)
+        scenarios = _scenarios(cls, spec, source, base_dir)
     except InputError as err:
         raise relocate(err, source, text, overridden, given_by) from None
-    return cls(spec, cycle, source)
+    return cls(spec, cycle, source, mix, scenarios)
 
 
 def _back_to_back(cycles: tuple[Cycle, ...]) -> Cycle:

@@ -13,15 +13,15 @@ from pathlib import Path
 from typing import Any, ClassVar, Literal, get_args
 
 from pydantic import ConfigDict, field_validator, model_validator
-from pydantic.fields import FieldInfo
 
 from ..errors import InputError
 from .ageing import Ageing
 from .cycles import shipped_cycles
 from .fields import Fraction, NonNegative, Positive, Text, Unit, _Section, doc
 from .maps import BatteryMap, MotorMap
+from .scenarios import Scenario, check_scenarios
 from .thermal_schema import Ambient, BatteryThermal, Cabin, Hvac, check_thermal
-from .validation import KEY_NEEDS, KeyedError, check_key_needs, describe, show, validate
+from .validation import KeyedError, check_key_needs, describe, show, validate
 
 VARIABLE_LIMITS = {"battery_capacity_kwh": 1e4, "peak_power_kw": 1e5, "payload_kg": 1e5}  # kWh, kW, kg: beyond any vehicle
 MAX_CAPEX_TERM_EUR = 1e12  # a variable cost's rate x the largest change its bounds allow
@@ -375,6 +375,8 @@ class ProblemSpec(_Section):
     cabin: Cabin | None = doc("-", "lumped cabin thermal model (optional section; absent: no thermal models)", None)
     hvac: Hvac | None = doc("-", "HVAC of the cabin and optionally the battery (optional section, needs [cabin])", None)
     battery_thermal: BatteryThermal | None = doc("-", "lumped battery thermal model (optional section, needs [cabin])", None)
+    scenarios: list[Scenario] | None = doc("-", "operating scenarios, [[scenarios]] tables: name, weight, overrides and"
+                                           " requirements (absent: the base conditions alone)", None)
 
     @property
     def thermal(self) -> bool:
@@ -385,6 +387,7 @@ class ProblemSpec(_Section):
     def _dependencies(self):  # of the optional sections and of the registered keys
         check_thermal(self)
         check_key_needs(self)
+        check_scenarios(self)
         return self
 
     @model_validator(mode="after")
@@ -473,28 +476,3 @@ def _check_design_key(key: str, where: str) -> None:
     near = get_close_matches(key, valid + VARIABLE_NAMES, n=1, cutoff=0.5)
     hint = f" (did you mean '{near[0]}'?)" if near else f" (a numeric key of [{'], ['.join(DESIGN_SECTIONS)}])"
     raise KeyedError(f'{where}."{key}"', f"is not a numeric design key{hint}")
-
-
-def add_number_key(section: str, name: str, unit: str, meaning: str, default: float | None, upper: float,
-                   needs: tuple[str, ...] = ()) -> None:
-    """Add a non-negative number ``section.name`` to the schema (a registered cost term's or
-    requirement's own key; ``default`` None: optional), given only with ``needs`` (:data:`KEY_NEEDS`):
-    files, ``--set``, ``evopt keys`` and the docs then know it."""
-    model = ProblemSpec.model_fields[section].annotation
-    kind = NonNegative if default is not None else NonNegative | None
-    model.model_fields[name] = FieldInfo.from_annotated_attribute(kind, doc(unit, meaning, default, le=upper))
-    KEY_NEEDS.update({f"{section}.{name}": needs} if needs else {})
-    _rebuild(model)
-
-
-def remove_key(section: str, name: str) -> None:
-    """Take a key that :func:`add_number_key` added out of the schema again."""
-    model = ProblemSpec.model_fields[section].annotation
-    del model.model_fields[name]
-    KEY_NEEDS.pop(f"{section}.{name}", None)
-    _rebuild(model)
-
-
-def _rebuild(model) -> None:
-    model.model_rebuild(force=True)
-    ProblemSpec.model_rebuild(force=True)

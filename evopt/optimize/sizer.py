@@ -28,7 +28,7 @@ from ..inputs.solvers import SolverConfig, load_solver
 from ..model.ageing_terms import ageing_result
 from ..model.param import Registry
 from ..model.parameters import param_values, split_changes
-from ..model.requirements import REQUIREMENTS, requirement_values
+from ..model.requirements import requirement_of, requirement_values, shadow_param
 from ..names import DEFAULT_FORMULATION, active, unmet
 from ..problem import Problem, load_problem
 from .condensed import CompiledObjective, Condensed, condensed_reason, scalar_objective
@@ -115,7 +115,8 @@ class Sizer:
         model = self.evaluator.model
         key = Condensed.range_for(self.problem, prm, model.mass_range_kg)
         if key not in self._tables:
-            self._tables[key] = Condensed(self.problem, key, model if key is None else None)
+            own = tuple(ev and ev.model for ev in self.evaluator.scenarios) if key is None else ()  # the scenarios' batch models
+            self._tables[key] = Condensed(self.problem, key, model if key is None else None, prm, own)
         t = self._tables[key]
         return None if t.reason else t
 
@@ -280,8 +281,8 @@ class Sizer:
         lam = final.lam_p if form.has_multipliers else None
         constraints = {}
         for name, (value, limit) in requirement_values(self.problem, x, metrics, prm).items():
-            value, limit, req = scalar(value), scalar(limit), REQUIREMENTS[name]
-            mult = None if lam is None else -float(lam[req.shadow_param])  # IPOPT's lam_p is -dJ*/dp
+            value, limit, req = scalar(value), scalar(limit), requirement_of(name)
+            mult = None if lam is None else -float(lam[shadow_param(name)])  # IPOPT's lam_p is -dJ*/dp
             constraints[name] = Requirement(value, limit, req.unit, value - limit, active(limit, value - limit), mult)
         missed = [n for n, c in constraints.items() if unmet(c.limit, c.margin)]
         if missed and form.enforces_requirements and (success or solver_status in INFEASIBLE_IPOPT):
