@@ -9,11 +9,17 @@ evopt (the file imported with ``evopt import-fastsim``, driven as built with
 difference, end SoC (FASTSim's: max_soc - chemical energy / capacity) and the largest cabin
 temperature difference over the steps. Targets: 0.5 %, 0.001 and 0.2 K.
 
-    env -u RUST_BACKTRACE python benchmarks/validate_thermal.py [--fastsim-python PY] [--write]
+    env -u RUST_BACKTRACE python benchmarks/validate_thermal.py [--fastsim-python PY] [--write] [--out DIR]
+    python benchmarks/validate_thermal.py --stored --out DIR
 
-``--write`` stores FASTSim's results as the tests' reference (tests/data/fastsim_thermal/:
-``reference.csv`` and ``traces_CYCLE.csv.gz``, the cabin and battery temperatures at every step);
-rerun with the same FASTSim, it writes byte-identical files.
+``--out DIR`` also writes thermal_validation.csv, thermal_validation.md (evopt's Wh/km beside
+FASTSim's at every ambient, the change against 22 °C, AAA's published range changes as context)
+and figures/thermal_validation.png (Wh/km against the ambient) into DIR; ``--stored`` compares with
+the stored reference instead of running FASTSim (its numbers are stored at 9 significant digits,
+so the differences are then its rounding, about 1e-7 %). ``--write`` stores FASTSim's results as
+the tests' reference (tests/data/fastsim_thermal/: ``reference.csv`` and ``traces_CYCLE.csv.gz``,
+the cabin and battery temperatures at every step); rerun with the same FASTSim, it writes
+byte-identical files.
 """
 
 from __future__ import annotations
@@ -81,17 +87,23 @@ def run_fastsim(python: str) -> dict:
 
 
 def main() -> None:
+    from evopt.report.thermal_validation import write_validation
     from evopt.studies.thermal_validation import compare, write_reference
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fastsim-python", default=sys.executable, help="a Python with fastsim==3.1.0")
     ap.add_argument("--write", action="store_true", help="store FASTSim's results as the tests' reference")
+    ap.add_argument("--stored", action="store_true", help="compare with the stored reference (no FASTSim run)")
+    ap.add_argument("--out", help="also write thermal_validation.csv, .md and figures/thermal_validation.png here")
     args = ap.parse_args()
-    live = run_fastsim(args.fastsim_python)
+    if args.stored and args.write:
+        ap.error("--write stores a live run: leave out --stored")
+    live = None if args.stored else run_fastsim(args.fastsim_python)
     if args.write:
         write_reference(live)
-    rows = compare(live["runs"])
-    print(f"FASTSim {live['fastsim_version']} (live) against evopt; cabin and battery start at ambient\n")
+    rows = compare(live["runs"] if live else None)
+    version = "3.1.0 (stored reference, tests/data/fastsim_thermal/)" if args.stored else f"{live['fastsim_version']} (live)"
+    print(f"FASTSim {version} against evopt; cabin and battery start at ambient\n")
     print("| vehicle | cycle | ambient °C | FASTSim Wh/km | evopt Wh/km | diff % | end SoC diff | cabin max |dT| K |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
@@ -100,6 +112,14 @@ def main() -> None:
     worst = {k: max(abs(r[k]) for r in rows) for k in ("diff_pct", "soc_end_diff", "cabin_max_abs_k")}
     print(f"\nworst: Wh/km {worst['diff_pct']:.2e} % (target 0.5 %), end SoC {worst['soc_end_diff']:.1e} (target 0.001),"
           f" cabin {worst['cabin_max_abs_k']:.1e} K (target 0.2 K) over {len(rows)} runs")
+    if args.out:
+        command = ("python benchmarks/validate_thermal.py --stored" if args.stored else
+                   "python benchmarks/validate_thermal.py --fastsim-python PY") + f" --out {args.out}"
+        source = ("FASTSim's runs: the stored reference (tests/data/fastsim_thermal/, FASTSim 3.1.0's own output, stored at"
+                  " 9 significant digits: differences of about 1e-7 % and 5e-8 K are its rounding)."
+                  if args.stored else f"FASTSim's runs: live, FASTSim {live['fastsim_version']} in its own interpreter.")
+        for path in write_validation(rows, args.out, command, source):
+            print(f"wrote {path}")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from .studies.codesign import codesign_tables
 from .studies.extensions import extension_tables
 from .studies.paper import FAST, FULL, VEHICLES, VehicleStudy, vehicle_study
 from .studies.progress import Progress
+from .studies.seasons import season_tables
 from .studies.sweep import shared_pool
 from .studies.sweep.executors import quiet_sigint
 
@@ -110,6 +111,7 @@ def reproduce(out_dir: str | Path = "results", fast: bool = False, jobs: int | N
         vs = run_vehicles(fast, jobs, progress)
         t1 = time.perf_counter()
         ext = extension_tables(fast, progress)
+        ext.update(season_tables(fast, progress))
         progress.say("co-design: sensitivities of every key, acceleration, gear ratio")
         ext.update(codesign_tables())
         t2 = time.perf_counter()

@@ -11,7 +11,10 @@ from evopt.optimize.sizer import Sizer
 
 from .conftest import ROOT, ZOE
 
-PROBLEMS = sorted(p.stem for p in (ROOT / "problems").glob("*.toml"))
+# the seasons problems have scenarios, which are solved per step on either path (nothing to compare here;
+# tests/test_seasons.py checks their optima)
+SCENARIO_PROBLEMS = {"renault_zoe_ze50_winter", "tesla_model3_rwd_seasons"}
+PROBLEMS = sorted(p.stem for p in (ROOT / "problems").glob("*.toml") if p.stem not in SCENARIO_PROBLEMS)
 FALLBACK = {"renault_zoe_ze50": "a motor map", "tesla_model3_rwd": "a motor map",  # and battery losses
             "renault_zoe_codesign": "decision variable", "performance_saloon": "decision variable"}  # co-design variables
 J_REL = 1e-7

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..atomic import write_text
 from ..names import CAR_NAMES, CONSTRAINED, PENALTY
-from . import figures_ext
+from . import figures_ext, seasons
 from .figures import FigureFormat
 from .format import small
 from .reading import read_csv
@@ -38,7 +38,7 @@ def missing_files(out: Path) -> list[str]:
 def figure_paths(out: Path, fmt: FigureFormat = FigureFormat()) -> list[Path]:
     names = ["ext_regen.png", "ext_multicycle.png", "ext_van_payload.png"]
     names += [f"ext_pareto_{car}.png" for car in cars(read_csv(Path(out) / "ext_pareto_range.csv", TEXT))]
-    return sorted(fmt.target(Path(out) / "figures" / n).path for n in names)
+    return sorted([fmt.target(Path(out) / "figures" / n).path for n in names] + seasons.figure_paths(out, fmt))
 
 
 def read_tables(out: Path) -> dict[str, list[dict]]:
@@ -63,7 +63,7 @@ def write_report(out: Path, fast: bool, fmt: FigureFormat = FigureFormat()) -> l
     t = read_tables(out)
     facts = {r["key"]: r["value"] for r in t["facts"]}
     draw(t, facts, Path(out) / "figures", fmt)
-    md = markdown(t, facts, fast)
+    md = markdown(t, facts, fast) + seasons.section(Path(out), fmt)
     return [write_text(Path(out) / "extensions.md", fmt.links("\n".join(md) + "\n"))]
 
 

@@ -22,6 +22,7 @@ from .claims import claims
 from .comparison import comparison_markdown, comparison_sections
 from .figures import FigureFormat
 from .codesign import TABLES as CODESIGN_TABLES
+from .seasons import TABLE as SEASONS_TABLE
 from .format import cell, num, pct, small
 from .paper_data import VEHICLES, load_vehicles, missing_files, needed_files, run_settings
 from .paper_figures import study_figures, vehicle_figures
@@ -224,7 +225,8 @@ def check_inputs(out: str | Path) -> None:
     if missing:
         raise InputError(str(out / missing[0]), None, "needed to write the reports but missing "
                          "(run evopt reproduce without --report-only to compute it)")
-    for name in needed_files() + list(extensions.TABLES) + [n for n in CODESIGN_TABLES if (out / n).is_file()]:
+    optional = [n for n in (*CODESIGN_TABLES, SEASONS_TABLE) if (out / n).is_file()]
+    for name in needed_files() + list(extensions.TABLES) + optional:
         read_csv(out / name)  # a damaged file is one line naming it, before anything is written
 
 
@@ -270,7 +272,8 @@ DESCRIPTIONS = {
                                                                               ("csv", "its rows, {v} only"))},
     "comparison.md": "formulations x solver strategies, both vehicles",
     "comparison.csv": "the comparison's rows",
-    "extensions.md": "extensions beyond the paper: regeneration, multi-cycle sizing, Pareto fronts, a light van",
+    "extensions.md": "extensions beyond the paper: regeneration, multi-cycle sizing, Pareto fronts, a light van, the seasons",
+    "seasons_winter.csv": "the seasons problems' optimum and winter range price against the winter temperature",
     "run.csv": "the run's settings (fast or full)",
     "timings.csv": "wall-clock times of the run's stages (the only file that changes between identical runs)",
     "data/paper_lines.csv": "J's parts along payload and E_bat at the paper's points (the Section 5 claim)",
@@ -278,6 +281,9 @@ DESCRIPTIONS = {
                              " (benchmarks/validate_fastsim.py)",
     "fastsim_validation.csv": "its rows",
     "fastsim_exported.csv": "the presets' optima exported as FASTSim vehicles and walked by FASTSim",
+    "thermal_validation.md": "evopt's thermal models beside FASTSim 3.1.0: Wh/km at -7 to 35 °C, three thermal BEVs, three"
+                             " cycles (benchmarks/validate_thermal.py)",
+    "thermal_validation.csv": "its rows",
 }
 
 

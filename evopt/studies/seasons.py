@@ -18,12 +18,11 @@ and says so in every row (``thermal``).
 
 from __future__ import annotations
 
-import tempfile
-from pathlib import Path
-
+from ..inputs.case import build
 from ..inputs.shipped import PROBLEM_DIR
-from ..inputs.toml import read_toml
+from ..inputs.validation import lists
 from ..names import CONSTRAINED
+from ..optimize.resolve import resolve
 from ..optimize.result import SizingResult, result_row
 from ..problem import Problem, load_problem
 from .optima import sizers
@@ -39,46 +38,19 @@ CABIN_ONLY = {"tesla"}  # (module docstring) the battery loop left out for the s
 THERMAL = {True: "cabin and HVAC (battery loop left out)", False: "as the file"}
 
 
-def cabin_only(problem_path: Path) -> Problem:
-    """The problem without the HVAC's battery loop and the battery's thermal model (its cabin, its
-    HVAC's cabin loop and the scenarios unchanged)."""
-    data = read_toml(problem_path)
-    data.pop("battery_thermal", None)
+def cabin_only(problem: Problem) -> Problem:
+    """``problem`` without the HVAC's battery loop and the battery's thermal model (its cabin, its
+    HVAC's cabin loop and its scenarios unchanged)."""
+    data = lists(problem.spec.model_dump(mode="python"))
+    data["battery_thermal"] = None
     data["hvac"] = {k: v for k, v in data["hvac"].items() if not k.startswith("battery_")}
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / problem_path.name
-        path.write_text(_toml(data))
-        return load_problem(path)
-
-
-def _toml(data: dict) -> str:
-    """A problem's data as TOML: tables, arrays of tables and inline tables of numbers and names."""
-    def value(v):
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, str):
-            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-        if isinstance(v, dict):
-            return "{ " + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + " }"
-        if isinstance(v, list):
-            return "[" + ", ".join(value(x) for x in v) + "]"
-        return repr(v)
-    top = [f"{k} = {value(v)}" for k, v in data.items() if not isinstance(v, (dict, list)) or
-           (isinstance(v, list) and not (v and isinstance(v[0], dict)))]
-    lines = top + [""]
-    for k, v in data.items():
-        if isinstance(v, dict):
-            lines += [f"[{k}]"] + [f"{kk} = {value(x)}" for kk, x in v.items()] + [""]
-        elif isinstance(v, list) and v and isinstance(v[0], dict):
-            for item in v:
-                lines += [f"[[{k}]]"] + [f"{kk} = {value(x)}" for kk, x in item.items()] + [""]
-    return "\n".join(lines)
+    return build(type(problem), data, problem.source, problem.base_dir)
 
 
 def season_problem(car: str) -> Problem:
     """The study's problem of ``car`` (a key of :data:`SEASON_PROBLEMS`)."""
-    path = PROBLEM_DIR / f"{SEASON_PROBLEMS[car]}.toml"
-    return cabin_only(path) if car in CABIN_ONLY else load_problem(path)
+    problem = load_problem(PROBLEM_DIR / f"{SEASON_PROBLEMS[car]}.toml")
+    return cabin_only(problem) if car in CABIN_ONLY else problem
 
 
 def winter_row(r: SizingResult, car: str, winter_c: float, start: str) -> dict:
@@ -90,8 +62,6 @@ def winter_row(r: SizingResult, car: str, winter_c: float, start: str) -> dict:
 
 def winter_study(car: str, temperatures_c=WINTER_TEMPERATURES_C, problem: Problem | None = None) -> list[dict]:
     """The constrained optimum of ``car``'s seasons problem at each winter temperature, warm-started along them."""
-    from ..optimize.resolve import resolve
-
     base = problem or season_problem(car)
     rows, x0 = [], None
     for t_c in temperatures_c:

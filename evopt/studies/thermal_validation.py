@@ -109,6 +109,7 @@ def compare_run(run: dict) -> dict:
         "cabin_max_abs_k": float(np.max(np.abs(tr["t_cabin_c"] - np.asarray(run["t_cabin_c"])))),
         "battery_max_abs_k": float(np.max(np.abs(tr["t_battery_c"] - np.asarray(run["t_battery_c"])))),
         "hvac_wh": float(np.sum(tr["p_hvac_w"] * dt)) / 3600,
+        "hvac_wh_per_km": float(np.sum(tr["p_hvac_w"] * dt)) / 3600 / sim.metrics["distance_km"],
     }
 
 
