@@ -56,8 +56,8 @@ def section(out: Path, fmt: FigureFormat = FigureFormat()) -> list[str]:
     if any(r["thermal"] != "as the file" for r in t):
         L += ["The Model 3's HVAC also conditions its battery, whose heat comes from the battery's own losses, so with the"
               " battery loop its NLP stays per step and one solve takes minutes; the study leaves the battery loop and the"
-              " battery's thermal model out (the cabin and its heat pump kept). Its winter battery is therefore a lower"
-              " bound: conditioning the pack at -7 °C costs more energy still.", ""]
+              " battery's thermal model out (the cabin and its heat pump kept). With the file's constant pack efficiency"
+              " the battery loop only adds HVAC power, so its winter battery is a lower bound.", ""]
     L += [f"![The optimum against the winter temperature](figures/{FIGURE})", ""]
     return L
 
@@ -80,8 +80,8 @@ def _summary(name: str, car_rows: list[dict]) -> str:
     text = (f"From {warm['winter_c']:g} to {cold['winter_c']:g} °C the optimal battery grows from "
             f"{warm['x.battery_capacity_kwh']:.1f} to {cold['x.battery_capacity_kwh']:.1f} kWh "
             f"({cold['x.battery_capacity_kwh'] / warm['x.battery_capacity_kwh'] - 1:+.0%}), the motor from "
-            f"{warm['x.peak_power_kw']:.1f} to {cold['x.peak_power_kw']:.1f} kW (the performance point of the heavier car) and"
-            f" the cost by {cold['cost_eur'] - warm['cost_eur']:,.0f} EUR; the winter consumption rises from "
+            f"{warm['x.peak_power_kw']:.1f} to {cold['x.peak_power_kw']:.1f} kW" + (" (the performance point of the heavier car)"
+            if all(r["constraints.perf.active"] for r in ok) else "") + f" and the cost by {cold['cost_eur'] - warm['cost_eur']:,.0f} EUR; the winter consumption rises from "
             f"{warm['scenarios.winter.spec_wh_per_km']:.0f} to {cold['scenarios.winter.spec_wh_per_km']:.0f} Wh/km.")
     if binding:
         first = binding[0]

@@ -10,10 +10,10 @@ alone from the previous optimum, cold where that fails (:func:`evopt.optimize.re
 Each row is the optimum's result row with, first, the winter temperature and the winter range's
 shadow price (EUR per km of required winter range: the multiplier of its own constraint row).
 
-The Model 3's HVAC also conditions its battery, whose heat comes from its own losses: its NLP stays
-per step with the battery loop, about a minute a solve, so the study drives it with the battery
-loop and the battery's thermal model left out (:data:`CABIN_ONLY`, its cabin and heat pump kept)
-and says so in every row (``thermal``).
+The Model 3's HVAC also conditions its battery, whose heat comes from its own losses: with the
+battery loop its NLP stays per step (minutes a solve, for each of three scenarios), so the study
+drives it with the battery loop and the battery's thermal model left out (:data:`CABIN_ONLY`, its
+cabin and heat pump kept) and says so in every row (``thermal``).
 """
 
 from __future__ import annotations
