@@ -11,7 +11,9 @@ from evopt import Sizer, load_problem
 from evopt.inputs.fastsim import import_fastsim
 from evopt.report.seasons import section
 from evopt.report.tables import write_rows
+from evopt.report.thermal_validation import with_changes, write_validation
 from evopt.studies.seasons import WINTER_ROW, cabin_only, season_problem, winter_study
+from evopt.studies.thermal_validation import compare, reference
 
 ROOT = Path(__file__).resolve().parents[1]
 FASTSIM = ROOT / "tests" / "data" / "fastsim"
@@ -107,3 +109,18 @@ def test_the_section_reads_the_rows_back(zoe_chain, tmp_path):
     text = "\n".join(section(tmp_path))
     assert "figures/ext_seasons.png" in text and (tmp_path / "figures" / "ext_seasons.png").is_file()
     assert f"{zoe_chain[0]['winter_range_eur_per_km']:.1f} EUR per km" in text
+
+
+def test_the_thermal_validation_report(tmp_path):
+    # the Leaf on UDDS at every ambient against FASTSim 3.1.0's stored runs: evopt's change against
+    # 22 °C is FASTSim's (to 1e-5 percentage points: the reference is stored at 9 digits)
+    runs = [r for r in reference() if r["vehicle"] == "leaf" and r["cycle"] == "udds"]
+    written = write_validation(compare(runs), tmp_path, "pytest", "stored")
+    assert [p.name for p in written] == ["thermal_validation.csv", "thermal_validation.md", "thermal_validation.png"]
+    rows = {r["ambient_c"]: r for r in with_changes(compare(runs))}
+    assert sorted(rows) == [-7.0, 0.0, 10.0, 22.0, 35.0]
+    for r in rows.values():
+        assert r["evopt_change_pct"] == pytest.approx(r["fastsim_change_pct"], abs=1e-5)
+    assert rows[-7.0]["fastsim_change_pct"] > 100  # FASTSim's own Leaf more than doubles its UDDS Wh/km at -7 °C
+    text = (tmp_path / "thermal_validation.md").read_text()
+    assert "| AAA 2019, five EVs (heater / A/C on)" in text and f"{rows[-7.0]['fastsim_wh_per_km']:.4g}" in text
