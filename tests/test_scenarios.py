@@ -64,6 +64,31 @@ def test_scenarios_of_cycles_reproduce_the_mix_optimum(solved):
     assert ours.scenarios["city"]["metrics"]["range_km"] == pytest.approx(mix.metrics["range_km[udds]"], rel=1e-6)
 
 
+@pytest.mark.parametrize("formulation", ["constrained", "penalty"])
+def test_condensed_scenarios_agree_with_the_per_step_nlp(seasons, formulation):
+    # the per-step NLP (every step of every scenario's cycle) is the reference of the tables
+    from .test_condensed import assert_same_optimum, per_step
+
+    a, b = Sizer(seasons).solve(formulation), Sizer(seasons, per_step()).solve(formulation)
+    assert a.nlp == "condensed" and b.nlp.startswith("per_step")
+    assert_same_optimum(a, b, 1e-7 if formulation == "constrained" else 2e-6)
+    if formulation == "constrained":
+        for k, c in a.constraints.items():
+            assert c.multiplier == pytest.approx(b.constraints[k].multiplier, rel=1e-4, abs=1e-4), k
+
+
+def test_penalty_and_slack_penalise_each_scenario_row(sizer):
+    # the slack formulation is the penalty J reformulated exactly (as tests/test_solve.py's
+    # tolerance): the same optimum, each scenario's range shortfall penalised on its own
+    a, b = sizer.solve("penalty"), sizer.solve("slack")
+    assert a.success and b.success
+    assert a.objective_eur == pytest.approx(b.objective_eur, rel=2e-5)
+    for k in a.x:
+        assert a.x[k] == pytest.approx(b.x[k], rel=1e-3, abs=1e-2)
+    short = 300.0 - b.scenarios["city"]["metrics"]["range_km"]  # the paper's quadratic penalty, 1 EUR/km²
+    assert short > 1.0 and b.penalties["scenarios.city.range"] == pytest.approx(short ** 2, rel=1e-12)
+
+
 def test_results_show_each_scenario(solved):
     r = solved
     row = r.to_dict(flat=True)
@@ -110,13 +135,40 @@ def test_keys_that_name_no_scenario_are_refused(seasons):
         solve(seasons, changes={"scenarios.cty.weight": 1.0})
     with pytest.raises(InputError, match="scenarios.city.requirements.range_mn_km"):
         seasons.with_overrides({"scenarios.city.requirements.range_mn_km": 250.0})
-    with pytest.raises(InputError, match="scenarios"):
-        Sizer(seasons).solve("slack")
+
+
+def test_simulate_shows_each_scenario():
+    # the batch evaluator (every reported optimum) is the reference of the one-design simulation
+    from evopt import simulate
+
+    p = load_problem(Path(__file__).resolve().parent / "bad_inputs" / "scenarios_base.toml")
+    sim = simulate(p, {"battery_capacity_kwh": 60.0, "peak_power_kw": 120.0, "payload_kg": 100.0})
+    ev = p.evaluator.evaluate(np.array([[60.0, 120.0, 100.0]]))
+    assert set(sim.scenarios) == {"mild", "winter"} and sim.metrics.keys() == ev.metrics.keys()
+    for k, v in sim.metrics.items():
+        assert v == pytest.approx(float(ev.metrics[k][0]), rel=1e-10), k
+    # the winter heater (2.5 kW more auxiliary power) costs its energy over the cycle's duration
+    extra_wh = 2000.0 * float(p.cycle.time_s[-1] - p.cycle.time_s[0]) / 3600
+    assert sim.scenarios["winter"].metrics["energy_wh"] - sim.scenarios["mild"].metrics["energy_wh"] == pytest.approx(
+        extra_wh, rel=0.02)
+
+
+def test_a_scenario_cycle_file_is_read_beside_the_problem():
+    base = Path(__file__).resolve().parent / "bad_inputs" / "scenarios_base.toml"
+    p = load_problem(base, {"scenarios.winter.cycle.file": "cycles/ok.csv"})
+    assert {s.name: s for s in p.scenarios}["winter"].case.cycle.name == "ok"
+    assert base.parent / "cycles" / "ok.csv" in p.input_files()
+    with pytest.raises(InputError) as err:
+        load_problem(base, {"scenarios.winter.cycle.file": "cycles/none.csv"})
+    assert err.value.key == "scenarios.winter.cycle.file" and "file not found" in err.value.problem
 
 
 def test_a_scenario_changes_only_its_own_problem():
+    from evopt.model.scenarios import same_as_base
+
     p = load_problem(LEAF)
     winter = {s.name: s for s in p.scenarios}["winter"]
+    assert [same_as_base(p, s) for s in p.scenarios] == [True, False, False]  # mild: the base's results
     assert winter.case.spec.ambient.temperature_c == -7.0 and p.spec.ambient.temperature_c == 22.0
     assert winter.case.spec.requirements.range_min_km == 150.0 and p.spec.requirements.range_min_km == 200.0
     assert [s.weight for s in p.scenarios] == pytest.approx([0.6, 0.25, 0.15], rel=1e-15)

@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import InputError
 from .cycles import Cycle, load_cycle_file, load_shipped
 from .overrides import apply_with_keys, lists, relocate
-from .scenarios import scenario_data, scenario_key
+from .scenarios import overridden, scenario_data, scenario_key
 from .schema import VARIABLE_NAMES, CycleRef, MixEntry, ProblemSpec, key_value
 from .shipped import problem_file
 from .toml import parse_toml, read_text
@@ -163,10 +163,11 @@ class Case:
         return source.parent if source.is_file() else Path.cwd()
 
     def input_files(self) -> list[Path]:
-        """The files this case was read from: the problem file and its cycle CSVs."""
+        """The files this case was read from: the problem file and its (and its scenarios') cycle CSVs."""
         files = [Path(self.source)] if Path(self.source).is_file() else []
         refs = self.spec.cycle.mix or (self.spec.cycle,)
-        return files + [_cycle_path(r.file, self.base_dir) for r in refs if r.file]
+        own = [_cycle_path(r.file, self.base_dir) for r in refs if r.file]
+        return list(dict.fromkeys(files + own + [f for s in self.scenarios for f in s.case.input_files()]))
 
     def with_overrides(self, overrides: list[str] | dict, source: str = "overrides"):
         """This case with ``overrides`` applied (as ``from_file``'s); errors name ``source``."""
@@ -183,6 +184,7 @@ class ScenarioCase:
     weight: float
     case: Case
     requirement_keys: tuple[str, ...]
+    overridden: tuple[str, ...] = ()  # the dotted keys of the base sections it overrides
 
 
 def _scenarios(cls: type[Case], spec: ProblemSpec, source: str, base_dir: Path) -> tuple[ScenarioCase, ...]:
@@ -195,7 +197,7 @@ def _scenarios(cls: type[Case], spec: ProblemSpec, source: str, base_dir: Path) 
             case = build(cls, scenario_data(spec, s), source, base_dir)
         except InputError as err:  # a scenario's cycle file
             raise InputError(source, scenario_key(s.name, err.key or ""), err.problem) from None
-        out.append(ScenarioCase(s.name, s.weight / total, case, tuple(s.requirements or ())))
+        out.append(ScenarioCase(s.name, s.weight / total, case, tuple(s.requirements or ()), overridden(s)))
     return tuple(out)
 
 
