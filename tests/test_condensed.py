@@ -11,11 +11,14 @@ from evopt.optimize.sizer import Sizer
 
 from .conftest import ROOT, ZOE
 
-# the seasons problems have scenarios, which are solved per step on either path (nothing to compare here;
-# tests/test_seasons.py checks their optima)
-SCENARIO_PROBLEMS = {"renault_zoe_ze50_winter", "tesla_model3_rwd_seasons"}
-PROBLEMS = sorted(p.stem for p in (ROOT / "problems").glob("*.toml") if p.stem not in SCENARIO_PROBLEMS)
+# the Model 3's seasons file conditions its pack: per step on both paths, minutes a solve (nothing to
+# compare here; tests/test_seasons.py checks the study's optima)
+PROBLEMS = sorted(p.stem for p in (ROOT / "problems").glob("*.toml") if p.stem != "tesla_model3_rwd_seasons")
+SLOW = ("renault_zoe_ze50_ageing", "tesla_model3_rwd_ageing",  # per step with the fade: ~10 s a solve
+        "renault_zoe_ze50_winter")  # three thermal scenarios per step: ~5 s a solve
 FALLBACK = {"renault_zoe_ze50": "a motor map", "tesla_model3_rwd": "a motor map",  # and battery losses
+            "renault_zoe_ze50_ageing": "a motor map", "tesla_model3_rwd_ageing": "a motor map",
+            "renault_zoe_ze50_winter": "a motor map",
             "renault_zoe_codesign": "decision variable", "performance_saloon": "decision variable"}  # co-design variables
 J_REL = 1e-7
 
@@ -39,7 +42,7 @@ def assert_same_optimum(a, b, x_rel):
 
 
 @pytest.mark.parametrize("formulation", ["constrained", "penalty"])
-@pytest.mark.parametrize("name", PROBLEMS)
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in PROBLEMS])
 def test_shipped_optima_agree(name, formulation):
     problem = load_problem(ROOT / "problems" / f"{name}.toml")
     a, b = both(problem, formulation)

@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import Any, ClassVar, Literal, get_args
 
 from pydantic import ConfigDict, field_validator, model_validator
-from pydantic.fields import FieldInfo
 
 from ..errors import InputError
 from .ageing import Ageing
@@ -22,7 +21,7 @@ from .fields import Fraction, NonNegative, Positive, Text, Unit, _Section, doc
 from .maps import BatteryMap, MotorMap
 from .scenarios import Scenario, check_scenarios
 from .thermal_schema import Ambient, BatteryThermal, Cabin, Hvac, check_thermal
-from .validation import KeyedError, describe, show, validate
+from .validation import KeyedError, check_key_needs, describe, show, validate
 
 VARIABLE_LIMITS = {"battery_capacity_kwh": 1e4, "peak_power_kw": 1e5, "payload_kg": 1e5}  # kWh, kW, kg: beyond any vehicle
 MAX_CAPEX_TERM_EUR = 1e12  # a variable cost's rate x the largest change its bounds allow
@@ -385,8 +384,9 @@ class ProblemSpec(_Section):
         return self.cabin is not None
 
     @model_validator(mode="after")
-    def _thermal(self):
+    def _dependencies(self):  # of the optional sections and of the registered keys
         check_thermal(self)
+        check_key_needs(self)
         check_scenarios(self)
         return self
 
@@ -476,23 +476,3 @@ def _check_design_key(key: str, where: str) -> None:
     near = get_close_matches(key, valid + VARIABLE_NAMES, n=1, cutoff=0.5)
     hint = f" (did you mean '{near[0]}'?)" if near else f" (a numeric key of [{'], ['.join(DESIGN_SECTIONS)}])"
     raise KeyedError(f'{where}."{key}"', f"is not a numeric design key{hint}")
-
-
-def add_number_key(section: str, name: str, unit: str, meaning: str, default: float, upper: float) -> None:
-    """Add a non-negative number ``section.name`` to the schema (a registered cost term's or
-    requirement's own key): files, ``--set``, ``evopt keys`` and the docs then know it."""
-    model = ProblemSpec.model_fields[section].annotation
-    model.model_fields[name] = FieldInfo.from_annotated_attribute(NonNegative, doc(unit, meaning, default, le=upper))
-    _rebuild(model)
-
-
-def remove_key(section: str, name: str) -> None:
-    """Take a key that :func:`add_number_key` added out of the schema again."""
-    model = ProblemSpec.model_fields[section].annotation
-    del model.model_fields[name]
-    _rebuild(model)
-
-
-def _rebuild(model) -> None:
-    model.model_rebuild(force=True)
-    ProblemSpec.model_rebuild(force=True)
