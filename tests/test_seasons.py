@@ -68,7 +68,7 @@ def zoe_chain():
 @pytest.mark.slow
 def test_warm_started_rows_are_the_cold_optima(zoe_chain):
     # the -13 °C point was started from the -7 °C optimum; an independent cold DIRECT -> IPOPT solve
-    # agrees to the solver's tolerance (measured: about 1e-10 relative)
+    # of the same problem agrees within 1e-7 on the cost (both IPOPT optima at tol 1e-9)
     row = zoe_chain[1]
     assert row["start"] == "warm" and row["success"]
     p = season_problem("zoe").with_overrides({"scenarios.winter.ambient.temperature_c": -13.0})
