@@ -27,6 +27,7 @@ from ..errors import EvoptWarning, InputError
 from ..inputs.solvers import SolverConfig, load_solver
 from ..model.ageing_terms import ageing_result
 from ..model.param import Registry
+from ..model.ageing_terms import check_horizon
 from ..model.parameters import param_values, split_changes
 from ..model.requirements import requirement_of, requirement_values, shadow_param
 from ..names import DEFAULT_FORMULATION, active, unmet
@@ -220,6 +221,7 @@ class Sizer:
             raise refusal
         t0 = time.perf_counter()
         prm = {**param_values(self.problem), **params}  # (params are split and checked: not again)
+        check_horizon(self.problem, prm)  # the changed car life within the fade the NLP integrates
         ctx = self._context(form, prm)
         runs: list[StageRun] = []
         start = None if x0 is None else self._start(x0)
