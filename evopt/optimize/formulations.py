@@ -59,7 +59,8 @@ from ..model.evaluation import Evaluation, evaluate
 from ..model.mix import mix_expressions, mix_weights
 from ..model.ops import Exact, Smooth, UpperBattery
 from ..model.performance import performance_keys
-from ..model.requirements import REQUIREMENTS, RowContext, SlackContext, exact_pos, penalty_terms, violations
+from ..model.requirements import (REQUIREMENTS, RowContext, SlackContext, exact_pos, penalty_terms,
+                                  requirement_values, violations)
 from ..model.vehicle import Vehicle
 from ..objective import total_eur
 
@@ -82,6 +83,7 @@ class Built:
     guess: object | None = None  # the extra variables' start, an expression of z and the parameters
     g_index: dict[str, list[int]] = field(default_factory=dict)  # the rows of each requirement
     smoothed: bool = True  # False: exact; one solve at the last width suffices
+    start: dict = field(default_factory=dict)  # decision values of a better start by key, expressions of the design
 
 
 def _scaled(case, x, metrics, prm, penalty=0):
@@ -116,6 +118,7 @@ class Formulation:
     enforces_requirements = False  # an optimum that misses a requirement is infeasible, not penalised
     widen_on_failure = False  # a failed IPOPT solve is retried through a wider smoothing first
     sensitivity_build = ""  # the formulation whose NLP gives dJ*/dp (evopt.optimize.sensitivity)
+    ipopt_options: dict = {}  # IPOPT options of its NLPs (evopt.optimize.nlp.casadi_options)
 
     def build(self, case: Case, x: dict, prm: dict, width, model=None) -> Built:
         """The NLP in ``x`` and ``prm`` (symbols) at smoothing ``width`` [W], the cycle from
@@ -139,12 +142,13 @@ class Penalty(Formulation):
     name = names.PENALTY
     widen_on_failure = True  # a sharp penalty kink
     sensitivity_build = names.PENALTY
+    ipopt_options = {"bound_push": 1e-9, "bound_frac": 1e-9}
 
     def build(self, case: Case, x: dict, prm: dict, width, model=None) -> Built:
         metrics = _expressions(case, x, Smooth(width), model)["metrics"]
         smooth = {name: Smooth(width * req.width_per_w) for name, req in REQUIREMENTS.items()}
         ev = evaluate(case, x, metrics, prm, lambda n, v: smooth[n].pos(v))
-        return Built(f=ev.total / J_SCALE_EUR)
+        return Built(f=ev.total / J_SCALE_EUR, start=_motor_on_limit(case, x, metrics, prm))
 
 
 class Constrained(Formulation):
@@ -257,6 +261,18 @@ class Slack(Formulation):
                 return InputError(case.source, f"penalties.{req.penalty_key}", f"the slack formulation has no slack for the"
                                   f" {req.name} requirement; use the penalty or constrained formulation")
         return None
+
+
+def _motor_on_limit(case: Case, x: dict, metrics: dict, prm: dict) -> dict:
+    """The motor power at the largest limit of the requirements it is the value of (cycle peak,
+    performance point, top speed): the penalty's kinks. From a start off them (DIRECT's seed lies
+    0.4 kW above the performance limit) IPOPT's Newton steps see no curvature in P_max and
+    backtrack for 3-5 iterations before they reach the kink."""
+    key = "peak_power_kw"
+    if key not in case.decision_names:
+        return {}
+    limits = [limit for value, limit in requirement_values(case, x, metrics, prm).values() if value is x[key]]
+    return {key: ca.mmax(ca.vertcat(*limits))} if limits else {}
 
 
 def _sets(case: Case, req) -> bool:

@@ -14,6 +14,13 @@ optimum), 1.2-1.45x faster than the adaptive one with J equal to 5e-11 (penalty:
 iterations against 14-24); MUMPS, as SPRAL (the other linear solver this IPOPT ships) is about
 5x slower here; bounds unrelaxed (``bound_relax_factor = 0``), so that an optimum is exactly
 feasible rather than within IPOPT's relaxation of 1e-8. The per-step NLP keeps its options.
+
+A formulation may add options and a better start (``Built.start``, used where it does not raise
+the objective). The penalty formulation puts the motor power on its largest limit (its kink) and
+pushes a start off the bounds by 1e-9 only, not IPOPT's 1e-2 (a payload at its lower bound was
+moved 5 kg away and walked back): from DIRECT's seed 9-10 iterations and 10-11 objective
+evaluations, against 12-17 and 45-103 (the shipped cars, condensed; per step 7-8 iterations
+against 14-26), the optimum equal to 1e-13.
 """
 
 from __future__ import annotations
@@ -43,9 +50,12 @@ def solver_options(ipopt) -> dict:
     return {"tol": ipopt.tol, "max_iter": ipopt.max_iter, "print_level": ipopt.print_level}
 
 
-def casadi_options(ipopt_options: dict | None, condensed: bool) -> dict:
-    """Every option of the IPOPT solver: the defaults, the condensed NLP's, then ``ipopt_options``."""
+def casadi_options(ipopt_options: dict | None, condensed: bool, formulation: str = "") -> dict:
+    """Every option of the IPOPT solver: the defaults, the condensed NLP's, the formulation's
+    (:attr:`~evopt.optimize.formulations.Formulation.ipopt_options`), then ``ipopt_options``."""
     opts = {**DEFAULT_OPTIONS, **(CONDENSED_OPTIONS if condensed else {})}
+    if formulation:
+        opts.update({f"ipopt.{key}": value for key, value in FORMULATIONS[formulation].ipopt_options.items()})
     opts.update({f"ipopt.{key}": value for key, value in (ipopt_options or {}).items()})
     return opts
 
@@ -109,12 +119,26 @@ class NLP:
         self.ubw = np.concatenate([np.ones(k), built.ubw])
         self.ng = built.g.numel()
         self.lbg = built.lbg if built.lbg is not None else np.full(self.ng, -np.inf)
-        opts = casadi_options(ipopt_options, condensed is not None)
+        opts = casadi_options(ipopt_options, condensed is not None, formulation)
         nlp = {"x": ca.vertcat(z, built.extra), "p": ca.vertcat(p, width), "f": built.f, "g": built.g}
         self.solver = ca.nlpsol(f"evopt_{formulation}_{self.path}", "ipopt", nlp, opts)
         self.verbose = opts["ipopt.print_level"] > 0
         self._extra_guess = ca.Function("guess", [z, p], [built.guess]) if self.n_extra else None
+        self._start = self._start_function(z, p, width, built)
         self.build_s = time.perf_counter() - t0
+
+    def _start_function(self, z, p, width, built):
+        """(z, p, width) -> z with the formulation's better start (``built.start``) where it does
+        not raise the objective; None without one."""
+        if not built.start:
+            return None
+        moved = ca.vertsplit(z)
+        for key, value in built.start.items():
+            i = self.names.index(key)
+            moved[i] = ca.fmin(ca.fmax((value - self.lb[i]) / (self.ub[i] - self.lb[i]), 0), 1)
+        moved = ca.vertcat(*moved)
+        better = ca.substitute(built.f, z, moved) <= built.f
+        return ca.Function("start", [z, p, width], [ca.if_else(better, moved, z)])
 
     def _design(self, z, prm) -> dict:
         """Every variable by key: the decision ones unscaled from z, the fixed ones parameters."""
@@ -138,11 +162,14 @@ class NLP:
         A sensitivity build takes its spec values from ``prm`` by dotted key (default: the spec's)."""
         t0 = time.perf_counter()
         p = [prm[n] if n in prm else self.case.number(n) for n in self.param_names]
+        widths_w = widths_w if self.smoothed else widths_w[-1:]
         z0 = np.clip(self.scale(x0_dec), 0.0, 1.0)
+        if self._start is not None:
+            z0 = np.asarray(self._start(z0, p, widths_w[0])).ravel()
         w0 = np.concatenate([z0, np.asarray(self._extra_guess(z0, p)).ravel()]) if self.n_extra else z0
         lam_x, lam_g = np.zeros(w0.size), np.zeros(self.ng)
         iterations, status, sol = 0, "not_run", None
-        for width in (widths_w if self.smoothed else widths_w[-1:]):
+        for width in widths_w:
             with _stdout_to_stderr(self.verbose):
                 sol = self.solver(x0=w0, p=p + [width], lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=0, lam_x0=lam_x, lam_g0=lam_g)
             stats = self.solver.stats()
