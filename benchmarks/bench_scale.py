@@ -1,7 +1,7 @@
 """Sweeps at scale: chunked tasks on a process pool and on Dask, the scheduler's overhead, the
 parquet store, and the penalty solve against the per-step one.
 
-    python benchmarks/bench_scale.py [--repeats 3] [--no-dask] [--no-real] [--penalty] [--big 100000]
+    python benchmarks/bench_scale.py [--repeats 3] [--no-dask] [--no-real] [--penalty | --only-penalty] [--big 100000]
 
 Every ratio is measured in one run, against a baseline of the same run (medians of --repeats),
 with the machine's load printed beside it (the machine may be shared: the parallel runs suffer
@@ -174,16 +174,39 @@ def model(point_s: float, chunk_s: float, bytes_per_row: float) -> None:
 
 
 def penalty_part(repeats):
+    """The warm penalty solve (DIRECT + IPOPT on a built Sizer), condensed against per step: the
+    time ratio, and the counts that do not depend on the machine's load (IPOPT's iterations and
+    objective evaluations); the split between the two stages shows what is left of each."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from bench_solve import interleaved, per_step_config, warm_solve
+    from bench_solve import interleaved, per_step_config
+
+    from evopt.optimize.sizer import Sizer
 
     for name in ("renault_zoe", "tesla_model3"):
         problem = load_problem(ROOT / "problems" / f"{name}.toml")
-        (fc, rc), (fp, rp) = warm_solve(problem, "direct_ipopt", "penalty"), warm_solve(problem, per_step_config(), "penalty")
-        t = interleaved({"c": fc, "p": fp}, repeats)
-        print(f"penalty warm direct_ipopt, {name}: condensed {t['c'] * 1e3:.1f} ms, per step {t['p'] * 1e3:.1f} ms: "
-              f"ratio {t['c'] / t['p']:.3f} (target <= 0.067); {rc.iterations} against {rp.iterations} IPOPT iterations;"
-              f" J rel. diff. {abs(rc.objective_eur / rp.objective_eur - 1):.1e}; {load()}")
+        sizers = {"c": Sizer(problem, "direct_ipopt"), "p": Sizer(problem, per_step_config())}
+        results = {k: s.solve("penalty") for k, s in sizers.items()}
+        evals = {k: s.nlp("penalty").solver.stats()["n_call_nlp_f"] for k, s in sizers.items()}
+        t = interleaved({k: (lambda s=s: s.solve("penalty")) for k, s in sizers.items()}, repeats)
+        cpu = _cpu_medians({k: (lambda s=s: s.solve("penalty")) for k, s in sizers.items()}, repeats)
+        rc, rp = results["c"], results["p"]
+        split = "/".join(f"{1e3 * st.wall_s:.1f}" for st in rc.stages)
+        print(f"penalty warm direct_ipopt, {name}: condensed {t['c'] * 1e3:.1f} ms (DIRECT/IPOPT {split} ms), per step "
+              f"{t['p'] * 1e3:.1f} ms: ratio {t['c'] / t['p']:.3f} (target <= 0.067); IPOPT {rc.iterations} iterations, "
+              f"{evals['c']} objective evaluations (per step {rp.iterations}, {evals['p']}); J rel. diff. "
+              f"{abs(rc.objective_eur / rp.objective_eur - 1):.1e}; CPU-time ratio {cpu['c'] / cpu['p']:.3f} (less "
+              f"sensitive to the load); {load()}")
+
+
+def _cpu_medians(fns: dict, repeats: int) -> dict:
+    """Median CPU seconds of this process for each callable, run in turns."""
+    times = {k: [] for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            t0 = time.process_time()
+            fn()
+            times[k].append(time.process_time() - t0)
+    return {k: statistics.median(v) for k, v in times.items()}
 
 
 class TreeCPU(threading.Thread):
@@ -284,6 +307,7 @@ def main() -> int:
     ap.add_argument("--big", type=int, default=0, metavar="N", help="also N points on a LocalCluster (long)")
     ap.add_argument("--big-minutes", type=float, default=float("inf"), help="stop the big run after this long")
     ap.add_argument("--only-big", action="store_true", help="the big run alone")
+    ap.add_argument("--only-penalty", action="store_true", help="the penalty solve alone")
     args = ap.parse_args()
     problem = load_problem(ROOT / "problems" / "renault_zoe.toml")
     tmp = Path(tempfile.mkdtemp(prefix="bench_scale_"))
@@ -291,8 +315,10 @@ def main() -> int:
     if args.only_big:
         big_part(problem, args.big or 100_000, tmp, args.big_minutes)
         return 0
-    if args.penalty:
+    if args.penalty or args.only_penalty:
         penalty_part(max(5, args.repeats))
+        if args.only_penalty:
+            return 0
     serial_rows, serial_s = pool_part(problem, args.repeats)
     chunk_s, per_chunk = TARGET_S, float("nan")
     if not args.no_dask:
