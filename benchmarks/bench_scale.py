@@ -190,7 +190,7 @@ def penalty_part(repeats):
         t = interleaved({k: (lambda s=s: s.solve("penalty")) for k, s in sizers.items()}, repeats)
         cpu = _cpu_medians({k: (lambda s=s: s.solve("penalty")) for k, s in sizers.items()}, repeats)
         rc, rp = results["c"], results["p"]
-        split = "/".join(f"{1e3 * st.wall_s:.1f}" for st in rc.stages)
+        split = "/".join(f"{1e3 * st.wall_s:.1f}" for st in sizers["c"].solve("penalty").stages)  # built: no build time
         print(f"penalty warm direct_ipopt, {name}: condensed {t['c'] * 1e3:.1f} ms (DIRECT/IPOPT {split} ms), per step "
               f"{t['p'] * 1e3:.1f} ms: ratio {t['c'] / t['p']:.3f} (target <= 0.067); IPOPT {rc.iterations} iterations, "
               f"{evals['c']} objective evaluations (per step {rp.iterations}, {evals['p']}); J rel. diff. "
