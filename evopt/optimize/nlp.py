@@ -157,15 +157,25 @@ class NLP:
     def unscale(self, z) -> np.ndarray:
         return self.lb + (self.ub - self.lb) * np.asarray(z, dtype=float)
 
+    def _values(self, prm: dict) -> list:
+        return [prm[n] if n in prm else self.case.number(n) for n in self.param_names]
+
+    def start(self, x0_dec, prm: dict, width_w: float) -> np.ndarray:
+        """The design IPOPT starts from for ``x0_dec``: within the bounds, and moved by the
+        formulation's better start where that does not raise the objective at ``width_w``."""
+        return self.unscale(self._z0(x0_dec, self._values(prm), width_w))
+
+    def _z0(self, x0_dec, p: list, width_w: float) -> np.ndarray:
+        z0 = np.clip(self.scale(x0_dec), 0.0, 1.0)
+        return z0 if self._start is None else np.asarray(self._start(z0, p, width_w)).ravel()
+
     def solve(self, x0_dec, prm: dict, widths_w=(1.0,)) -> IpoptOutcome:
         """IPOPT from ``x0_dec``; for the smoothed formulations one solve per width, warm-started.
         A sensitivity build takes its spec values from ``prm`` by dotted key (default: the spec's)."""
         t0 = time.perf_counter()
-        p = [prm[n] if n in prm else self.case.number(n) for n in self.param_names]
+        p = self._values(prm)
         widths_w = widths_w if self.smoothed else widths_w[-1:]
-        z0 = np.clip(self.scale(x0_dec), 0.0, 1.0)
-        if self._start is not None:
-            z0 = np.asarray(self._start(z0, p, widths_w[0])).ravel()
+        z0 = self._z0(x0_dec, p, widths_w[0])
         w0 = np.concatenate([z0, np.asarray(self._extra_guess(z0, p)).ravel()]) if self.n_extra else z0
         lam_x, lam_g = np.zeros(w0.size), np.zeros(self.ng)
         iterations, status, sol = 0, "not_run", None
