@@ -10,8 +10,8 @@ The cycle enters per step (one row per step for the constrained peak) or, given 
 piecewise quadratics of the mass, so the NLP's size does not depend on the cycle's length.
 IPOPT's options on the condensed NLP, chosen by measurement (``benchmarks/bench_solve.py``
 prints it): the monotone barrier update from mu_init = 1e-3 (a DIRECT seed is near the
-optimum), 1.2-1.45x faster than the adaptive one with J equal to 5e-11 (penalty: 12-17
-iterations against 14-24); MUMPS, as SPRAL (the other linear solver this IPOPT ships) is about
+optimum), 1.2-1.45x faster than the adaptive one with J equal to 5e-11 (penalty, before the
+start below: 12-17 iterations against 14-24); MUMPS, as SPRAL (the other linear solver this IPOPT ships) is about
 5x slower here; bounds unrelaxed (``bound_relax_factor = 0``), so that an optimum is exactly
 feasible rather than within IPOPT's relaxation of 1e-8. The per-step NLP keeps its options.
 
@@ -20,7 +20,10 @@ the objective). The penalty formulation puts the motor power on its largest limi
 pushes a start off the bounds by 1e-9 only, not IPOPT's 1e-2 (a payload at its lower bound was
 moved 5 kg away and walked back): from DIRECT's seed 9-10 iterations and 10-11 objective
 evaluations, against 12-17 and 45-103 (the shipped cars, condensed; per step 7-8 iterations
-against 14-26), the optimum equal to 1e-13.
+against 14-26), the optimum equal to 1e-13; the penalty sweeps of ``evopt reproduce`` need 0.5x
+the iterations (warm from the previous optimum), their optima equal to 2e-10. The mumps_*
+options, a smaller mu_init and a continuation from a wider width gave nothing more (IPOPT's own
+cost, about 1.3 ms a call and 0.35 ms an iteration on this 3-variable NLP, is what is left).
 """
 
 from __future__ import annotations
