@@ -31,7 +31,7 @@ def test_the_start_puts_the_motor_on_the_performance_limit(solved):
 
 def test_from_directs_seed_ipopt_needs_few_iterations(solved):
     problem, sizer, result = solved
-    # measured on the shipped cars: 10 and 9 iterations (12 and 17 from the seed itself, with
-    # IPOPT's default bound push of 1e-2); the optimum is the constrained one's neighbour on the
+    # measured on the shipped cars: 8 and 9 iterations (12 and 17 from the seed itself, with
+    # IPOPT's default bound push of 1e-2 and mu_init of 1e-3); the optimum is the constrained one's neighbour on the
     # performance kink, checked against brute force in test_solve
-    assert result.success and result.stages[1].iterations <= 11
+    assert result.success and result.stages[1].iterations <= 10

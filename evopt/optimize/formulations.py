@@ -142,7 +142,7 @@ class Penalty(Formulation):
     name = names.PENALTY
     widen_on_failure = True  # a sharp penalty kink
     sensitivity_build = names.PENALTY
-    ipopt_options = {"bound_push": 1e-9, "bound_frac": 1e-9}
+    ipopt_options = {"bound_push": 1e-9, "bound_frac": 1e-9, "mu_init": 1e-6}  # measured: evopt.optimize.nlp
 
     def build(self, case: Case, x: dict, prm: dict, width, model=None) -> Built:
         metrics = _expressions(case, x, Smooth(width), model)["metrics"]

@@ -16,14 +16,15 @@ start below: 12-17 iterations against 14-24); MUMPS, as SPRAL (the other linear 
 feasible rather than within IPOPT's relaxation of 1e-8. The per-step NLP keeps its options.
 
 A formulation may add options and a better start (``Built.start``, used where it does not raise
-the objective). The penalty formulation puts the motor power on its largest limit (its kink) and
+the objective). The penalty formulation puts the motor power on its largest limit (its kink),
 pushes a start off the bounds by 1e-9 only, not IPOPT's 1e-2 (a payload at its lower bound was
-moved 5 kg away and walked back): from DIRECT's seed 9-10 iterations and 10-11 objective
+moved 5 kg away and walked back), and starts the barrier at mu_init = 1e-6 (its starts are
+DIRECT's seed or a neighbour's optimum): from DIRECT's seed 8-9 iterations and 9-10 objective
 evaluations, against 12-17 and 45-103 (the shipped cars, condensed; per step 7-8 iterations
-against 14-26), the optimum equal to 1e-13; the penalty sweeps of ``evopt reproduce`` need 0.5x
-the iterations (warm from the previous optimum), their optima equal to 2e-10. The mumps_*
-options, a smaller mu_init and a continuation from a wider width gave nothing more (IPOPT's own
-cost, about 1.3 ms a call and 0.35 ms an iteration on this 3-variable NLP, is what is left).
+against 14-26), the optimum equal to 2e-13; warm from a neighbour's optimum 4-7 iterations
+against 11-22 (30-point range sweeps of three cars). The mumps_* options, the adaptive barrier
+and a continuation from a wider width gave nothing more (IPOPT's own cost, about 1.3 ms a call
+and 0.35 ms an iteration on this 3-variable NLP, is what is left).
 """
 
 from __future__ import annotations
