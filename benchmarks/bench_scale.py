@@ -45,6 +45,7 @@ sys.path.insert(0, str(ROOT))
 from evopt.problem import load_problem  # noqa: E402
 from evopt.studies.sweep import read_store, run_sweep  # noqa: E402
 from evopt.studies.sweep.chunks import TARGET_S  # noqa: E402
+from evopt.studies.sweep.cluster import forked_workers  # noqa: E402
 
 VARY = {"requirements.range_min_km": np.linspace(200, 400, 40), "costs.battery_eur_per_kwh": np.linspace(60, 200, 50)}
 FORMS = ["constrained"]
@@ -112,8 +113,9 @@ def dask_part(problem, serial_rows, serial_s, repeats):
         t_local.append(t)
         same &= sorted(rows, key=lambda r: r["point"]) == serial_rows
     t0 = time.perf_counter()
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                       silence_logs=logging.ERROR)
+    with forked_workers():  # as scheduler="local" makes it
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                           silence_logs=logging.ERROR)
     client = distributed.Client(cluster)
     start_s = time.perf_counter() - t0
     try:

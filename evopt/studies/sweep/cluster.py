@@ -59,11 +59,18 @@ def _quiet_logs() -> dict[str, int]:
     return levels
 
 
-def _forked_workers():
-    """The local cluster's workers forked from this process on Linux (Dask's default spawns them:
-    each then imports Dask and evopt again, 1-2.5 s, before its first chunk): measured on 2 cores,
-    the cluster starts in 0.5 s instead of 4-5 s and closes in 0.1 s instead of 1 s (loaded). A
-    worker that Dask restarts later is spawned as usual."""
+def forked_workers():
+    """A context in which a ``distributed.LocalCluster`` gets its workers forked from this process
+    on Linux. Dask's default spawns them, and each then imports Dask and evopt again (1-2.5 s)
+    before its first chunk: measured on 2 cores, the cluster starts in 0.5 s instead of 4-5 s and
+    closes in 0.1 s instead of 1 s (loaded). A worker that Dask restarts later is spawned as usual.
+
+    Returns
+    -------
+    context manager
+        ``dask.config.set`` of ``distributed.worker.multiprocessing-method = "fork"`` on Linux,
+        a null context elsewhere.
+    """
     if not sys.platform.startswith("linux"):
         return nullcontext()
     import dask
@@ -79,7 +86,7 @@ class DaskExecutor:
             if isinstance(scheduler, distributed.Client):
                 self.client, self.own_client = scheduler, False
             elif scheduler == "local":
-                with _forked_workers():
+                with forked_workers():
                     self.cluster = distributed.LocalCluster(n_workers=workers if workers > 1 else 2, threads_per_worker=1,
                                                             processes=True, dashboard_address=None,
                                                             silence_logs=logging.ERROR)
