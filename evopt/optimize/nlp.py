@@ -11,8 +11,8 @@ piecewise quadratics of the mass, so the NLP's size does not depend on the cycle
 IPOPT's options on the condensed NLP, chosen by measurement (``benchmarks/bench_solve.py``
 prints it): the monotone barrier update from mu_init = 1e-3 (a DIRECT seed is near the
 optimum), 1.2-1.45x faster than the adaptive one with J equal to 5e-11 (penalty, before the
-start below: 12-17 iterations against 14-24); MUMPS, as SPRAL (the other linear solver this IPOPT ships) is about
-5x slower here; bounds unrelaxed (``bound_relax_factor = 0``), so that an optimum is exactly
+start below: 12-17 iterations against 14-24); MUMPS, as SPRAL (the other linear solver this
+IPOPT ships) is about 5x slower here; bounds unrelaxed (``bound_relax_factor = 0``), so that an optimum is exactly
 feasible rather than within IPOPT's relaxation of 1e-8. The per-step NLP keeps its options.
 
 A formulation may add options and a better start (``Built.start``, used where it does not raise
