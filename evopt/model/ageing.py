@@ -425,8 +425,8 @@ def _compiled(model: AgeingModel, what: tuple, expression, inputs: int = 1) -> c
         key = (model.spec, model.cycle_km, model.cycle_h, model.distance_km, what)
         if key not in _FUNCTIONS:
             args = [ca.SX.sym("range_km"), ca.SX.sym("years")][:inputs]
-            # cse: each step's rates repeat the range's own terms; shared, IPOPT's Hessian of the
-            # fade costs a third (the same operations, the same numbers to the bit)
+            # cse: each step's rates repeat the range's own terms; shared, every derivative of the
+            # fade runs fewer operations (the same operations once each: the same numbers to the bit)
             _FUNCTIONS[key] = ca.Function("ageing_" + what[0], args, [expression(*args)], {"cse": True})
         own[what] = _FUNCTIONS[key]
     return own[what]
