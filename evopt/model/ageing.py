@@ -386,7 +386,8 @@ class AgeingModel:
         symbolic = isinstance(range_km, (ca.SX, ca.MX))
         if not symbolic and np.size(range_km) > 1:
             return self.years_to(NUMPY, range_km, soh, horizon_years)
-        f = _compiled(self, ("years_to", soh, horizon_years), lambda r: self.years_to(CASADI, r, soh, horizon_years))
+        f = _compiled(self, ("years_to", soh, horizon_years), lambda r: self.years_to(CASADI, r, soh, horizon_years),
+                      cse=False)  # its 40 years of months: cse takes 0.3 s a problem, more than a study's solves gain
         return f(range_km) if symbolic else _numeric(f, range_km)
 
 
@@ -419,7 +420,7 @@ def _numeric(f: ca.Function, *args):
     return np.full(np.shape(args[0]), value) if np.ndim(args[0]) else value
 
 
-def _compiled(model: AgeingModel, what: tuple, expression, inputs: int = 1) -> ca.Function:
+def _compiled(model: AgeingModel, what: tuple, expression, inputs: int = 1, cse: bool = True) -> ca.Function:
     own = model.functions  # the model's own first: the global key hashes the whole section
     if what not in own:
         key = (model.spec, model.cycle_km, model.cycle_h, model.distance_km, what)
@@ -427,6 +428,6 @@ def _compiled(model: AgeingModel, what: tuple, expression, inputs: int = 1) -> c
             args = [ca.SX.sym("range_km"), ca.SX.sym("years")][:inputs]
             # cse: each step's rates repeat the range's own terms; shared, every derivative of the
             # fade runs fewer operations (the same operations once each: the same numbers to the bit)
-            _FUNCTIONS[key] = ca.Function("ageing_" + what[0], args, [expression(*args)], {"cse": True})
+            _FUNCTIONS[key] = ca.Function("ageing_" + what[0], args, [expression(*args)], {"cse": cse})
         own[what] = _FUNCTIONS[key]
     return own[what]
