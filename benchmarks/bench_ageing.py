@@ -12,8 +12,8 @@ ratios; no figure is asserted by a test):
 
 Also the end-of-life range's shadow price (EUR per km) of the ageing optimum.
 
-Measured (3 runs of 21 repeats, load 2.7 on 2 cores): the warm re-solve 1.84x the plain one
-(runs 1.83-2.08; target <= 2), the full re-solve 2.7x; both take the same 5 IPOPT iterations, and
+Measured (3 runs of 21 repeats, load 2.7 on 2 cores): the warm re-solve 1.85x the plain one
+(runs 1.81-1.86; target <= 2), the full re-solve 2.7x; both take the same 5 IPOPT iterations, and
 the extra time is IPOPT's Hessian and Jacobian of the fade (about 2.4 and 1.1 ms of the solve's
 8 ms against 3.6 ms plain: ``print_timing_statistics``). Before the fade over a symbolic time
 picked stretches of one rate rather than months and shared its common subexpressions: 2.39-2.62x
