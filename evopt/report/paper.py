@@ -48,7 +48,7 @@ def _numbers(vs: dict, ctx: dict) -> list[str]:
           "Every number of the paper's Sections 3 and 4, with the section that prints it, beside evopt's value at the paper's "
           "reported point and at evopt's own optima. Δ is evopt at the paper's point relative to the paper.", ""]
     for v in vs.values():
-        md += reproduction_markdown(v, [r for r in ctx["repro_rows"] if r["vehicle"] == v["short"]])
+        md += reproduction_markdown(v, [r for r in ctx["repro_rows"] if r["vehicle"] == v.short])
     return md
 
 
@@ -63,11 +63,11 @@ def _claims(vs: dict, ctx: dict) -> list[str]:
 def _figures(vs: dict, ctx: dict) -> list[str]:
     md = ["## 3 The paper's figures, recomputed", ""]
     for v in vs.values():
-        md += [f"### {v['short']}", ""]
-        for f in ctx["figures"][v["stem"]]:
+        md += [f"### {v.short}", ""]
+        for f in ctx["figures"][v.stem]:
             md += [f"**{f['caption']}.**", "", f"![{f['caption']}]({f['path']})", ""]
-        gm = v["grid_min"]
-        pen = v["results"]["penalty"]
+        gm = v.grid_min
+        pen = v.results["penalty"]
         md += [f"The contour grid's least J is {gm['objective_eur']:,.0f} EUR at E_bat {gm['battery_capacity_kwh']:.2f} kWh, P_max "
                f"{gm['peak_power_kw']:.2f} kW (grid spacing); the refined penalty optimum: {pen.objective_eur:,.0f} EUR at "
                f"{pen.x['battery_capacity_kwh']:.2f} kWh, {pen.x['peak_power_kw']:.2f} kW.", ""]
@@ -78,7 +78,7 @@ def _sweep_section(vs: dict, ctx: dict, title: str, text: str, figure: str, tren
     """A re-solve sweep's section: its text and figure, each vehicle's trends and table, the checks."""
     md = [title, "", text, "", f"![{figure} sweep](figures/{ctx['study_figs'][figure].name})", ""]
     for v in vs.values():
-        md += [f"### {v['short']}", ""] + trends(v) + [""] + table(v) + [""]
+        md += [f"### {v.short}", ""] + trends(v) + [""] + table(v) + [""]
     return md + checks_md(vs, figure, ctx["check_rel_tol"])
 
 
@@ -106,27 +106,27 @@ def _cost(vs: dict, ctx: dict) -> list[str]:
           "requirements and variables at a bound; 'same ranking': the same local-sensitivity order of the variables. CSV: "
           "cost_sensitivity.csv.", "", f"![cost sensitivity](figures/{ctx['study_figs']['cost'].name})", ""]
     for v in vs.values():
-        ver = v["verdict"]
+        ver = v.verdict
         w = ver["all"]["worst"]
-        md += [f"### {v['short']}", "",
-               f"- Base active sets: penalty `{v['cost']['base']['penalty']['active_set']}`, constrained "
-               f"`{v['cost']['base']['constrained']['active_set']}`; penalty sensitivity ranking {v['cost']['base']['penalty']['ranking']}.",
+        md += [f"### {v.short}", "",
+               f"- Base active sets: penalty `{v.cost.base['penalty']['active_set']}`, constrained "
+               f"`{v.cost.base['constrained']['active_set']}`; penalty sensitivity ranking {v.cost.base['penalty']['ranking']}.",
                f"- Moderate changes (±{100 * ver['moderate_fraction']:.0f} %): largest shift of E_bat or P_max "
                f"{100 * ver['moderate']['max_rel_shift']:.2f} %; robust by the criteria below: **{num(ver['moderate']['robust'])}**.",
                f"- All changes (up to ±30 %): largest shift {100 * ver['all']['max_rel_shift']:.2f} % ({w['formulation']}, {w['price']} "
                f"{100 * w['factor']:+.0f} %); robust: **{num(ver['all']['robust'])}**.", ""] + cost_table(v) + [""]
-    robust = all(v["verdict"]["moderate"]["robust"] for v in vs.values())
+    robust = all(v.verdict["moderate"]["robust"] for v in vs.values())
     md += [f"**Verdict on the paper's Section 5 claim** (\"the overall optimization trends are robust with respect to moderate "
            f"variations in cost assumptions\"): **{'supported' if robust else 'not supported'}**. Criteria (computed, for every "
            f"price change of at most ±{100 * ctx['moderate']:.0f} %, both vehicles and both formulations): the active set is "
            "unchanged, E_bat and P_max move by less than the price does (|elasticity| < 1), and the penalty optimum's "
            "local-sensitivity ranking is unchanged. The paper itself only infers this from local sensitivities; here every "
            "changed problem is re-solved.", ""]
-    con_shift = max(abs(r[f"rel_shift.{n}"]) for v in vs.values() for r in v["cost"]["rows"] if r["formulation"] == CONSTRAINED
+    con_shift = max(abs(r[f"rel_shift.{n}"]) for v in vs.values() for r in v.cost.rows if r["formulation"] == CONSTRAINED
                     for n in VARIABLE_NAMES)
     if con_shift < 1e-6:
         md += [f"The constrained optimum does not move at all (largest relative shift {small(con_shift)}): its active set "
-               f"({', '.join(sorted({v['cost']['base']['constrained']['active_set'] for v in vs.values()}))}) fixes all three "
+               f"({', '.join(sorted({v.cost.base['constrained']['active_set'] for v in vs.values()}))}) fixes all three "
                "variables whatever the prices; only the penalty optimum, which trades range shortfall against cost, responds.", ""]
     md += checks_md(vs, "cost", ctx["check_rel_tol"])
     return md
@@ -140,8 +140,8 @@ def _shadow(vs: dict, ctx: dict) -> list[str]:
           f"requirements must agree within {100 * ctx['shadow_rel_tol']:.0f} % (relative), inactive ones within "
           f"{ctx['shadow_abs_tol']:g} EUR per unit (absolute). CSV: shadow_prices.csv.", ""] + shadow_table(vs) + [""]
     for v in vs.values():
-        e = v["envelope"]
-        md.append(f"- {v['short']}, penalty formulation: dJ*/dR_min by finite differences {e['fd_eur_per_km']:.4f} EUR/km against "
+        e = v.envelope
+        md.append(f"- {v.short}, penalty formulation: dJ*/dR_min by finite differences {e['fd_eur_per_km']:.4f} EUR/km against "
                   f"the envelope theorem's 2 w (R_min - R*) = {e['envelope_eur_per_km']:.4f} EUR/km ({pct(e['rel_diff'], 4)}); "
                   f"the range shortfall {e['shortfall_km']:.2f} km.")
     md.append("")
@@ -153,12 +153,12 @@ def _formulations(vs: dict, ctx: dict) -> list[str]:
           "Every formulation (penalty, constrained, slack) with every strategy (DIRECT, multistart IPOPT, DIRECT -> IPOPT, grid), "
           "DIRECT alone against its refinement, and the penalty-weight study: [comparison.md](comparison.md) (CSV: comparison.csv).", ""]
     for v in vs.values():
-        pen, con, d = (v["results"][k] for k in ("penalty", "constrained", "direct"))
+        pen, con, d = (v.results[k] for k in ("penalty", "constrained", "direct"))
         for r in (pen, con):
             if not r.success:
-                md.append(f"- **{v['short']}: the {r.formulation} optimum did not succeed ({r.status}: {r.message}); its numbers "
+                md.append(f"- **{v.short}: the {r.formulation} optimum did not succeed ({r.status}: {r.message}); its numbers "
                           "above are the solver's last point.**")
-        md.append(f"- {v['short']}: penalty optimum J = {pen.objective_eur:,.2f} EUR at E_bat {pen.x['battery_capacity_kwh']:.3f} kWh, "
+        md.append(f"- {v.short}: penalty optimum J = {pen.objective_eur:,.2f} EUR at E_bat {pen.x['battery_capacity_kwh']:.3f} kWh, "
                   f"P_max {pen.x['peak_power_kw']:.3f} kW, payload {pen.x['payload_kg']:.1f} kg (range {pen.metrics['range_km']:.1f} km); "
                   f"constrained optimum CAPEX + OPEX = {con.cost_eur:,.2f} EUR at {con.x['battery_capacity_kwh']:.3f} kWh, "
                   f"{con.x['peak_power_kw']:.3f} kW, {con.x['payload_kg']:.1f} kg; DIRECT alone ({d.evaluations} evaluations) "
@@ -170,7 +170,7 @@ def _formulations(vs: dict, ctx: dict) -> list[str]:
 def _assumptions_section(vs: dict, ctx: dict) -> list[str]:
     md = ["## Assumptions", "", "Values the paper does not state, read from the problem files' `ASSUMPTION` lines:", ""]
     for v in vs.values():
-        md += [f"- {v['short']}: " + "; ".join(assumptions(v["stem"], v["regen_enabled"]))]
+        md += [f"- {v.short}: " + "; ".join(assumptions(v.stem, v.regen_enabled))]
     return md
 
 
@@ -198,8 +198,8 @@ def _context(vs: dict, out: Path, fmt: FigureFormat) -> dict:
     (read from the results), the reports' own rows and the figures."""
     first = next(iter(vs.values()))
     ctx = {"fast": bool(run_settings(out)["fast"]),
-           "price_factors": [first["price_factors"][k] for k in sorted(first["price_factors"], key=int)],
-           **{k: first[k] for k in ("moderate", "check_rel_tol", "shadow_rel_tol", "shadow_abs_tol")}}
+           "price_factors": [first.price_factors[k] for k in sorted(first.price_factors, key=int)],
+           **{k: getattr(first, k) for k in ("moderate", "check_rel_tol", "shadow_rel_tol", "shadow_abs_tol")}}
     ctx["repro_rows"] = [r for v in vs.values() for r in reproduction_rows(v)]
     ctx["claim_rows"] = claims(vs)
     ctx["figures"] = {stem: vehicle_figures(v, out, fmt) for stem, v in vs.items()}
@@ -240,7 +240,7 @@ def write_reports(out: str | Path, fmt: FigureFormat = FigureFormat(),
     written += extensions.write_report(out, ctx["fast"], fmt)
     md = [line for section in SECTIONS for line in section(vs, ctx)]
     written.append(write_text(out / "paper_reproduction.md", fmt.links("\n".join(md) + "\n")))
-    figs = [(out / f["path"], f["caption"] + f" ({vs[stem]['short']})") for stem in vs for f in ctx["figures"][stem]]
+    figs = [(out / f["path"], f["caption"] + f" ({vs[stem].short})") for stem in vs for f in ctx["figures"][stem]]
     figs += [(ctx["study_figs"]["payload"], "varying loads: optimal E_bat, P_max, J, range and Wh/km against payload"),
              (ctx["study_figs"]["capacity"], "varying capacities: J, range and the cheapest feasible motor against E_bat"),
              (ctx["study_figs"]["cost"], "cost sensitivity: the optimum's shift per price change")]
@@ -287,7 +287,7 @@ DESCRIPTIONS = {
 
 def _description(name: str, vs: dict) -> str:
     if name.startswith("comparison_") and (stem := name.split(".")[0][len("comparison_"):]) in vs:
-        return DESCRIPTIONS[name].format(v=vs[stem]["short"])
+        return DESCRIPTIONS[name].format(v=vs[stem].short)
     if name.startswith("ext_"):
         return "the problem values extensions.md quotes (key, value)" if name == "ext_facts.csv" else "a table of extensions.md"
     if name.startswith("data/"):

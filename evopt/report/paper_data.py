@@ -3,11 +3,14 @@ numbers) and each vehicle's results read back from the CSVs that ``evopt reprodu
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 
 from ..inputs.schema import VARIABLE_NAMES
 from ..names import VARIABLE_LABELS as LABELS
+from ..optimize.result import SizingResult
 from ..rows import sensitivity_ranking as ranking
 from .reading import nested, read_csv, result_view, value
 
@@ -95,6 +98,81 @@ COLUMN_TITLES = {"paper_point": "evopt at the paper's point", "penalty": "evopt 
                  "constrained": "evopt constrained optimum", "direct": "evopt DIRECT alone (penalty)"}
 
 
+def _frozen(node):
+    """A nested facts dict, read-only all the way down."""
+    return MappingProxyType({k: _frozen(v) for k, v in node.items()}) if isinstance(node, dict) else node
+
+
+@dataclass(frozen=True)
+class StudyRows:
+    """One sweep study of a vehicle: its CSV rows and the warm-start checks made on them."""
+
+    rows: tuple[Mapping, ...]
+    checks: tuple[Mapping, ...]
+
+
+@dataclass(frozen=True)
+class CostStudy(StudyRows):
+    """The cost-sensitivity study: its rows, checks and the unmoved optima's active sets and rankings."""
+
+    base: Mapping  # by formulation: active set and ranking
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """One vehicle's paper study as the report reads it: the scalar facts of ``paper_facts.csv``
+    (groups of dotted keys as read-only mappings), the optima as :class:`SizingResult` and the
+    rows of every study. Built once by :func:`vehicle_view`; nothing edits it."""
+
+    stem: str
+    name: str
+    short: str
+    max_speed_kmh: float
+    distance_km: float
+    cycle: Mapping
+    range_min_km: float
+    soc_initial: float
+    soc_min: float
+    regen_enabled: bool
+    perf_grade: float
+    perf_speed_kmh: float
+    payload_lower_kg: float
+    e_upper_kwh: float
+    c_rate_kw_per_kwh: float
+    prm: Mapping
+    check_rel_tol: float
+    shadow_rel_tol: float
+    shadow_abs_tol: float
+    moderate: float
+    price_factors: Mapping
+    point: Mapping  # the paper's printed optimum
+    at_paper: Mapping  # the exact evaluation there
+    grad_paper: Mapping
+    grad_opt: Mapping
+    grade_star: float
+    designs: Mapping  # by column (COLUMNS)
+    metrics: Mapping  # by column
+    range_limited_payload_kg: float
+    grid: Mapping
+    zoom: Mapping
+    grid_min: Mapping
+    profile_min: Mapping  # by column
+    verdict: Mapping
+    envelope: Mapping
+    results: Mapping[str, SizingResult]  # by role: penalty, constrained, direct
+    sens: tuple[Mapping, ...]  # around the penalty optimum
+    sens_paper: tuple[Mapping, ...]  # around the paper's point
+    ranking: tuple
+    ranking_paper: tuple
+    ranking_sides: Mapping  # +1 / -1 -> ranking
+    payload: StudyRows
+    capacity: StudyRows
+    cost: CostStudy
+    shadow: tuple[Mapping, ...]
+    payload_line: tuple[Mapping, ...]
+    battery_line: tuple[Mapping, ...]
+
+
 def merged_quotes(stem: str) -> list[dict]:
     """The paper's quotes of one vehicle, one row per (quantity, printed value), sections joined."""
     rows: dict[tuple, dict] = {}
@@ -106,51 +184,54 @@ def merged_quotes(stem: str) -> list[dict]:
     return list(rows.values())
 
 
-def column_value(v: dict, column: str, quantity: str) -> float:
+def column_value(v: Vehicle, column: str, quantity: str) -> float:
     if quantity in ("max_speed_kmh", "distance_km", "range_min_km", "soc_initial"):
-        return float(v[quantity])
+        return float(getattr(v, quantity))
     if quantity == "profile_min_kwh":
-        return float(v["profile_min"][column])
+        return float(v.profile_min[column])
     if quantity in VARIABLE_NAMES:
-        return float(v["designs"][column][quantity])
+        return float(v.designs[column][quantity])
     if quantity == "objective_eur":
-        return v["at_paper"]["objective_eur"] if column == "paper_point" else v["results"][column].objective_eur
-    return float(v["metrics"][column][quantity])
+        return v.at_paper["objective_eur"] if column == "paper_point" else v.results[column].objective_eur
+    return float(v.metrics[column][quantity])
 
 
 def _typed_facts(rows: list[dict]) -> dict:
     return {r["key"]: value(r["value"]) if isinstance(r["value"], str) else r["value"] for r in rows}
 
 
-def _by_problem(rows: list[dict], name: str) -> list[dict]:
-    return [r for r in rows if r["problem"] == name]
+def _by_problem(rows: list[dict], name: str) -> tuple[dict, ...]:
+    return tuple(r for r in rows if r["problem"] == name)
 
 
-def _studies(v: dict, tables: dict, name: str) -> None:
+def _studies(tables: dict, name: str, cost_base: Mapping) -> dict:
     checks = _by_problem(tables["warm_start_checks.csv"], name)
-    v["payload"] = {"rows": _by_problem(tables["payload_sweep.csv"], name),
-                    "checks": [c for c in checks if c["study"] == "payload"]}
-    v["capacity"] = {"rows": _by_problem(tables["capacity_sweep.csv"], name),
-                     "checks": [c for c in checks if c["study"] in ("capacity", "capacity_motor")]}
-    v["cost"] = {"rows": _by_problem(tables["cost_sensitivity.csv"], name), "base": v.pop("cost_base"),
-                 "checks": [c for c in checks if c["study"] == "cost"]}
-    v["shadow"] = _by_problem(tables["shadow_prices.csv"], name)
     lines = _by_problem(tables["data/paper_lines.csv"], name)
-    v["payload_line"] = [r for r in lines if r["line"] == "payload"]
-    v["battery_line"] = [r for r in lines if r["line"] == "battery"]
+    return {
+        "payload": StudyRows(_by_problem(tables["payload_sweep.csv"], name), tuple(c for c in checks if c["study"] == "payload")),
+        "capacity": StudyRows(_by_problem(tables["capacity_sweep.csv"], name),
+                              tuple(c for c in checks if c["study"] in ("capacity", "capacity_motor"))),
+        "cost": CostStudy(_by_problem(tables["cost_sensitivity.csv"], name), tuple(c for c in checks if c["study"] == "cost"),
+                          cost_base),
+        "shadow": _by_problem(tables["shadow_prices.csv"], name),
+        "payload_line": tuple(r for r in lines if r["line"] == "payload"),
+        "battery_line": tuple(r for r in lines if r["line"] == "battery"),
+    }
 
 
-def vehicle_view(tables: dict, name: str) -> dict:
-    """One vehicle's results as a nested dict (facts, optima, rows of every study)."""
-    v = nested(_typed_facts(_by_problem(tables["paper_facts.csv"], name)))
-    v["results"] = {r["role"]: result_view(r) for r in _by_problem(tables["paper_optima.csv"], name)}
+def vehicle_view(tables: dict, name: str) -> Vehicle:
+    """One vehicle's results as a :class:`Vehicle` (facts, optima, rows of every study)."""
+    facts = {k: _frozen(f) for k, f in nested(_typed_facts(_by_problem(tables["paper_facts.csv"], name))).items()}
     sens = _by_problem(tables["local_sensitivity.csv"], name)
-    v["sens"] = [r for r in sens if r["around"] == "penalty optimum"]
-    v["sens_paper"] = [r for r in sens if r["around"] == "paper's point"]
-    v["ranking"], v["ranking_paper"] = ranking(v["sens"]), ranking(v["sens_paper"])
-    v["ranking_sides"] = {side: ranking(v["sens"], side) for side in (1, -1)}
-    _studies(v, tables, name)
-    return v
+    around_opt = tuple(r for r in sens if r["around"] == "penalty optimum")
+    around_paper = tuple(r for r in sens if r["around"] == "paper's point")
+    return Vehicle(
+        **{k: f for k, f in facts.items() if k != "cost_base"},
+        results=MappingProxyType({r["role"]: result_view(r) for r in _by_problem(tables["paper_optima.csv"], name)}),
+        sens=around_opt, sens_paper=around_paper,
+        ranking=tuple(ranking(around_opt)), ranking_paper=tuple(ranking(around_paper)),
+        ranking_sides=MappingProxyType({side: tuple(ranking(around_opt, side)) for side in (1, -1)}),
+        **_studies(tables, name, facts["cost_base"]))
 
 
 def needed_files() -> list[str]:
@@ -162,12 +243,12 @@ def missing_files(out: Path) -> list[str]:
     return [n for n in needed_files() if not (out / n).is_file()]
 
 
-def load_vehicles(out: Path) -> dict[str, dict]:
+def load_vehicles(out: Path) -> dict[str, Vehicle]:
     """Every vehicle's view, by stem, from the CSVs in ``out``."""
     tables = {name: read_csv(out / name, ("value",) if name in KEY_VALUE else TEXT_COLUMNS) for name in PAPER_FILES}
     names = list(dict.fromkeys(r["problem"] for r in tables["paper_facts.csv"]))
     views = [vehicle_view(tables, name) for name in names]
-    return {v["stem"]: v for v in views}
+    return {v.stem: v for v in views}
 
 
 def run_settings(out: Path) -> dict:

@@ -11,7 +11,7 @@ import numpy as np
 from ..names import PENALTY
 from . import figures
 from .figures import FigureFormat
-from .paper_data import PAPER
+from .paper_data import PAPER, Vehicle
 from .reading import read_csv
 
 WLTC3_PHASES = {"Low": (0, 589), "Medium": (589, 1022), "High": (1022, 1477), "Extra High": (1477, 1800)}
@@ -37,50 +37,50 @@ def read_grids(path: Path) -> list[dict]:
     return out
 
 
-def read_simulations(path: Path, v: dict) -> dict[str, SimpleNamespace]:
+def read_simulations(path: Path, v: Vehicle) -> dict[str, SimpleNamespace]:
     """``data/traces_<stem>.csv`` -> per design: traces, design and metrics (as a Simulation has them)."""
     rows = read_csv(path)
     sims = {}
     for design in dict.fromkeys(r["design"] for r in rows):
         sub = [r for r in rows if r["design"] == design]
         traces = {k: np.array([r[k] for r in sub], dtype=float) for k in TRACE_KEYS}
-        sims[design] = SimpleNamespace(traces=traces, design=v["designs"][design], metrics=v["metrics"][design])
+        sims[design] = SimpleNamespace(traces=traces, design=v.designs[design], metrics=v.metrics[design])
     return sims
 
 
-def _contours(v: dict, grids: list[dict], path: Path) -> Path:
-    pen, con, point = (v["designs"][k] for k in ("penalty", "constrained", "paper_point"))
+def _contours(v: Vehicle, grids: list[dict], path: Path) -> Path:
+    pen, con, point = (v.designs[k] for k in ("penalty", "constrained", "paper_point"))
     grids[0]["label"] = "the whole bounds"
-    grids[1]["label"] = f"zoom: P_max {v['zoom']['p_lo']:.0f}-{v['zoom']['p_top']:.0f} kW"
+    grids[1]["label"] = f"zoom: P_max {v.zoom['p_lo']:.0f}-{v.zoom['p_top']:.0f} kW"
     for g in grids:
-        g["payload_kg"] = v["grid"]["payload_kg"]
+        g["payload_kg"] = v.grid["payload_kg"]
     points = {"evopt penalty optimum": (pen["battery_capacity_kwh"], pen["peak_power_kw"], {"marker": "o", "color": "yellow", "mec": "k", "ms": 10}),
               "evopt constrained optimum": (con["battery_capacity_kwh"], con["peak_power_kw"], {"marker": "s", "color": "cyan", "mec": "k", "ms": 8}),
               f"paper's point (payload {point['payload_kg']:g} kg)": (point["battery_capacity_kwh"], point["peak_power_kw"],
                                                                       {"marker": "*", "color": "white", "mec": "k", "ms": 14})}
-    return figures.objective_contours(grids, f"{v['short']}: contours of J over E_bat and P_max", path, v["range_min_km"], points,
-                                      v["c_rate_kw_per_kwh"])
+    return figures.objective_contours(grids, f"{v.short}: contours of J over E_bat and P_max", path, v.range_min_km, points,
+                                      v.c_rate_kw_per_kwh)
 
 
-def _profile(v: dict, profiles: list[dict], path: Path) -> Path:
-    pen, point = v["designs"]["penalty"], v["designs"]["paper_point"]
-    cap = [r for r in v["capacity"]["rows"] if r["penalty.success"]]
+def _profile(v: Vehicle, profiles: list[dict], path: Path) -> Path:
+    pen, point = v.designs["penalty"], v.designs["paper_point"]
+    cap = [r for r in v.capacity.rows if r["penalty.success"]]
     at_pen = f"P_max, payload at evopt's penalty optimum ({pen['peak_power_kw']:.1f} kW, {pen['payload_kg']:.0f} kg)"
     curves = {at_pen: [r for r in profiles if r["design"] == PENALTY],
               f"P_max, payload at the paper's point ({point['peak_power_kw']:g} kW, {point['payload_kg']:g} kg)":
                   [r for r in profiles if r["design"] == "paper_point"]}
     e_pen, e_paper = pen["battery_capacity_kwh"], point["battery_capacity_kwh"]
     return figures.objective_profile(
-        curves, f"{v['short']}: J against battery capacity", path,
+        curves, f"{v.short}: J against battery capacity", path,
         marks={f"evopt penalty optimum {e_pen:.1f} kWh": e_pen, f"paper's E_bat {e_paper:g} kWh": e_paper},
         points={"J with P_max and payload re-optimised (capacity sweep)": ([r["battery_capacity_kwh"] for r in cap],
                                                                            [r["penalty.objective_eur"] for r in cap])},
         parts=at_pen, zoom=(max(50.0, min(e_pen, e_paper) - 15), min(150.0, max(e_pen, e_paper) + 15)))
 
 
-def vehicle_figures(v: dict, out: Path, fmt: FigureFormat = FigureFormat()) -> list[dict]:
+def vehicle_figures(v: Vehicle, out: Path, fmt: FigureFormat = FigureFormat()) -> list[dict]:
     """The paper's figures of one vehicle; returns their paths (relative to ``out``) and captions."""
-    stem, short, num = v["stem"], v["short"], PAPER[v["stem"]]["figures"]
+    stem, short, num = v.stem, v.short, PAPER[v.stem]["figures"]
     fig_dir, data = out / "figures", out / "data"
     sims = read_simulations(data / f"traces_{stem}.csv", v)
     figs = []
@@ -91,13 +91,13 @@ def vehicle_figures(v: dict, out: Path, fmt: FigureFormat = FigureFormat()) -> l
     def at(name: str):
         return fmt.target(fig_dir / name)
 
-    c, tr = v["cycle"], sims["penalty"].traces
+    c, tr = v.cycle, sims["penalty"].traces
     phases = WLTC3_PHASES if c["name"].startswith("wltc_class3") else None
-    add(figures.speed_profile(tr["time_s"], tr["speed_ms"] * 3.6, f"{short}: {c['name']} speed profile ({v['distance_km']:.3f} km, "
-                              f"{c['duration_s']:.0f} s, top speed {v['max_speed_kmh']:.1f} km/h)",
+    add(figures.speed_profile(tr["time_s"], tr["speed_ms"] * 3.6, f"{short}: {c['name']} speed profile ({v.distance_km:.3f} km, "
+                              f"{c['duration_s']:.0f} s, top speed {v.max_speed_kmh:.1f} km/h)",
                               at(fig_name(num["speed"] or 2, "wltc_speed", stem)), phases),
         f"Fig. 2{'' if num['speed'] else ' (the paper draws it for the Zoe only)'}: the drive cycle's speed profile")
-    add(figures.local_sensitivity(v["sens"], f"{short}: local sensitivity of J around evopt's penalty optimum "
+    add(figures.local_sensitivity(v.sens, f"{short}: local sensitivity of J around evopt's penalty optimum "
                                   f"(each variable +-20 %, the others fixed)", at(fig_name(num["sensitivity"], "sensitivity", stem))),
         f"Fig. {num['sensitivity']}: relative change of J for each variable varied +-20 % around the penalty optimum")
     add(_contours(v, read_grids(data / f"contours_{stem}.csv"), at(fig_name(num["contours"], "contours", stem))),
@@ -110,20 +110,20 @@ def vehicle_figures(v: dict, out: Path, fmt: FigureFormat = FigureFormat()) -> l
         + (f" ({note})" if (note := PAPER[stem].get("figure_notes", {}).get("profile")) else ""))
     add(figures.soc_distance({"evopt penalty optimum": sims["penalty"], "evopt constrained optimum": sims["constrained"],
                               "paper's point": sims["paper_point"]}, f"{short}: SoC against driven distance over the WLTC",
-                             at(fig_name(num["soc"], "soc_distance", stem)), v["prm"]["soc_min"]),
+                             at(fig_name(num["soc"], "soc_distance", stem)), v.prm["soc_min"]),
         f"Fig. {num['soc']}: SoC against distance")
     return figs
 
 
-def study_figures(vs: dict[str, dict], out: Path, fmt: FigureFormat = FigureFormat()) -> dict[str, Path]:
+def study_figures(vs: dict[str, Vehicle], out: Path, fmt: FigureFormat = FigureFormat()) -> dict[str, Path]:
     """Varying loads, varying capacities and cost sensitivity, both vehicles in each."""
     fig_dir = out / "figures"
     payload = [{**r, "fixed.payload_kg": r["payload_kg"], "x.battery_capacity_kwh": r["battery_capacity_kwh"],
-                "x.peak_power_kw": r["peak_power_kw"]} for v in vs.values() for r in v["payload"]["rows"]]
+                "x.peak_power_kw": r["peak_power_kw"]} for v in vs.values() for r in v.payload.rows]
     return {
         "payload": figures.payload_sweep(payload, fmt.target(fig_dir / "payload_sweep.png"),
-                                         {v["name"]: v["range_limited_payload_kg"] for v in vs.values()}),
-        "capacity": figures.capacity_sweep([r for v in vs.values() for r in v["capacity"]["rows"]], fmt.target(fig_dir / "capacity_sweep.png"),
-                                           {v["name"]: v["range_min_km"] for v in vs.values()}),
-        "cost": figures.cost_sensitivity([r for v in vs.values() for r in v["cost"]["rows"]], fmt.target(fig_dir / "cost_sensitivity.png")),
+                                         {v.name: v.range_limited_payload_kg for v in vs.values()}),
+        "capacity": figures.capacity_sweep([r for v in vs.values() for r in v.capacity.rows], fmt.target(fig_dir / "capacity_sweep.png"),
+                                           {v.name: v.range_min_km for v in vs.values()}),
+        "cost": figures.cost_sensitivity([r for v in vs.values() for r in v.cost.rows], fmt.target(fig_dir / "cost_sensitivity.png")),
     }

@@ -1,5 +1,5 @@
 """Section 1 of ``paper_reproduction.md``: every number the paper prints beside evopt's, each
-with a computed explanation (from the vehicle's view, :mod:`.paper_data`)."""
+with a computed explanation (from the :class:`.paper_data.Vehicle` record)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 
 from ..inputs.schema import VARIABLE_NAMES
 from .format import cell, num, pct
-from .paper_data import COLUMN_TITLES, COLUMNS, QUANTITIES, column_value, merged_quotes
+from .paper_data import COLUMN_TITLES, COLUMNS, QUANTITIES, Vehicle, column_value, merged_quotes
 
 
 def agreement(quote: dict, value: float) -> str:
@@ -25,10 +25,10 @@ def agreement(quote: dict, value: float) -> str:
     return f"differs by {100 * rel:+.1f} %"
 
 
-def _battery(v: dict, quote: dict) -> list[str]:
-    pen, con = v["results"]["penalty"], v["results"]["constrained"]
-    point, w = v["point"], v["prm"]["range_eur_per_km2"]
-    g = v["grad_paper"]["battery_capacity_kwh"]
+def _battery(v: Vehicle, quote: dict) -> list[str]:
+    pen, con = v.results["penalty"], v.results["constrained"]
+    point, w = v.point, v.prm["range_eur_per_km2"]
+    g = v.grad_paper["battery_capacity_kwh"]
     parts = []
     if quote["value"] != point["battery_capacity_kwh"]:
         parts.append(f"rounds Section 3's {point['battery_capacity_kwh']:g} kWh, the value evaluated")
@@ -37,39 +37,39 @@ def _battery(v: dict, quote: dict) -> list[str]:
         f"the assumed range weight w = {w:g} EUR/km² (battery, the motor its mass needs and energy {g['d_cost']:+,.1f}; "
         f"range penalty {w * g['d_shortfall2']:+,.1f}), so the penalty optimum moves to {pen.x['battery_capacity_kwh']:.2f} kWh; "
         f"the paper's E_bat would be stationary for w = {g['w_star']:.3f} EUR/km² (the paper does not state w). "
-        f"Meeting R_min = {v['range_min_km']:.0f} km takes {con.x['battery_capacity_kwh']:.2f} kWh (constrained)")
+        f"Meeting R_min = {v.range_min_km:.0f} km takes {con.x['battery_capacity_kwh']:.2f} kWh (constrained)")
     return parts
 
 
-def _motor(v: dict, quote: dict) -> list[str]:
-    pen, con = v["results"]["penalty"], v["results"]["constrained"]
-    point, ev = v["point"], v["at_paper"]
+def _motor(v: Vehicle, quote: dict) -> list[str]:
+    pen, con = v.results["penalty"], v.results["constrained"]
+    point, ev = v.point, v.at_paper
     perf_p = ev["metrics"]["perf_power_kw"]
     gap = perf_p - point["peak_power_kw"]
     state = (f"needs {perf_p:.2f} kW at the paper's point, {gap:.2f} kW more than its P_max (a performance penalty of "
              f"{ev['penalties']['perf']:,.0f} EUR)" if gap > 0 else f"needs {perf_p:.2f} kW at the paper's point, which its P_max covers")
     return [f"the performance requirement binds at both optima (P_max = P_perf at their mass: {pen.metrics['perf_power_kw']:.2f} and "
-            f"{con.metrics['perf_power_kw']:.2f} kW). Under the assumed climb of {100 * v['perf_grade']:.0f} % at "
-            f"{v['perf_speed_kmh']:.0f} km/h it {state}; a grade of {100 * v['grade_star']:.2f} % would make {point['peak_power_kw']:g} kW "
+            f"{con.metrics['perf_power_kw']:.2f} kW). Under the assumed climb of {100 * v.perf_grade:.0f} % at "
+            f"{v.perf_speed_kmh:.0f} km/h it {state}; a grade of {100 * v.grade_star:.2f} % would make {point['peak_power_kw']:g} kW "
             f"exactly sufficient at the paper's mass of {ev['metrics']['mass_kg']:.0f} kg"]
 
 
-def _payload(v: dict, quote: dict) -> list[str]:
-    direct, point = v["results"]["direct"], v["point"]
-    gp, go = v["grad_paper"]["payload_kg"], v["grad_opt"]["payload_kg"]
+def _payload(v: Vehicle, quote: dict) -> list[str]:
+    direct, point = v.results["direct"], v.point
+    gp, go = v.grad_paper["payload_kg"], v.grad_opt["payload_kg"]
     parts = []
     if quote["value"] != point["payload_kg"]:
         parts.append(f"rounds Section 3's {point['payload_kg']:g} kg")
     parts.append(
         f"payload only costs (energy, and the motor its mass needs): with P_max tracking the performance requirement "
         f"dJ/dm_load = {gp['dJ']:+.2f} EUR/kg at the paper's point and {go['dJ']:+.2f} EUR/kg at evopt's optimum, so every "
-        f"refined optimum sits at the lower bound {v['payload_lower_kg']:g} kg; the paper's value is DIRECT's unrefined coordinate "
+        f"refined optimum sits at the lower bound {v.payload_lower_kg:g} kg; the paper's value is DIRECT's unrefined coordinate "
         f"(evopt's DIRECT alone, {direct.evaluations} evaluations, stops at {direct.x['payload_kg']:.2f} kg)")
     return parts
 
 
-def _objective(v: dict, quote: dict) -> list[str]:
-    prm, point, ev, pen = v["prm"], v["point"], v["at_paper"], v["results"]["penalty"]
+def _objective(v: Vehicle, quote: dict) -> list[str]:
+    prm, point, ev, pen = v.prm, v.point, v.at_paper, v.results["penalty"]
     c_bat, c_mot = prm["battery_eur_per_kwh"], prm["motor_eur_per_kw"]
     motor = c_mot * point["peak_power_kw"]
     return [f"the stated prices cannot give the paper's J: CAPEX alone at the paper's point is {c_bat:g}·{point['battery_capacity_kwh']:g} + "
@@ -79,14 +79,14 @@ def _objective(v: dict, quote: dict) -> list[str]:
             f"EUR below its J at the paper's point"]
 
 
-def _cycle_result(v: dict, quote: dict) -> list[str]:
+def _cycle_result(v: Vehicle, quote: dict) -> list[str]:
     q = quote["quantity"]
-    pen, con = v["results"]["penalty"], v["results"]["constrained"]
-    r_min, w = v["range_min_km"], v["prm"]["range_eur_per_km2"]
+    pen, con = v.results["penalty"], v.results["constrained"]
+    r_min, w = v.range_min_km, v.prm["range_eur_per_km2"]
     value = column_value(v, "paper_point", q)
     parts = [f"at the paper's point: {agreement(quote, value)}"]
     if q == "spec_wh_per_km":
-        mp, mc, m0 = pen.metrics["mass_kg"], con.metrics["mass_kg"], v["at_paper"]["metrics"]["mass_kg"]
+        mp, mc, m0 = pen.metrics["mass_kg"], con.metrics["mass_kg"], v.at_paper["metrics"]["mass_kg"]
         parts.append(f"Wh/km follows the mass: {mp:.0f} kg at the penalty optimum ({mp - m0:+.0f} kg against the paper's point, "
                      f"{pen.metrics['spec_wh_per_km'] - value:+.2f} Wh/km) and {mc:.0f} kg at the constrained one ({mc - m0:+.0f} kg, "
                      f"{con.metrics['spec_wh_per_km'] - value:+.2f} Wh/km)")
@@ -97,10 +97,10 @@ def _cycle_result(v: dict, quote: dict) -> list[str]:
                      f"range shadow price is {con.constraints['range'].multiplier:.1f} EUR/km); the constrained optimum meets it "
                      f"({con.metrics['range_km']:.1f} km)")
     elif q == "peak_out_kw":
-        margin = min(v["designs"][k]["peak_power_kw"] - v["metrics"][k]["peak_power_kw"] for k in COLUMNS)
+        margin = min(v.designs[k]["peak_power_kw"] - v.metrics[k]["peak_power_kw"] for k in COLUMNS)
         parts.append(f"well below P_max at every column (margin at least {margin:.1f} kW): no power penalty")
     elif q == "soc_end":
-        parts.append(f"far above SoC_min = {v['prm']['soc_min']:g} in every column")
+        parts.append(f"far above SoC_min = {v.prm['soc_min']:g} in every column")
     elif q == "distance_km":
         parts.append("trapezoid rule of the 1 Hz WLTC class 3b trace")
     elif q == "max_speed_kmh":
@@ -108,8 +108,8 @@ def _cycle_result(v: dict, quote: dict) -> list[str]:
     return parts
 
 
-def _profile_min(v: dict, quote: dict) -> list[str]:
-    pm, pen = v["profile_min"], v["results"]["penalty"]
+def _profile_min(v: Vehicle, quote: dict) -> list[str]:
+    pm, pen = v.profile_min, v.results["penalty"]
     return [f"with P_max and payload at the paper's values, J(E_bat) is least at {pm['paper_point']:.2f} kWh (the unmet performance "
             f"requirement's penalty grows with battery mass); at evopt's penalty optimum the profile's minimum is the optimum's "
             f"own {pen.x['battery_capacity_kwh']:.2f} kWh (grid {pm['penalty']:.2f} kWh)"]
@@ -124,7 +124,7 @@ EXPLAIN = {
 }
 
 
-def explain(v: dict, quote: dict, others: list[dict]) -> str:
+def explain(v: Vehicle, quote: dict, others: list[dict]) -> str:
     """A computed explanation of the row's (dis)agreements."""
     parts = []
     variants = sorted({o["text"] for o in others if o["quantity"] == quote["quantity"]} - {quote["text"]})
@@ -134,13 +134,13 @@ def explain(v: dict, quote: dict, others: list[dict]) -> str:
     return "; ".join(parts) + "."
 
 
-def reproduction_rows(v: dict) -> list[dict]:
-    quotes = merged_quotes(v["stem"])
+def reproduction_rows(v: Vehicle) -> list[dict]:
+    quotes = merged_quotes(v.stem)
     rows = []
     for quote in quotes:
         q = quote["quantity"]
         label, unit, _ = QUANTITIES[q]
-        row = {"vehicle": v["short"], "sections": "; ".join(quote["sections"]), "quantity": q, "label": label, "unit": unit,
+        row = {"vehicle": v.short, "sections": "; ".join(quote["sections"]), "quantity": q, "label": label, "unit": unit,
                "paper_quoted": quote["text"], "paper": quote["value"]}
         for col in COLUMNS:
             row[col] = column_value(v, col, q)
@@ -150,11 +150,11 @@ def reproduction_rows(v: dict) -> list[dict]:
     return rows
 
 
-def reproduction_markdown(v: dict, rows: list[dict]) -> list[str]:
-    md = [f"### {v['name']}", "",
-          f"The paper's point is its Section {'3.1' if v['stem'] == 'renault_zoe' else '3.2'} optimum "
-          f"(E_bat {v['point']['battery_capacity_kwh']:g} kWh, P_max {v['point']['peak_power_kw']:g} kW, payload "
-          f"{v['point']['payload_kg']:g} kg), evaluated with evopt's exact model. J is eq. 23 with the problem file's prices and "
+def reproduction_markdown(v: Vehicle, rows: list[dict]) -> list[str]:
+    md = [f"### {v.name}", "",
+          f"The paper's point is its Section {'3.1' if v.stem == 'renault_zoe' else '3.2'} optimum "
+          f"(E_bat {v.point['battery_capacity_kwh']:g} kWh, P_max {v.point['peak_power_kw']:g} kW, payload "
+          f"{v.point['payload_kg']:g} kg), evaluated with evopt's exact model. J is eq. 23 with the problem file's prices and "
           "assumed weights at each column's x; the optima are DIRECT -> IPOPT (verified against a brute-force grid in "
           "comparison.md); 'DIRECT alone' is NLopt's DIRECT with the paper's kind of limited budget and no refinement.", "",
           "| quantity | unit | paper | section | " + " | ".join(COLUMN_TITLES[c] for c in COLUMNS) + " | Δ at the paper's point | explanation |",
