@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from evopt.report.paper_data import PAPER, VEHICLES, merged_quotes
+from evopt.report.paper_data import PAPER, VEHICLES, MergedQuote, merged_quotes
 from evopt.report.paper_numbers import agreement as _agreement
 from evopt.studies.paper import FAST
 
@@ -192,10 +192,10 @@ def test_comparison_included(run):
 
 
 def test_agreement_wording():
-    assert _agreement({"decimals": 2, "value": 0.85, "approx": False}, 0.852).startswith("agrees to the paper's 2 decimals")
-    assert _agreement({"decimals": 2, "value": 23.26, "approx": False}, 23.2663).startswith("agrees when truncated")
-    assert _agreement({"decimals": 0, "value": 196.0, "approx": False}, 197.1).startswith("within 0.56 %")
-    assert _agreement({"decimals": 0, "value": 100.0, "approx": False}, 110.0) == "differs by +10.0 %"
+    assert _agreement(MergedQuote("q", "0.85", ("3.1",), False), 0.852).startswith("agrees to the paper's 2 decimals")
+    assert _agreement(MergedQuote("q", "23.26", ("3.1",), False), 23.2663).startswith("agrees when truncated")
+    assert _agreement(MergedQuote("q", "196", ("3.1",), False), 197.1).startswith("within 0.56 %")
+    assert _agreement(MergedQuote("q", "100", ("3.1",), False), 110.0) == "differs by +10.0 %"
 
 
 def test_wall_times_only_in_timings(run):

@@ -25,12 +25,10 @@ VEHICLE_FILES = ("comparison_{stem}.csv", "data/contours_{stem}.csv", "data/trac
 
 
 # -- what the paper reports (the only typed-in numbers) ---------------------------------------------
-@dataclass(frozen=True)
-class Quote:
-    section: str
-    quantity: str
-    text: str  # as printed
-    approx: bool = False  # the paper says "approximately" / "about"
+class Printed:
+    """A number as the paper prints it (``text``): its value and its decimals."""
+
+    text: str
 
     @property
     def value(self) -> float:
@@ -39,6 +37,24 @@ class Quote:
     @property
     def decimals(self) -> int:
         return len(self.text.split(".")[1]) if "." in self.text else 0
+
+
+@dataclass(frozen=True)
+class Quote(Printed):
+    section: str
+    quantity: str
+    text: str  # as printed
+    approx: bool = False  # the paper says "approximately" / "about"
+
+
+@dataclass(frozen=True)
+class MergedQuote(Printed):
+    """One printed value of a quantity with every section that prints it."""
+
+    quantity: str
+    text: str  # as printed
+    sections: tuple[str, ...]  # each marked " (approx.)" where it says so
+    approx: bool  # any of them says "approximately"
 
 
 def _q(section, *items):
@@ -173,15 +189,15 @@ class Vehicle:
     battery_line: tuple[Mapping, ...]
 
 
-def merged_quotes(stem: str) -> list[dict]:
-    """The paper's quotes of one vehicle, one row per (quantity, printed value), sections joined."""
-    rows: dict[tuple, dict] = {}
-    for q in PAPER[stem]["quotes"]:
-        row = rows.setdefault((q.quantity, q.text), {"quantity": q.quantity, "text": q.text, "value": q.value,
-                                                       "decimals": q.decimals, "sections": [], "approx": False})
-        row["sections"].append(q.section + (" (approx.)" if q.approx else ""))
-        row["approx"] = row["approx"] or q.approx
-    return list(rows.values())
+def merged_quotes(stem: str) -> list[MergedQuote]:
+    """The paper's quotes of one vehicle, one per (quantity, printed value), sections joined."""
+    quotes = PAPER[stem]["quotes"]
+    merged = []
+    for quantity, text in dict.fromkeys((q.quantity, q.text) for q in quotes):
+        same = [q for q in quotes if (q.quantity, q.text) == (quantity, text)]
+        merged.append(MergedQuote(quantity, text, tuple(q.section + (" (approx.)" if q.approx else "") for q in same),
+                                  any(q.approx for q in same)))
+    return merged
 
 
 def column_value(v: Vehicle, column: str, quantity: str) -> float:

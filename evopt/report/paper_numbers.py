@@ -7,30 +7,30 @@ import math
 
 from ..inputs.schema import VARIABLE_NAMES
 from .format import cell, num, pct
-from .paper_data import COLUMN_TITLES, COLUMNS, QUANTITIES, Vehicle, column_value, merged_quotes
+from .paper_data import COLUMN_TITLES, COLUMNS, QUANTITIES, MergedQuote, Vehicle, column_value, merged_quotes
 
 
-def agreement(quote: dict, value: float) -> str:
+def agreement(quote: MergedQuote, value: float) -> str:
     """How the evopt value at the paper's point compares with the printed one."""
-    d, paper = quote["decimals"], quote["value"]
+    d, paper = quote.decimals, quote.value
     rel = value / paper - 1
     if round(value, d) == paper:
         return f"agrees to the paper's {d} decimal{'s' if d != 1 else ''}" if d else "agrees to the paper's rounding"
     if math.floor(value * 10**d) / 10**d == paper:
         return f"agrees when truncated to the paper's {d} decimals"
     if abs(rel) <= 0.01:
-        return f"within {100 * abs(rel):.2f} %" + (" (the paper says approximately)" if quote["approx"] else "")
-    if quote["approx"] and abs(rel) <= 0.02:
+        return f"within {100 * abs(rel):.2f} %" + (" (the paper says approximately)" if quote.approx else "")
+    if quote.approx and abs(rel) <= 0.02:
         return f"within {100 * abs(rel):.2f} % of the paper's approximate value"
     return f"differs by {100 * rel:+.1f} %"
 
 
-def _battery(v: Vehicle, quote: dict) -> list[str]:
+def _battery(v: Vehicle, quote: MergedQuote) -> list[str]:
     pen, con = v.results["penalty"], v.results["constrained"]
     point, w = v.point, v.prm["range_eur_per_km2"]
     g = v.grad_paper["battery_capacity_kwh"]
     parts = []
-    if quote["value"] != point["battery_capacity_kwh"]:
+    if quote.value != point["battery_capacity_kwh"]:
         parts.append(f"rounds Section 3's {point['battery_capacity_kwh']:g} kWh, the value evaluated")
     parts.append(
         f"with P_max tracking the performance requirement, dJ/dE_bat at the paper's point is {g['dJ']:+,.1f} EUR/kWh under "
@@ -41,7 +41,7 @@ def _battery(v: Vehicle, quote: dict) -> list[str]:
     return parts
 
 
-def _motor(v: Vehicle, quote: dict) -> list[str]:
+def _motor(v: Vehicle, quote: MergedQuote) -> list[str]:
     pen, con = v.results["penalty"], v.results["constrained"]
     point, ev = v.point, v.at_paper
     perf_p = ev["metrics"]["perf_power_kw"]
@@ -54,11 +54,11 @@ def _motor(v: Vehicle, quote: dict) -> list[str]:
             f"exactly sufficient at the paper's mass of {ev['metrics']['mass_kg']:.0f} kg"]
 
 
-def _payload(v: Vehicle, quote: dict) -> list[str]:
+def _payload(v: Vehicle, quote: MergedQuote) -> list[str]:
     direct, point = v.results["direct"], v.point
     gp, go = v.grad_paper["payload_kg"], v.grad_opt["payload_kg"]
     parts = []
-    if quote["value"] != point["payload_kg"]:
+    if quote.value != point["payload_kg"]:
         parts.append(f"rounds Section 3's {point['payload_kg']:g} kg")
     parts.append(
         f"payload only costs (energy, and the motor its mass needs): with P_max tracking the performance requirement "
@@ -68,19 +68,19 @@ def _payload(v: Vehicle, quote: dict) -> list[str]:
     return parts
 
 
-def _objective(v: Vehicle, quote: dict) -> list[str]:
+def _objective(v: Vehicle, quote: MergedQuote) -> list[str]:
     prm, point, ev, pen = v.prm, v.point, v.at_paper, v.results["penalty"]
     c_bat, c_mot = prm["battery_eur_per_kwh"], prm["motor_eur_per_kw"]
     motor = c_mot * point["peak_power_kw"]
     return [f"the stated prices cannot give the paper's J: CAPEX alone at the paper's point is {c_bat:g}·{point['battery_capacity_kwh']:g} + "
-            f"{c_mot:g}·{point['peak_power_kw']:g} = {ev['capex_eur']:,.0f} EUR > {quote['value']:,.0f} EUR (the motor term alone, "
+            f"{c_mot:g}·{point['peak_power_kw']:g} = {ev['capex_eur']:,.0f} EUR > {quote.value:,.0f} EUR (the motor term alone, "
             f"{motor:,.0f} EUR, exceeds it), and OPEX ({ev['opex_eur']:,.0f} EUR at the assumed N = {prm['distance_km']:,.0f} km) and "
             f"penalties ({ev['penalty_eur']:,.0f} EUR) only add. evopt's penalty optimum is {ev['objective_eur'] - pen.objective_eur:,.0f} "
             f"EUR below its J at the paper's point"]
 
 
-def _cycle_result(v: Vehicle, quote: dict) -> list[str]:
-    q = quote["quantity"]
+def _cycle_result(v: Vehicle, quote: MergedQuote) -> list[str]:
+    q = quote.quantity
     pen, con = v.results["penalty"], v.results["constrained"]
     r_min, w = v.range_min_km, v.prm["range_eur_per_km2"]
     value = column_value(v, "paper_point", q)
@@ -108,7 +108,7 @@ def _cycle_result(v: Vehicle, quote: dict) -> list[str]:
     return parts
 
 
-def _profile_min(v: Vehicle, quote: dict) -> list[str]:
+def _profile_min(v: Vehicle, quote: MergedQuote) -> list[str]:
     pm, pen = v.profile_min, v.results["penalty"]
     return [f"with P_max and payload at the paper's values, J(E_bat) is least at {pm['paper_point']:.2f} kWh (the unmet performance "
             f"requirement's penalty grows with battery mass); at evopt's penalty optimum the profile's minimum is the optimum's "
@@ -124,13 +124,13 @@ EXPLAIN = {
 }
 
 
-def explain(v: Vehicle, quote: dict, others: list[dict]) -> str:
+def explain(v: Vehicle, quote: MergedQuote, others: list[MergedQuote]) -> str:
     """A computed explanation of the row's (dis)agreements."""
     parts = []
-    variants = sorted({o["text"] for o in others if o["quantity"] == quote["quantity"]} - {quote["text"]})
+    variants = sorted({o.text for o in others if o.quantity == quote.quantity} - {quote.text})
     if variants:
         parts.append(f"the paper also prints {', '.join(variants)} for this quantity")
-    parts += EXPLAIN[quote["quantity"]](v, quote)
+    parts += EXPLAIN[quote.quantity](v, quote)
     return "; ".join(parts) + "."
 
 
@@ -138,13 +138,13 @@ def reproduction_rows(v: Vehicle) -> list[dict]:
     quotes = merged_quotes(v.stem)
     rows = []
     for quote in quotes:
-        q = quote["quantity"]
+        q = quote.quantity
         label, unit, _ = QUANTITIES[q]
-        row = {"vehicle": v.short, "sections": "; ".join(quote["sections"]), "quantity": q, "label": label, "unit": unit,
-               "paper_quoted": quote["text"], "paper": quote["value"]}
+        row = {"vehicle": v.short, "sections": "; ".join(quote.sections), "quantity": q, "label": label, "unit": unit,
+               "paper_quoted": quote.text, "paper": quote.value}
         for col in COLUMNS:
             row[col] = column_value(v, col, q)
-        row["rel_diff_at_paper_point"] = row["paper_point"] / quote["value"] - 1
+        row["rel_diff_at_paper_point"] = row["paper_point"] / quote.value - 1
         row["explanation"] = explain(v, quote, quotes)
         rows.append(row)
     return rows
