@@ -27,7 +27,8 @@ LAYERS = (
 )
 # a report reads rows and files: it never reaches the model or a solver
 REPORT_MAY_IMPORT = {"errors", "atomic", "rows", "names", "objective", "inputs", "report"}
-REPORT_MAY_READ_BACK = {"evopt.optimize.result"}  # the result type the studies wrote (SizingResult.from_flat)
+# the types the studies wrote, read back from their rows (SizingResult.from_flat, a Simulation from its traces)
+REPORT_MAY_READ_BACK = {"evopt.optimize.result", "evopt.model.simulator"}
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 

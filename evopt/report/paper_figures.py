@@ -4,10 +4,9 @@ figure-only arrays under ``results/data/``)."""
 from __future__ import annotations
 
 from pathlib import Path
-from types import SimpleNamespace
-
 import numpy as np
 
+from ..model.simulator import Simulation
 from ..names import PENALTY
 from . import figures
 from .figures import FigureFormat
@@ -37,23 +36,21 @@ def read_grids(path: Path) -> list[dict]:
     return out
 
 
-def read_simulations(path: Path, v: Vehicle) -> dict[str, SimpleNamespace]:
-    """``data/traces_<stem>.csv`` -> per design: traces, design and metrics (as a Simulation has them)."""
+def read_simulations(path: Path, v: Vehicle) -> dict[str, Simulation]:
+    """``data/traces_<stem>.csv`` -> per design, the Simulation the study drove (the traces it wrote)."""
     rows = read_csv(path)
     sims = {}
     for design in dict.fromkeys(r["design"] for r in rows):
         sub = [r for r in rows if r["design"] == design]
         traces = {k: np.array([r[k] for r in sub], dtype=float) for k in TRACE_KEYS}
-        sims[design] = SimpleNamespace(traces=traces, design=v.designs[design], metrics=v.metrics[design])
+        sims[design] = Simulation(design=dict(v.designs[design]), traces=traces, metrics=dict(v.metrics[design]))
     return sims
 
 
 def _contours(v: Vehicle, grids: list[dict], path: Path) -> Path:
     pen, con, point = (v.designs[k] for k in ("penalty", "constrained", "paper_point"))
-    grids[0]["label"] = "the whole bounds"
-    grids[1]["label"] = f"zoom: P_max {v.zoom['p_lo']:.0f}-{v.zoom['p_top']:.0f} kW"
-    for g in grids:
-        g["payload_kg"] = v.grid["payload_kg"]
+    labels = ("the whole bounds", f"zoom: P_max {v.zoom['p_lo']:.0f}-{v.zoom['p_top']:.0f} kW")
+    grids = [{**g, "label": label, "payload_kg": v.grid["payload_kg"]} for g, label in zip(grids, labels, strict=True)]
     points = {"evopt penalty optimum": (pen["battery_capacity_kwh"], pen["peak_power_kw"], {"marker": "o", "color": "yellow", "mec": "k", "ms": 10}),
               "evopt constrained optimum": (con["battery_capacity_kwh"], con["peak_power_kw"], {"marker": "s", "color": "cyan", "mec": "k", "ms": 8}),
               f"paper's point (payload {point['payload_kg']:g} kg)": (point["battery_capacity_kwh"], point["peak_power_kw"],
