@@ -62,6 +62,11 @@ def format_result(problem, r, overrides: list[str] = ()) -> str:
     req = [(n, c.value, c.limit, c.unit, c.margin, "yes" if c.active else "", "" if c.multiplier is None else c.multiplier)
            for n, c in r.constraints.items()]
     lines.append(tabulate(req, headers=("requirement", "value", "limit", "unit", "margin", "active", "EUR per unit"), floatfmt=".4g"))
+    if r.scenarios:
+        weights = {s.name: s.weight for s in problem.scenarios}
+        rows = [(n, weights.get(n), g["metrics"]["spec_wh_per_km"], g["metrics"]["range_km"], g["metrics"]["soc_end"])
+                for n, g in r.scenarios.items()]
+        lines.append(tabulate(rows, headers=("scenario", "share", "Wh/km", "range [km]", "end SoC"), floatfmt=".4g"))
     if r.ageing:
         a, eol = r.ageing, r.ageing["years_to_eol"]
         warranty = f", {100 * a['soh_at_warranty']:.2f} % after {a['soh_years']:g} years" if "soh_at_warranty" in a else ""

@@ -14,10 +14,14 @@ from evopt.optimize.sizer import Sizer
 
 from .conftest import ROOT, ZOE
 
-PROBLEMS = sorted(p.stem for p in (ROOT / "problems").glob("*.toml"))
-SLOW = ("renault_zoe_ze50_ageing", "tesla_model3_rwd_ageing")  # per step with the fade: ~10 s a solve
+# the Model 3's seasons file conditions its pack: per step on both paths, minutes a solve (nothing to
+# compare here; tests/test_seasons.py checks the study's optima)
+PROBLEMS = sorted(p.stem for p in (ROOT / "problems").glob("*.toml") if p.stem != "tesla_model3_rwd_seasons")
+SLOW = ("renault_zoe_ze50_ageing", "tesla_model3_rwd_ageing",  # per step with the fade: ~10 s a solve
+        "renault_zoe_ze50_winter")  # three thermal scenarios per step: ~5 s a solve
 FALLBACK = {"renault_zoe_ze50": "a motor map", "tesla_model3_rwd": "a motor map",  # and battery losses
             "renault_zoe_ze50_ageing": "a motor map", "tesla_model3_rwd_ageing": "a motor map",
+            "renault_zoe_ze50_winter": "a motor map",
             "renault_zoe_codesign": "decision variable", "performance_saloon": "decision variable"}  # co-design variables
 J_REL = 1e-7
 

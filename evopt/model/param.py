@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..inputs.schema import ProblemSpec, add_number_key, remove_key
+from ..inputs.registered import add_number_key, remove_key
+from ..inputs.schema import ProblemSpec
 
 
 @dataclass(frozen=True)
