@@ -10,6 +10,7 @@ tables of the reports themselves (``paper_reproduction.csv``, ``paper_claims.csv
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..atomic import write_text
@@ -32,11 +33,11 @@ from .study_tables import capacity_table, capacity_trends, checks_md, cost_table
 from .tables import write_rows
 
 
-def _header(vs: dict, ctx: dict) -> list[str]:
+def _header(vs: dict, ctx: ReportContext) -> list[str]:
     return ["# The paper, reproduced and extended", "",
             "*Parametric Optimization of Battery Capacity and Electric Motor Power for Electric Vehicles under Varying Loads and "
             "Capacities* (Renault Zoe and Tesla Model 3 on WLTC class 3b), recomputed by `evopt reproduce`"
-            f"{' --fast (reduced grids and sweeps)' if ctx['fast'] else ''}. Only the paper's printed values (bold) are typed in; "
+            f"{' --fast (reduced grids and sweeps)' if ctx.fast else ''}. Only the paper's printed values (bold) are typed in; "
             "every other number below comes from this run. Files: [README.md](README.md).", "",
             "Contents: [1 The paper's numbers](#1-the-papers-numbers) · [2 The paper's claims](#2-the-papers-claims) · "
             "[3 Figures](#3-the-papers-figures-recomputed) · [4 Varying loads](#4-varying-loads) · "
@@ -44,28 +45,28 @@ def _header(vs: dict, ctx: dict) -> list[str]:
             "[7 Shadow prices](#7-shadow-prices) · [8 Formulations](#8-formulations-and-solvers) · [Assumptions](#assumptions)", ""]
 
 
-def _numbers(vs: dict, ctx: dict) -> list[str]:
+def _numbers(vs: dict, ctx: ReportContext) -> list[str]:
     md = ["## 1 The paper's numbers", "",
           "Every number of the paper's Sections 3 and 4, with the section that prints it, beside evopt's value at the paper's "
           "reported point and at evopt's own optima. Δ is evopt at the paper's point relative to the paper.", ""]
     for v in vs.values():
-        md += reproduction_markdown(v, [r for r in ctx["repro_rows"] if r["vehicle"] == v.short])
+        md += reproduction_markdown(v, [r for r in ctx.repro_rows if r["vehicle"] == v.short])
     return md
 
 
-def _claims(vs: dict, ctx: dict) -> list[str]:
+def _claims(vs: dict, ctx: ReportContext) -> list[str]:
     md = ["## 2 The paper's claims", "", "| vehicle | section | claim | evopt | verdict | why |", "| --- | --- | --- | --- | --- | --- |"]
     md += ["| " + " | ".join([c["vehicle"], c["section"], cell(c["claim"]), cell(c["evopt"]), f"**{c['verdict']}**", cell(c["why"])]) + " |"
-           for c in ctx["claim_rows"]]
+           for c in ctx.claim_rows]
     md.append("")
     return md
 
 
-def _figures(vs: dict, ctx: dict) -> list[str]:
+def _figures(vs: dict, ctx: ReportContext) -> list[str]:
     md = ["## 3 The paper's figures, recomputed", ""]
     for v in vs.values():
         md += [f"### {v.short}", ""]
-        for f in ctx["figures"][v.stem]:
+        for f in ctx.figures[v.stem]:
             md += [f"**{f['caption']}.**", "", f"![{f['caption']}]({f['path']})", ""]
         gm = v.grid_min
         pen = v.results["penalty"]
@@ -75,15 +76,15 @@ def _figures(vs: dict, ctx: dict) -> list[str]:
     return md
 
 
-def _sweep_section(vs: dict, ctx: dict, title: str, text: str, figure: str, trends, table) -> list[str]:
+def _sweep_section(vs: dict, ctx: ReportContext, title: str, text: str, figure: str, trends, table) -> list[str]:
     """A re-solve sweep's section: its text and figure, each vehicle's trends and table, the checks."""
-    md = [title, "", text, "", f"![{figure} sweep](figures/{ctx['study_figs'][figure].name})", ""]
+    md = [title, "", text, "", f"![{figure} sweep](figures/{ctx.study_figs[figure].name})", ""]
     for v in vs.values():
         md += [f"### {v.short}", ""] + trends(v) + [""] + table(v) + [""]
-    return md + checks_md(vs, figure, ctx["check_rel_tol"])
+    return md + checks_md(vs, figure, ctx.check_rel_tol)
 
 
-def _loads(vs: dict, ctx: dict) -> list[str]:
+def _loads(vs: dict, ctx: ReportContext) -> list[str]:
     return _sweep_section(
         vs, ctx, "## 4 Varying loads",
         "The payload fixed at each value (`variables.payload_kg` fixed, re-solved through its NLP parameter), battery and motor "
@@ -91,7 +92,7 @@ def _loads(vs: dict, ctx: dict) -> list[str]:
         "DIRECT -> IPOPT solves (warm_start_checks.csv). CSV: payload_sweep.csv.", "payload", payload_trends, payload_table)
 
 
-def _capacities(vs: dict, ctx: dict) -> list[str]:
+def _capacities(vs: dict, ctx: ReportContext) -> list[str]:
     return _sweep_section(
         vs, ctx, "## 5 Varying capacities",
         "The battery fixed at each capacity. J*: the penalty optimum over P_max and payload. The least feasible P_max: the "
@@ -100,12 +101,12 @@ def _capacities(vs: dict, ctx: dict) -> list[str]:
         "exceeds that cap no motor is feasible). CSV: capacity_sweep.csv.", "capacity", capacity_trends, capacity_table)
 
 
-def _cost(vs: dict, ctx: dict) -> list[str]:
+def _cost(vs: dict, ctx: ReportContext) -> list[str]:
     md = ["## 6 Cost sensitivity", "",
-          f"Each price moved by {', '.join(f'{100 * f:+.0f} %' for f in ctx['price_factors'])}, the others at the problem's values; "
+          f"Each price moved by {', '.join(f'{100 * f:+.0f} %' for f in ctx.price_factors)}, the others at the problem's values; "
           "shifts relative to the base optimum of each formulation (warm-started re-solves). 'Same active set': the same binding "
           "requirements and variables at a bound; 'same ranking': the same local-sensitivity order of the variables. CSV: "
-          "cost_sensitivity.csv.", "", f"![cost sensitivity](figures/{ctx['study_figs']['cost'].name})", ""]
+          "cost_sensitivity.csv.", "", f"![cost sensitivity](figures/{ctx.study_figs['cost'].name})", ""]
     for v in vs.values():
         ver = v.verdict
         w = ver["all"]["worst"]
@@ -119,7 +120,7 @@ def _cost(vs: dict, ctx: dict) -> list[str]:
     robust = all(v.verdict["moderate"]["robust"] for v in vs.values())
     md += [f"**Verdict on the paper's Section 5 claim** (\"the overall optimization trends are robust with respect to moderate "
            f"variations in cost assumptions\"): **{'supported' if robust else 'not supported'}**. Criteria (computed, for every "
-           f"price change of at most ±{100 * ctx['moderate']:.0f} %, both vehicles and both formulations): the active set is "
+           f"price change of at most ±{100 * ctx.moderate:.0f} %, both vehicles and both formulations): the active set is "
            "unchanged, E_bat and P_max move by less than the price does (|elasticity| < 1), and the penalty optimum's "
            "local-sensitivity ranking is unchanged. The paper itself only infers this from local sensitivities; here every "
            "changed problem is re-solved.", ""]
@@ -129,17 +130,17 @@ def _cost(vs: dict, ctx: dict) -> list[str]:
         md += [f"The constrained optimum does not move at all (largest relative shift {small(con_shift)}): its active set "
                f"({', '.join(sorted({v.cost.base['constrained']['active_set'] for v in vs.values()}))}) fixes all three "
                "variables whatever the prices; only the penalty optimum, which trades range shortfall against cost, responds.", ""]
-    md += checks_md(vs, "cost", ctx["check_rel_tol"])
+    md += checks_md(vs, "cost", ctx.check_rel_tol)
     return md
 
 
-def _shadow(vs: dict, ctx: dict) -> list[str]:
+def _shadow(vs: dict, ctx: ReportContext) -> list[str]:
     md = ["## 7 Shadow prices", "",
           "The constrained optimum's multipliers (IPOPT's parametric sensitivities: EUR of CAPEX + OPEX per unit of tightening "
           "of each requirement: per km of range, per kW of performance, cycle-power or C-rate tightening, per unit of SoC) "
           "against central finite differences (C(p + h) - C(p - h)) / 2h of re-solved problems (warm-started). Active "
-          f"requirements must agree within {100 * ctx['shadow_rel_tol']:.0f} % (relative), inactive ones within "
-          f"{ctx['shadow_abs_tol']:g} EUR per unit (absolute). CSV: shadow_prices.csv.", ""] + shadow_table(vs) + [""]
+          f"requirements must agree within {100 * ctx.shadow_rel_tol:.0f} % (relative), inactive ones within "
+          f"{ctx.shadow_abs_tol:g} EUR per unit (absolute). CSV: shadow_prices.csv.", ""] + shadow_table(vs) + [""]
     for v in vs.values():
         e = v.envelope
         md.append(f"- {v.short}, penalty formulation: dJ*/dR_min by finite differences {e['fd_eur_per_km']:.4f} EUR/km against "
@@ -149,7 +150,7 @@ def _shadow(vs: dict, ctx: dict) -> list[str]:
     return md
 
 
-def _formulations(vs: dict, ctx: dict) -> list[str]:
+def _formulations(vs: dict, ctx: ReportContext) -> list[str]:
     md = ["## 8 Formulations and solvers", "",
           "Every formulation (penalty, constrained, slack) with every strategy (DIRECT, multistart IPOPT, DIRECT -> IPOPT, grid), "
           "DIRECT alone against its refinement, and the penalty-weight study: [comparison.md](comparison.md) (CSV: comparison.csv).", ""]
@@ -168,7 +169,7 @@ def _formulations(vs: dict, ctx: dict) -> list[str]:
     return md
 
 
-def _assumptions_section(vs: dict, ctx: dict) -> list[str]:
+def _assumptions_section(vs: dict, ctx: ReportContext) -> list[str]:
     md = ["## Assumptions", "", "Values the paper does not state, read from the problem files' `ASSUMPTION` lines:", ""]
     for v in vs.values():
         md += [f"- {v.short}: " + "; ".join(assumptions(v.stem, v.regen_enabled))]
@@ -194,18 +195,31 @@ def assumptions(stem: str, regen_enabled: bool = False) -> list[str]:
 SECTIONS = (_header, _numbers, _claims, _figures, _loads, _capacities, _cost, _shadow, _formulations, _assumptions_section)
 
 
-def _context(vs: dict, out: Path, fmt: FigureFormat) -> dict:
+@dataclass(frozen=True)
+class ReportContext:
     """What the sections share besides the vehicles: the run's settings, the studies' tolerances
     (read from the results), the reports' own rows and the figures."""
+
+    fast: bool
+    price_factors: tuple[float, ...]
+    moderate: float
+    check_rel_tol: float
+    shadow_rel_tol: float
+    shadow_abs_tol: float
+    repro_rows: list[dict]
+    claim_rows: list[dict]
+    figures: dict[str, list[dict]]  # by vehicle stem
+    study_figs: dict[str, Path]  # by study
+
+
+def _context(vs: dict, out: Path, fmt: FigureFormat) -> ReportContext:
     first = next(iter(vs.values()))
-    ctx = {"fast": bool(run_settings(out)["fast"]),
-           "price_factors": [first.price_factors[k] for k in sorted(first.price_factors, key=int)],
-           **{k: getattr(first, k) for k in ("moderate", "check_rel_tol", "shadow_rel_tol", "shadow_abs_tol")}}
-    ctx["repro_rows"] = [r for v in vs.values() for r in reproduction_rows(v)]
-    ctx["claim_rows"] = claims(vs)
-    ctx["figures"] = {stem: vehicle_figures(v, out, fmt) for stem, v in vs.items()}
-    ctx["study_figs"] = study_figures(vs, out, fmt)
-    return ctx
+    return ReportContext(
+        fast=bool(run_settings(out)["fast"]),
+        price_factors=tuple(first.price_factors[k] for k in sorted(first.price_factors, key=int)),
+        **{k: getattr(first, k) for k in ("moderate", "check_rel_tol", "shadow_rel_tol", "shadow_abs_tol")},
+        repro_rows=[r for v in vs.values() for r in reproduction_rows(v)], claim_rows=claims(vs),
+        figures={stem: vehicle_figures(v, out, fmt) for stem, v in vs.items()}, study_figs=study_figures(vs, out, fmt))
 
 
 def _comparisons(vs: dict, out: Path) -> list[Path]:
@@ -237,18 +251,18 @@ def write_reports(out: str | Path, fmt: FigureFormat = FigureFormat(),
     check_inputs(out)
     vs = load_vehicles(out)
     ctx = _context(vs, out, fmt)
-    written = [write_rows(ctx["repro_rows"], out / "paper_reproduction.csv"), write_rows(ctx["claim_rows"], out / "paper_claims.csv")]
+    written = [write_rows(ctx.repro_rows, out / "paper_reproduction.csv"), write_rows(ctx.claim_rows, out / "paper_claims.csv")]
     written += _comparisons(vs, out)
-    written += extensions.write_report(out, ctx["fast"], fmt)
+    written += extensions.write_report(out, ctx.fast, fmt)
     md = [line for section in SECTIONS for line in section(vs, ctx)]
     written.append(write_text(out / "paper_reproduction.md", fmt.links("\n".join(md) + "\n")))
-    figs = [(out / f["path"], f["caption"] + f" ({vs[stem].short})") for stem in vs for f in ctx["figures"][stem]]
-    figs += [(ctx["study_figs"]["payload"], "varying loads: optimal E_bat, P_max, J, range and Wh/km against payload"),
-             (ctx["study_figs"]["capacity"], "varying capacities: J, range and the cheapest feasible motor against E_bat"),
-             (ctx["study_figs"]["cost"], "cost sensitivity: the optimum's shift per price change")]
+    figs = [(out / f["path"], f["caption"] + f" ({vs[stem].short})") for stem in vs for f in ctx.figures[stem]]
+    figs += [(ctx.study_figs["payload"], "varying loads: optimal E_bat, P_max, J, range and Wh/km against payload"),
+             (ctx.study_figs["capacity"], "varying capacities: J, range and the cheapest feasible motor against E_bat"),
+             (ctx.study_figs["cost"], "cost sensitivity: the optimum's shift per price change")]
     figs += [(p, "extension beyond the paper, see extensions.md") for p in extensions.figure_paths(out, fmt)]
     figs += list(more_figures)
-    written.append(write_text(out / "README.md", "\n".join(_index(vs, out, ctx["fast"], figs)) + "\n"))
+    written.append(write_text(out / "README.md", "\n".join(_index(vs, out, ctx.fast, figs)) + "\n"))
     return written + [p for p, _ in figs]
 
 
