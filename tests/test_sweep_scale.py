@@ -26,7 +26,7 @@ from evopt.optimize.resolve import resolve, warm_config
 from evopt.optimize.sizer import Sizer
 from evopt.studies.sweep import read_rows, read_store, run_sweep, shared_pool
 from evopt.studies.sweep import executors
-from evopt.studies.sweep.chunks import TARGET_S, ChunkResult, Planner
+from evopt.studies.sweep.chunks import TARGET_S, ChunkResult, Item, Planner
 from evopt.studies.sweep.grid import Chain
 
 from .conftest import ROOT, ZOE
@@ -140,6 +140,25 @@ def test_chunks_are_sized_from_the_measured_solve_time():
     assert p.points_per_chunk() == round(TARGET_S / 0.01)
     p.left = 50
     assert p.points_per_chunk() == 25
+
+
+def test_chunks_are_sized_from_the_solves_timed_only():
+    """A chunk of 10 rows with 4 solves timed in 0.04 s: 10 ms a point, as if only those 4 were solved."""
+    p = _planner(n_points=10_000, chain=10, workers=2)
+    p.next_chunk()
+    p.finished(ChunkResult(0, [{}] * 10, (("h", 0),), 0.04, timed=4))
+    assert p.points_per_chunk() == round(TARGET_S / 0.01)
+
+
+def test_a_workers_first_solve_of_an_nlp_is_not_timed(zoe):
+    """The first solve of each (problem variant, formulation) builds its NLP: the chunk's time holds the others."""
+    def item(i, f):
+        r_min = 260.0 + 20 * i
+        return Item(i, (("requirements.range_min_km", r_min),), (), (("range_min_km", r_min),), None)
+
+    p = Planner("t", "requirements.range_min_km", [Chain([0, 1, 2], "constrained")], item, lambda i, f: True, 3, 1)
+    result = executors.Worker("t", zoe, Sizer(zoe).config).solve(p.next_chunk())
+    assert len(result.rows) == 3 and result.timed == 2 and result.solve_s > 0
 
 
 def test_the_driver_keeps_at_most_capacity_chunks_in_flight(zoe):

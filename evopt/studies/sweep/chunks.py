@@ -56,7 +56,8 @@ class ChunkResult:
     index: int
     rows: list[dict]  # one per solved item, in order
     histories: tuple  # each segment's chain history after its last item
-    solve_s: float  # the worker's time in solves (Sizer builds excluded)
+    solve_s: float  # the worker's time in solves (Sizer builds and each NLP's first solve excluded)
+    timed: int | None = None  # the solves solve_s holds (None: every row's)
 
 
 def checked_chunk(chunk) -> int | None:
@@ -124,7 +125,7 @@ class Planner:
 
     def finished(self, result: ChunkResult) -> None:
         """A chunk is back: its split chains go on first (depth first, while Sizers are warm)."""
-        self.solved += len(result.rows)
+        self.solved += len(result.rows) if result.timed is None else result.timed
         self.solve_s += result.solve_s
         for c, history in reversed(list(zip(self.waiting.pop(result.index), result.histories))):
             if c is not None:

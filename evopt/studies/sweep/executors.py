@@ -41,6 +41,7 @@ class Worker:
         self.token, self.problem, self.config = token, problem, config
         self.warm = warm_config(config)
         self.sizers: OrderedDict = OrderedDict()
+        self.solved: set = set()  # (rebuild, formulation) solved once here: its NLP is built
 
     def sizers_for(self, rebuild: tuple) -> tuple[Sizer, Sizer | None]:
         if rebuild in self.sizers:
@@ -51,13 +52,14 @@ class Worker:
         pair = (cold, cold.with_config(self.warm) if self.warm is not None else None)
         self.sizers[rebuild] = pair
         while len(self.sizers) > SIZERS_PER_WORKER:
-            self.sizers.popitem(last=False)
+            gone, _ = self.sizers.popitem(last=False)
+            self.solved = {k for k in self.solved if k[0] != gone}
         return pair
 
     def solve(self, chunk: Chunk) -> ChunkResult:
         """Every point of the chunk in order, each by the one warm-then-cold rule
         (:func:`evopt.optimize.resolve.resolve`) from its chain's history."""
-        rows, histories, solve_s = [], [], 0.0
+        rows, histories, solve_s, timed = [], [], 0.0, 0
         names = self.problem.decision_names
         for seg in chunk.segments:
             history = seg.history
@@ -69,12 +71,15 @@ class Worker:
                     cold, warm = self.sizers_for(it.rebuild)
                     t0 = time.perf_counter()
                     r, start = resolve(cold, warm, seg.formulation, warm_start(history, value), dict(it.params))
-                    solve_s += time.perf_counter() - t0
+                    if (it.rebuild, seg.formulation) in self.solved:  # a first solve builds its NLP: not timed
+                        solve_s += time.perf_counter() - t0
+                        timed += 1
+                    self.solved.add((it.rebuild, seg.formulation))
                     rows.append(make_row(r, it.point, dict(it.values), start, self.config.label))
                     success, x = rows[-1]["success"], tuple(float(rows[-1][f"x.{n}"]) for n in names)
                 history = advanced(history, value, success, x)
             histories.append(history)
-        return ChunkResult(chunk.index, rows, tuple(histories), solve_s)
+        return ChunkResult(chunk.index, rows, tuple(histories), solve_s, timed)
 
 
 class _ProcessState:
