@@ -47,6 +47,17 @@ def tightenings() -> tuple[str, ...]:
 def param_values(problem: Case, changes: Mapping[str, float] | None = None, **aliases: float) -> dict[str, float]:
     """The parameter values a problem file gives, with ``changes`` and ``aliases`` applied; they
     must all be parameters of ``problem``'s NLP (:func:`split_changes`)."""
+    rebuild, new = split_changes(problem, {**(changes or {}), **aliases})
+    if rebuild:
+        key = next(iter(rebuild))
+        raise InputError("changes", key, "changes the model, not a parameter of the built NLP: load the problem"
+                                         " with it (load_problem(..., overrides) or Problem.with_overrides)")
+    return with_params(problem, new)
+
+
+def with_params(problem: Case, new: Mapping[str, float]) -> dict[str, float]:
+    """The parameter values a problem file gives, with NLP parameters ``new`` (already split by
+    :func:`split_changes`) applied and the changed car life checked (:func:`check_horizon`)."""
     s = problem.spec
     values: dict[str, float] = {}
     for name in VARIABLE_NAMES:
@@ -58,11 +69,6 @@ def param_values(problem: Case, changes: Mapping[str, float] | None = None, **al
         values.update({k: float(v or 0.0) for k, v in getattr(s, section).model_dump().items() if k in keyed})
     values.update({p.name: p.default for p in every if p.name not in values})  # tightenings; keys added since the load
     values.update(scenario_params(problem))
-    rebuild, new = split_changes(problem, {**(changes or {}), **aliases})
-    if rebuild:
-        key = next(iter(rebuild))
-        raise InputError("changes", key, "changes the model, not a parameter of the built NLP: load the problem"
-                                         " with it (load_problem(..., overrides) or Problem.with_overrides)")
     values.update(new)
     check_horizon(problem, values)
     return values

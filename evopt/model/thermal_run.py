@@ -44,31 +44,27 @@ def _air_floats():
     return f
 
 
+def _bracket(xs: list, x: float) -> tuple[int, float]:
+    """(i, u): x = xs[i] + u (xs[i + 1] - xs[i]), u held within [0, 1] beyond the ends."""
+    if x <= xs[0]:
+        return 0, 0.0
+    if x >= xs[-1]:
+        return len(xs) - 2, 1.0
+    i = bisect_right(xs, x) - 1
+    return i, (x - xs[i]) / (xs[i + 1] - xs[i])
+
+
 def float_efficiency(table, eta: float, e_bat_kwh: float):
     """The pack's efficiency of (terminal power [W], temperature [°C]) in plain floats: the
     [battery_map] bilinear at C-rate p / (1000 e_bat_kwh) (as :func:`pack_efficiency`), else ``eta``."""
     if table is None:
         return lambda p_w, t_c: eta
     rates, temps, z = list(table.c_rate), list(table.temperature_c), table.efficiency
-    per_w, r_lo, r_hi, t_lo, t_hi = 1.0 / (1000 * e_bat_kwh), rates[0], rates[-1], temps[0], temps[-1]
-    r_last, t_last = len(rates) - 2, len(temps) - 2
+    per_w = 1.0 / (1000 * e_bat_kwh)
 
     def f(p_w: float, t_c: float) -> float:
-        c = p_w * per_w
-        if c <= r_lo:
-            i, u = 0, 0.0
-        elif c >= r_hi:
-            i, u = r_last, 1.0
-        else:
-            i = bisect_right(rates, c) - 1
-            u = (c - rates[i]) / (rates[i + 1] - rates[i])
-        if t_c <= t_lo:
-            j, w = 0, 0.0
-        elif t_c >= t_hi:
-            j, w = t_last, 1.0
-        else:
-            j = bisect_right(temps, t_c) - 1
-            w = (t_c - temps[j]) / (temps[j + 1] - temps[j])
+        i, u = _bracket(rates, p_w * per_w)
+        j, w = _bracket(temps, t_c)
         low, high = z[i], z[i + 1]
         a = low[j] + (low[j + 1] - low[j]) * w
         return a + (high[j] + (high[j + 1] - high[j]) * w - a) * u

@@ -27,8 +27,7 @@ from ..errors import EvoptWarning, InputError
 from ..inputs.solvers import SolverConfig, load_solver
 from ..model.ageing_terms import ageing_result
 from ..model.param import Registry
-from ..model.ageing_terms import check_horizon
-from ..model.parameters import param_values, split_changes
+from ..model.parameters import param_values, split_changes, with_params
 from ..model.requirements import requirement_of, requirement_values, shadow_param
 from ..names import DEFAULT_FORMULATION, active, unmet
 from ..problem import Problem, load_problem
@@ -220,8 +219,7 @@ class Sizer:
         if refusal is not None:
             raise refusal
         t0 = time.perf_counter()
-        prm = {**param_values(self.problem), **params}  # (params are split and checked: not again)
-        check_horizon(self.problem, prm)  # the changed car life within the fade the NLP integrates
+        prm = with_params(self.problem, params)  # (params are split once, above)
         ctx = self._context(form, prm)
         runs: list[StageRun] = []
         start = None if x0 is None else self._start(x0)
